@@ -1,0 +1,5 @@
+import sys
+
+from sepmj.cli import main
+
+sys.exit(main())

@@ -1,0 +1,30 @@
+"""Where packaged resources live, for editable and non-editable installs alike."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from sepmj.errors import SepmjError
+
+
+def mjcf_dir() -> Path:
+    """The mjcf/ directory: inside the wheel (sepmj/mjcf) or at the repository root."""
+    packaged = Path(str(resources.files("sepmj"))) / "mjcf"
+    if packaged.is_dir():
+        return packaged
+    repo = Path(__file__).resolve().parent.parent / "mjcf"
+    if repo.is_dir():
+        return repo
+    raise SepmjError("cannot find the MJCF directory (mjcf/); is sepmj installed correctly?")
+
+
+def mjcf_path(name: str) -> Path:
+    """Resolve a scenario's `mjcf` entry: an existing path, else a packaged file name."""
+    p = Path(name)
+    if p.is_file():
+        return p
+    q = mjcf_dir() / name
+    if q.is_file():
+        return q
+    raise SepmjError(f"MJCF file '{name}' not found (looked in ./ and {mjcf_dir()})")

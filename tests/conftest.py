@@ -1,0 +1,25 @@
+"""Shared helpers: scenario variants of the packaged paper case."""
+
+from __future__ import annotations
+
+import pytest
+
+from sepmj import scenario
+
+VACUUM = [
+    "environment.atmosphere=false",
+    "environment.gravity=false",
+    "environment.earth_rotation=false",
+    "environment.wind=false",
+    "thrust.level_n=0.0",
+]
+
+
+def variant(*sets: str):
+    """The paper case with --set style overrides applied."""
+    return scenario.load(None, list(sets))
+
+
+@pytest.fixture(scope="session")
+def paper():
+    return scenario.load()
