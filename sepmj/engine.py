@@ -1,0 +1,672 @@
+"""The batch engine: N worlds of one compiled model, stepped in lockstep.
+
+One engine serves every run count: a nominal run is a batch of one, FOSM a batch
+of 2n+1, Monte Carlo a batch of N. Each step:
+
+1. the force models (pure numpy functions of the bound state) give every world's
+   aerodynamic, thrust, gravity, Earth-rotation and parachute loads;
+2. `sepmj.forces.Loads` moves each load to its body's CoM and writes
+   `xfrc_applied`;
+3. the timeline (`sepmj.timeline`) fires events: clamp release, bag ejection,
+   line stretch, disreef;
+4. `mujoco.batch.Batch.step` advances all live worlds in C on a thread pool.
+
+Per-world numbers reach the simulation two ways: model fields (masses,
+inertias, spring and riser stiffness and length) through `Batch.expand`, read
+back afterwards; every other float of the scenario as an (N,) array in a
+batched copy of the Scenario tree.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from mujoco import batch as mjbatch
+from scipy.spatial.transform import Rotation
+
+from sepmj import atmosphere, earth, gravity, parachute, thrust, wind
+from sepmj.aero import AeroTable, aero_loads
+from sepmj.errors import SepmjError
+from sepmj.forces import Loads
+from sepmj.model import Vehicle, build, split_payload
+from sepmj.scenario import Scenario, get_path, replace_path, scalar_paths
+
+# Paths whose per-world values go into the compiled model (read back afterwards).
+MODEL_PATHS = (
+    "booster.mass_kg",
+    "booster.ixx_kg_m2",
+    "booster.iyy_kg_m2",
+    "booster.izz_kg_m2",
+    "payload.mass_kg",
+    "payload.ixx_kg_m2",
+    "payload.iyy_kg_m2",
+    "payload.izz_kg_m2",
+    "parachute.mass_kg",
+    "spring.stiffness_n_m",
+    "spring.compression_m",
+    "parachute.riser_stiffness_n_m",
+    "parachute.riser_length_m",
+)
+# Paths that change geometry: one value for the whole batch.
+STRUCTURAL_PATHS = ("booster.x_cg_m", "payload.x_cg_m")
+
+FAIL_NONFINITE = "non-finite state"
+FAIL_WARNING = "MuJoCo warning"
+FAIL_ERROR = "MuJoCo error"
+
+
+def batched_scenario(sc: Scenario, overrides: Mapping[str, np.ndarray], n: int) -> Scenario:
+    """A copy of sc whose every float leaf is an (n,) float array.
+
+    Args:
+        sc: the base scenario.
+        overrides: dotted path -> (n,) values; other leaves are broadcast.
+        n: number of worlds.
+    """
+    known = set(scalar_paths())
+    for p in overrides:
+        if p not in known:
+            raise SepmjError(f"'{p}' is not a numeric scenario parameter")
+    out = sc
+    for p in known:
+        v = overrides[p] if p in overrides else get_path(sc, p)
+        arr = np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
+        arr.flags.writeable = False
+        out = replace_path(out, p, arr)
+    return out
+
+
+@dataclass
+class Trace:
+    """Time series of a run, sampled every `Analysis.trace_interval_s`.
+
+    Every array has a leading (T, N, ...) layout: T samples of N worlds.
+    Positions are the bodies' frame origins (each stage's CG as in Table 2; the
+    parachute's point mass), world (launch-site) frame, m; quaternions w-first.
+    """
+
+    t_s: list = field(default_factory=list)
+    series: dict = field(default_factory=dict)
+
+    def add(self, t: float, **values: np.ndarray) -> None:
+        self.t_s.append(t)
+        for k, v in values.items():
+            self.series.setdefault(k, []).append(np.array(v, copy=True))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        out = {k: np.stack(v) for k, v in self.series.items()}
+        out["t_s"] = np.asarray(self.t_s)
+        return out
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """Outputs of a batch of N worlds.
+
+    Attributes:
+        analysis_times_s: (A,) analysis times after release, s.
+        d_rel_m: (N, A) CG-to-CG distance (Eq. 5.12) at the analysis times, m.
+        rel_pos_m: (N, A, 3) payload CG minus booster CG, launch-site frame, m.
+        min_clearance_m, min_clearance_time_s: (N,) smallest surface-to-surface
+            distance after release, and when (after release).
+        min_clearance_after_stroke_m: (N,) the same, after the spring stroke ends.
+        recontact: (N,) bool, clearance reached the recontact threshold.
+        stroke_end_s: (N,) spring stroke end after release, s (interpolated).
+        line_stretch_s: (N,) line stretch after release, s (inf if never).
+        mach_at_sep, payload_axial_n_at_sep: (N,) at clamp release.
+        grid_t_s: (G,) times after release of the d_rel grid; d_rel_grid_m (N, G).
+        failed: (N,) bool; fail_reason: list of str ('' for good worlds);
+        fail_time_s: (N,) s, nan for good worlds.
+        model_values: path -> (N,) values read back from the compiled models.
+        trace: the time series, or None.
+    """
+
+    analysis_times_s: np.ndarray
+    d_rel_m: np.ndarray
+    rel_pos_m: np.ndarray
+    min_clearance_m: np.ndarray
+    min_clearance_time_s: np.ndarray
+    min_clearance_after_stroke_m: np.ndarray
+    recontact: np.ndarray
+    stroke_end_s: np.ndarray
+    line_stretch_s: np.ndarray
+    mach_at_sep: np.ndarray
+    payload_axial_n_at_sep: np.ndarray
+    grid_t_s: np.ndarray
+    d_rel_grid_m: np.ndarray
+    failed: np.ndarray
+    fail_reason: list
+    fail_time_s: np.ndarray
+    model_values: dict
+    trace: Trace | None = None
+
+
+def _col(x: np.ndarray) -> np.ndarray:
+    return x[:, None]
+
+
+def _rotmat(gamma: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """Body-to-world rotation with x along (gamma, psi) and zero roll. (N, 3, 3)."""
+    return Rotation.from_euler("ZY", np.stack([psi, -gamma], axis=1)).as_matrix()
+
+
+class Engine:
+    """N worlds of a scenario on one `mujoco.batch.Batch`.
+
+    Args:
+        sc: the scenario (validated).
+        n: number of worlds.
+        overrides: dotted path -> (n,) per-world values of numeric leaves.
+        nthread: threads of the batch (0: all CPUs). Results do not depend on it.
+        vehicle: a compiled vehicle of sc, to reuse.
+    """
+
+    def __init__(
+        self,
+        sc: Scenario,
+        n: int = 1,
+        overrides: Mapping[str, np.ndarray] | None = None,
+        *,
+        nthread: int = 0,
+        vehicle: Vehicle | None = None,
+    ) -> None:
+        if n < 1:
+            raise ValueError(f"n must be >= 1, got {n}")
+        overrides = {k: np.asarray(v, dtype=float) for k, v in (overrides or {}).items()}
+        for p, v in overrides.items():
+            if v.shape not in ((n,), ()):
+                raise ValueError(f"override '{p}' has shape {v.shape}, expected ({n},)")
+            if p in STRUCTURAL_PATHS and np.ptp(np.broadcast_to(v, (n,))) > 0:
+                raise SepmjError(f"'{p}' changes the geometry: it cannot vary between worlds")
+        structural = {p: v for p, v in overrides.items() if p in STRUCTURAL_PATHS}
+        for p, v in structural.items():
+            sc = replace_path(sc, p, float(np.broadcast_to(v, (n,))[0]))
+        self.scenario = sc
+        self.n = n
+        self.vehicle = vehicle if vehicle is not None and not structural else build(sc)
+        self.p = batched_scenario(sc, overrides, n)
+        self.nthread = nthread
+        self._model_overrides = {k: v for k, v in overrides.items() if k in MODEL_PATHS}
+        self.aero_b = AeroTable.from_scenario(sc.aero.booster)
+        self.aero_p = AeroTable.from_scenario(sc.aero.payload)
+        env = sc.environment
+        self.omega_e = earth.earth_rate(env.latitude_deg, env.azimuth_deg)
+        w = env.wind_profile
+        self.wind_tab = (
+            np.asarray(w.altitude_m),
+            np.asarray(w.speed_m_s),
+            np.asarray(w.direction_from_deg),
+        )
+
+    # ------------------------------------------------------------------ setup
+
+    def _atm(self, alt_m: np.ndarray) -> atmosphere.Atmosphere:
+        env = self.scenario.environment
+        if env.atmosphere_model == "constant":
+            return atmosphere.isa_constant(
+                alt_m,
+                density_kg_m3=env.constant_density_kg_m3,
+                temperature_k=env.constant_temperature_k,
+            )
+        return atmosphere.us76(alt_m)
+
+    def _apply_model_values(self, b: mjbatch.Batch) -> dict[str, np.ndarray]:
+        """Write per-world model fields, and read every one back."""
+        v, p, n = self.vehicle, self.p, self.n
+        ib, ip, ic = (v.body[k] for k in ("booster", "payload", "chute"))
+        ts, tr = v.tendon["spring"], v.tendon["riser"]
+        ov = self._model_overrides
+        if any(k.startswith(("booster.", "payload.", "parachute.mass")) for k in ov):
+            mass = b.expand("body_mass")
+            inertia = b.expand("body_inertia")
+            ipos = b.expand("body_ipos")
+            mass[:, ib] = p.booster.mass_kg
+            inertia[:, ib] = np.stack(
+                [p.booster.ixx_kg_m2, p.booster.iyy_kg_m2, p.booster.izz_kg_m2], axis=1
+            )
+            stow_x = float(v.model.eq_data[v.eq["stowage"], 0])
+            for i in range(n):
+                s = split_payload(
+                    float(p.payload.mass_kg[i]),
+                    (
+                        float(p.payload.ixx_kg_m2[i]),
+                        float(p.payload.iyy_kg_m2[i]),
+                        float(p.payload.izz_kg_m2[i]),
+                    ),
+                    float(p.parachute.mass_kg[i]),
+                    stow_x,
+                )
+                mass[i, ip] = s.struct_mass_kg
+                ipos[i, ip] = (s.struct_com_x_m, 0.0, 0.0)
+                inertia[i, ip] = s.struct_inertia_kg_m2
+            mass[:, ic] = p.parachute.mass_kg
+            b.set_const()
+        if "spring.stiffness_n_m" in ov or "parachute.riser_stiffness_n_m" in ov:
+            k = b.expand("tendon_stiffness")
+            k[:, ts] = p.spring.stiffness_n_m
+            k[:, tr] = p.parachute.riser_stiffness_n_m
+        if "spring.compression_m" in ov or "parachute.riser_length_m" in ov:
+            ls = b.expand("tendon_lengthspring")
+            clamped = v.spring_free_length_m - self.scenario.spring.compression_m
+            ls[:, ts, 0] = clamped + p.spring.compression_m
+            ls[:, tr, 1] = p.parachute.riser_length_m
+        return self.model_values(b)
+
+    def model_values(self, b: mjbatch.Batch) -> dict[str, np.ndarray]:
+        """Per-world parameter values as the compiled models hold them. (N,) each."""
+        v, m, n = self.vehicle, self.vehicle.model, self.n
+
+        def field_(name: str) -> np.ndarray:
+            e = b.expanded(name)
+            base = getattr(m, name)
+            return e if e is not None else np.broadcast_to(base, (n,) + base.shape)
+
+        mass, inertia = field_("body_mass"), field_("body_inertia")
+        ipos = field_("body_ipos")
+        k, ls = field_("tendon_stiffness"), field_("tendon_lengthspring")
+        ib, ip, ic = (v.body[x] for x in ("booster", "payload", "chute"))
+        ts, tr = v.tendon["spring"], v.tendon["riser"]
+        mp = mass[:, ip] + mass[:, ic]
+        # the stage's transverse inertia about its CG, undoing the split
+        stow_x = float(m.eq_data[v.eq["stowage"], 0])
+        xs = ipos[:, ip, 0]
+        transverse = mass[:, ic] * stow_x**2 + mass[:, ip] * xs**2
+        clamped = v.spring_free_length_m - self.scenario.spring.compression_m
+        return {
+            "booster.mass_kg": mass[:, ib].copy(),
+            "booster.ixx_kg_m2": inertia[:, ib, 0].copy(),
+            "booster.iyy_kg_m2": inertia[:, ib, 1].copy(),
+            "booster.izz_kg_m2": inertia[:, ib, 2].copy(),
+            "payload.mass_kg": mp.copy(),
+            "payload.ixx_kg_m2": inertia[:, ip, 0].copy(),
+            "payload.iyy_kg_m2": (inertia[:, ip, 1] + transverse).copy(),
+            "payload.izz_kg_m2": (inertia[:, ip, 2] + transverse).copy(),
+            "parachute.mass_kg": mass[:, ic].copy(),
+            "spring.stiffness_n_m": k[:, ts].copy(),
+            "spring.compression_m": (ls[:, ts, 0] - clamped).copy(),
+            "parachute.riser_stiffness_n_m": k[:, tr].copy(),
+            "parachute.riser_length_m": ls[:, tr, 1].copy(),
+        }
+
+    def _initial_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        """Place the clamped stack at the separation state, every world."""
+        v, s = self.vehicle, self.p.separation
+        gamma = np.radians(s.flight_path_angle_deg)
+        psi = np.radians(s.heading_deg)
+        e_v = np.stack(
+            [np.cos(gamma) * np.cos(psi), np.cos(gamma) * np.sin(psi), np.sin(gamma)], axis=1
+        )
+        rot = _rotmat(gamma + np.radians(s.angle_of_attack_deg), psi - np.radians(s.sideslip_deg))
+        p0 = np.stack([s.downrange_m, s.crossrange_m, s.altitude_m], axis=1)
+        sound = self._atm(s.altitude_m).speed_of_sound_m_s
+        v_air = _col(s.mach * sound) * e_v
+        env = self.scenario.environment
+        w = wind.wind_velocity(s.altitude_m, *self.wind_tab, env.azimuth_deg) if env.wind else 0.0
+        v0 = v_air + w
+        om_b = np.radians(
+            np.stack([s.roll_rate_deg_s, s.pitch_rate_deg_s, s.yaw_rate_deg_s], axis=1)
+        )
+        om_w = np.einsum("nij,nj->ni", rot, om_b)
+        local = v.qpos0_pos  # (3, 3): booster, payload, chute at qpos0
+        mb, mp = self.p.booster.mass_kg, self.p.payload.mass_kg
+        cg_local = (mb[:, None] * local[0] + mp[:, None] * local[1]) / (mb + mp)[:, None]
+        quat = Rotation.from_matrix(rot).as_quat(scalar_first=True)
+        for k, name in enumerate(("booster", "payload", "chute")):
+            r_local = local[k] - cg_local
+            pos = p0 + rot @ (local[k] - local[0])
+            vel = v0 + np.cross(om_w, np.einsum("nij,nj->ni", rot, r_local))
+            a, d = v.qpos_adr[name], v.qvel_adr[name]
+            if name == "chute":
+                qpos[:, a : a + 3] = pos - local[k]
+                qvel[:, d : d + 3] = vel
+            else:
+                qpos[:, a : a + 3] = pos
+                qpos[:, a + 3 : a + 7] = quat
+                qvel[:, d : d + 3] = vel
+                qvel[:, d + 3 : d + 6] = om_b
+
+    # ------------------------------------------------------------------ run
+
+    def run(
+        self, *, trace: bool = False, grid_interval_s: float = 0.05, step_callback=None
+    ) -> RunResult:
+        """Simulate every world from separation to the end of the analysis.
+
+        Args:
+            trace: keep time series (for recordings and plots; small N only).
+            grid_interval_s: spacing of the d_rel grid kept for every world, s.
+            step_callback: called as f(step, nsteps) after each step (progress).
+
+        Returns:
+            The run's outputs.
+        """
+        sc, p, v, n = self.scenario, self.p, self.vehicle, self.n
+        m = v.model
+        dt = float(m.opt.timestep)
+        b = mjbatch.Batch(m, n, nthread=self.nthread, persistent=True)
+        model_values = self._apply_model_values(b)
+        qpos, qvel = b.bind("qpos"), b.bind("qvel")
+        eq, xfrc = b.bind("eq_active"), b.bind("xfrc_applied")
+        b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        self._initial_state(qpos, qvel)
+        eq[:, v.eq["clamp"]] = 1.0
+        eq[:, v.eq["stowage"]] = 1.0
+        b.forward(stage=mujoco.mjtStage.mjSTAGE_VEL)
+        xpos, xipos, xmat = b.bind("xpos"), b.bind("xipos"), b.bind("xmat")
+        site, ten_len = b.bind("site_xpos"), b.bind("ten_length")
+        ten_vel, sens = b.bind("ten_velocity"), b.bind("sensordata")
+        warn = b.warning
+
+        t_rel0 = sc.clamp.release_time_s
+        t_release = p.clamp.release_time_s
+        t_eject = t_release + (
+            p.parachute.reefed_start_launch_s - p.parachute.launch_clock_at_release_s
+        )
+        t_disreef = t_release + (
+            p.parachute.full_start_launch_s - p.parachute.launch_clock_at_release_s
+        )
+        t_end = t_rel0 + sc.analysis.end_after_release_s
+        nsteps = int(math.ceil(t_end / dt - 1e-9))
+        k_release = np.rint(t_release / dt).astype(np.int64)
+        k_eject = np.rint(t_eject / dt).astype(np.int64)
+
+        times = np.asarray(sc.analysis.times_after_release_s) + t_rel0
+        grid_t = np.arange(0.0, sc.analysis.end_after_release_s + 1e-9, grid_interval_s)
+        trace_every = max(1, int(round(sc.analysis.trace_interval_s / dt)))
+        tr = Trace() if trace else None
+
+        ib, ip, ic = (v.body[k] for k in ("booster", "payload", "chute"))
+        ts, trz = v.tendon["spring"], v.tendon["riser"]
+        sid = v.site
+        qv_b, qv_p, qv_c = (v.qvel_adr[k] for k in ("booster", "payload", "chute"))
+        L_free = model_values["spring.compression_m"] + (
+            v.spring_free_length_m - sc.spring.compression_m
+        )
+        k_spring = model_values["spring.stiffness_n_m"]
+        k_riser = model_values["parachute.riser_stiffness_n_m"]
+        L_riser = model_values["parachute.riser_length_m"]
+        m_b = model_values["booster.mass_kg"]
+        m_c = model_values["parachute.mass_kg"]
+        m_s = model_values["payload.mass_kg"] - m_c
+        c_riser = 2.0 * p.parachute.riser_damping_ratio * np.sqrt(k_riser * m_c)
+        env = sc.environment
+
+        released = np.zeros(n, bool)
+        ejected = np.zeros(n, bool)
+        t_ls = np.full(n, np.inf)
+        stroke_end = np.full(n, np.nan)
+        prev_spring = ten_len[:, ts].copy()
+        min_clear = np.full(n, np.inf)
+        min_clear_t = np.full(n, np.nan)
+        min_clear_after = np.full(n, np.inf)
+        recontact = np.zeros(n, bool)
+        mach_sep = np.full(n, np.nan)
+        axial_sep = np.full(n, np.nan)
+        d_at = np.full((n, len(times)), np.nan)
+        rel_at = np.full((n, len(times), 3), np.nan)
+        d_grid = np.full((n, len(grid_t)), np.nan)
+        failed = np.zeros(n, bool)
+        fail_reason = [""] * n
+        fail_time = np.full(n, np.nan)
+        warn_prev = warn[:, :, 0].sum(axis=1).copy()
+        loads = Loads(n, m.nbody)
+        prev_rel = None
+
+        for k in range(nsteps + 1):
+            t = k * dt
+            # ---------------------------------------------------- events
+            rel_now = k == k_release
+            if rel_now.any():
+                eq[rel_now, v.eq["clamp"]] = 0.0
+                released |= rel_now
+            ej_now = (k == k_eject) & ~failed
+            if ej_now.any():
+                ax_p = xmat[ej_now, ip].reshape(-1, 3, 3)[:, :, 0]
+                vm = p.parachute.mortar_speed_m_s[ej_now]
+                eq[ej_now, v.eq["stowage"]] = 0.0
+                qvel[ej_now, qv_c : qv_c + 3] -= vm[:, None] * ax_p
+                qvel[ej_now, qv_p : qv_p + 3] += ((m_c[ej_now] / m_s[ej_now]) * vm)[:, None] * ax_p
+                ejected |= ej_now
+            riser_len = ten_len[:, trz]
+            stretch_now = ejected & np.isinf(t_ls) & (riser_len >= L_riser)
+            t_ls[stretch_now] = t
+
+            # ---------------------------------------------------- state
+            rot_b = xmat[:, ib].reshape(n, 3, 3)
+            rot_p = xmat[:, ip].reshape(n, 3, 3)
+            om_b = qvel[:, qv_b + 3 : qv_b + 6]
+            om_p = qvel[:, qv_p + 3 : qv_p + 6]
+            com_b, com_p, pos_c = xipos[:, ib], xipos[:, ip], xipos[:, ic]
+            vel_b = qvel[:, qv_b : qv_b + 3] + np.cross(
+                np.einsum("nij,nj->ni", rot_b, om_b), com_b - xpos[:, ib]
+            )
+            vel_p = qvel[:, qv_p : qv_p + 3] + np.cross(
+                np.einsum("nij,nj->ni", rot_p, om_p), com_p - xpos[:, ip]
+            )
+            vel_c = qvel[:, qv_c : qv_c + 3]
+            coms = np.concatenate([com_b, com_p, pos_c])
+            vels = np.concatenate([vel_b, vel_p, vel_c])
+            rc = coms.copy()
+            rc[:, 2] += gravity.R_EARTH_M
+            alt = np.linalg.norm(rc, axis=1) - gravity.R_EARTH_M
+            atm = self._atm(alt)
+            rho = atm.density_kg_m3 if env.atmosphere else np.zeros(3 * n)
+            sound = atm.speed_of_sound_m_s
+            if env.wind:
+                vair = vels - wind.wind_velocity(alt, *self.wind_tab, env.azimuth_deg)
+            else:
+                vair = vels
+            masses = np.concatenate([m_b, m_s, m_c])
+            acc = np.zeros((3 * n, 3))
+            if env.gravity:
+                acc += gravity.gravity_accel(coms)
+            if env.earth_rotation:
+                acc += earth.apparent_accel(coms, vels, self.omega_e)
+            f_body = masses[:, None] * acc
+
+            ca_fac_b = np.where(released, 1.0, p.clamp.booster_ca_factor_clamped)
+            ab = aero_loads(
+                self.aero_b,
+                rot_b,
+                vair[:n],
+                om_b,
+                rho[:n],
+                sound[:n],
+                p.aero.booster.ref_area_m2,
+                p.aero.booster.ref_length_m,
+                p.aero.booster.ca_scale * ca_fac_b,
+            )
+            ap = aero_loads(
+                self.aero_p,
+                rot_p,
+                vair[n : 2 * n],
+                om_p,
+                rho[n : 2 * n],
+                sound[n : 2 * n],
+                p.aero.payload.ref_area_m2,
+                p.aero.payload.ref_length_m,
+                p.aero.payload.ca_scale,
+            )
+            th = thrust.residual_thrust(
+                t,
+                p.thrust.level_n,
+                p.thrust.tail_off_start_s,
+                p.thrust.tail_off_time_constant_s,
+                p.thrust.cutoff_time_s,
+            )
+            cds, phase = parachute.drag_area(
+                t,
+                ejected,
+                t_ls,
+                t_disreef,
+                p.parachute.bag_cd_s_m2,
+                p.parachute.reefed_cd_s_m2,
+                p.parachute.full_cd_s_m2,
+                p.parachute.reefed_fill_time_s,
+                p.parachute.full_fill_time_s,
+                p.parachute.fill_exponent,
+                p.parachute.cd_s_scale,
+            )
+            vair_c = vair[2 * n :]
+            sp_c = np.linalg.norm(vair_c, axis=1)
+            q_c = 0.5 * rho[2 * n :] * sp_c**2
+            f_chute = -(q_c * cds / np.where(sp_c > 0, sp_c, 1.0))[:, None] * vair_c
+            # riser damping, dead-banded like the riser spring (tendon damping is not)
+            taut = riser_len > L_riser
+            f_damp = np.where(
+                taut, np.maximum(c_riser * ten_vel[:, trz], -k_riser * (riser_len - L_riser)), 0.0
+            )
+            u = site[:, sid["chute_apex"]] - site[:, sid["payload_riser_attach"]]
+            u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-12)
+            f_riser_d = f_damp[:, None] * u
+
+            loads.clear()
+            loads.add_at_com(ib, f_body[:n])
+            loads.add_at_com(ip, f_body[n : 2 * n])
+            loads.add_at_com(ic, f_body[2 * n :])
+            loads.add(ib, ab.force_n, site[:, sid["booster_aero_ref"]], com_b, ab.moment_nm)
+            loads.add(ip, ap.force_n, site[:, sid["payload_aero_ref"]], com_p, ap.moment_nm)
+            loads.add(ib, th[:, None] * rot_b[:, :, 0], site[:, sid["booster_nozzle"]], com_b)
+            loads.add_at_com(ic, f_chute - f_riser_d)
+            loads.add(ip, f_riser_d, site[:, sid["payload_riser_attach"]], com_p)
+            xfrc[:] = loads.xfrc
+
+            # ---------------------------------------------------- outputs
+            rel = xpos[:, ip] - xpos[:, ib]
+            d = np.linalg.norm(rel, axis=1)
+            clear = sens[:, v.clearance_adr]
+            tr_rel = t - t_release
+            after = released & (tr_rel > 0)
+            better = after & (clear < min_clear)
+            min_clear = np.where(better, clear, min_clear)
+            min_clear_t = np.where(better, tr_rel, min_clear_t)
+            recontact |= after & (clear <= sc.analysis.recontact_threshold_m)
+            sl = ten_len[:, ts]
+            crossed = released & np.isnan(stroke_end) & (sl >= L_free)
+            if crossed.any():
+                frac = (L_free - prev_spring) / np.where(sl > prev_spring, sl - prev_spring, 1.0)
+                stroke_end = np.where(
+                    crossed, (k - 1 + np.clip(frac, 0.0, 1.0)) * dt - t_release, stroke_end
+                )
+            prev_spring = sl.copy()
+            done_stroke = ~np.isnan(stroke_end)
+            min_clear_after = np.where(
+                done_stroke, np.minimum(min_clear_after, clear), min_clear_after
+            )
+            at_sep = k == k_release
+            mach_sep = np.where(at_sep, ap.mach, mach_sep)
+            axial_sep = np.where(at_sep, ap.axial_n, axial_sep)
+            for j, ta in enumerate(times):
+                s = ta / dt
+                k0 = int(math.floor(s + 1e-9))
+                w1 = s - k0
+                if k == k0 and w1 < 1e-9:
+                    d_at[:, j], rel_at[:, j] = d, rel
+                elif k == k0 + 1 and prev_rel is not None:
+                    r = (1 - w1) * prev_rel + w1 * rel
+                    rel_at[:, j] = r
+                    d_at[:, j] = np.linalg.norm(r, axis=1)
+            gk = np.rint((grid_t + t_rel0) / dt).astype(np.int64)
+            hit = np.nonzero(gk == k)[0]
+            if hit.size:
+                d_grid[:, hit[0]] = d
+            prev_rel = rel
+            if tr is not None and (k % trace_every == 0 or k == nsteps):
+                spring_f = np.where(sl < L_free, k_spring * (L_free - sl), 0.0)
+                riser_t = np.where(taut, k_riser * (riser_len - L_riser) + f_damp, 0.0)
+                tr.add(
+                    t - t_rel0,
+                    booster_pos=xpos[:, ib],
+                    booster_quat=b.bind("xquat")[:, ib],
+                    payload_pos=xpos[:, ip],
+                    payload_quat=b.bind("xquat")[:, ip],
+                    chute_pos=xpos[:, ic],
+                    riser_attach=site[:, sid["payload_riser_attach"]],
+                    booster_vel=vel_b,
+                    payload_vel=vel_p,
+                    chute_vel=vel_c,
+                    d_rel=d,
+                    rel_pos=rel,
+                    clearance=clear,
+                    mach_booster=ab.mach,
+                    mach_payload=ap.mach,
+                    q_booster=ab.q_pa,
+                    q_payload=ap.q_pa,
+                    alpha_booster=ab.alpha_t_rad,
+                    alpha_payload=ap.alpha_t_rad,
+                    spring_force=spring_f,
+                    riser_tension=riser_t,
+                    drag_booster=ab.axial_n,
+                    drag_payload=ap.axial_n,
+                    thrust=np.broadcast_to(th, (n,)),
+                    chute_drag=np.linalg.norm(f_chute, axis=1),
+                    chute_cd_s=cds,
+                    phase=phase,
+                    released=released,
+                    ejected=ejected,
+                )
+            if k == nsteps:
+                break
+
+            # ---------------------------------------------------- step
+            live = np.nonzero(~failed)[0]
+            if live.size == 0:
+                break
+            try:
+                b.step(ids=None if live.size == n else live, stage=mujoco.mjtStage.mjSTAGE_VEL)
+            except mjbatch.SimulationError as e:
+                for i in np.asarray(e.ids):
+                    failed[i], fail_reason[i], fail_time[i] = (
+                        True,
+                        f"{FAIL_ERROR}: {b.error(int(i))}",
+                        t,
+                    )
+            bad = ~failed & ~(np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1))
+            wsum = warn[:, :, 0].sum(axis=1)
+            warned = ~failed & (wsum > warn_prev)
+            for i in np.nonzero(bad | warned)[0]:
+                failed[i] = True
+                fail_time[i] = t + dt
+                if bad[i]:
+                    fail_reason[i] = FAIL_NONFINITE
+                else:
+                    kinds = [
+                        mujoco.mjtWarning(j).name for j in range(warn.shape[1]) if warn[i, j, 0] > 0
+                    ]
+                    fail_reason[i] = f"{FAIL_WARNING}: {', '.join(kinds)}"
+            warn_prev = wsum.copy()
+            if step_callback is not None:
+                step_callback(k + 1, nsteps)
+
+        for arr in (d_at, d_grid, min_clear, min_clear_after, stroke_end):
+            arr[failed] = np.nan
+        rel_at[failed] = np.nan
+        return RunResult(
+            analysis_times_s=np.asarray(sc.analysis.times_after_release_s),
+            d_rel_m=d_at,
+            rel_pos_m=rel_at,
+            min_clearance_m=min_clear,
+            min_clearance_time_s=min_clear_t,
+            min_clearance_after_stroke_m=min_clear_after,
+            recontact=recontact,
+            stroke_end_s=stroke_end,
+            line_stretch_s=t_ls - t_release,
+            mach_at_sep=mach_sep,
+            payload_axial_n_at_sep=axial_sep,
+            grid_t_s=grid_t,
+            d_rel_grid_m=d_grid,
+            failed=failed,
+            fail_reason=fail_reason,
+            fail_time_s=fail_time,
+            model_values=model_values,
+            trace=tr,
+        )
+
+
+def simulate(sc: Scenario, *, trace: bool = True, nthread: int = 1) -> RunResult:
+    """The nominal run: a batch of one through the same engine."""
+    return Engine(sc, 1, nthread=nthread).run(trace=trace)
