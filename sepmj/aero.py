@@ -137,8 +137,7 @@ def aero_loads(
     half = np.where(speed > 0, ref_length_m / (2.0 * np.where(speed > 0, speed, 1.0)), 0.0)
     cmq, clp, cl0 = damp
     m_body = qsd[:, None] * (
-        cm[:, None] * m_dir
-        + (half[:, None] * np.stack([clp, cmq, cmq], axis=1)) * omega_body_rad_s
+        cm[:, None] * m_dir + (half[:, None] * np.stack([clp, cmq, cmq], axis=1)) * omega_body_rad_s
     )
     m_body[:, 0] += qsd * cl0
     return AeroResult(

@@ -400,6 +400,7 @@ class Engine:
         t_ls = np.full(n, np.inf)
         stroke_end = np.full(n, np.nan)
         prev_spring = ten_len[:, ts].copy()
+        prev_riser = ten_len[:, trz].copy()
         min_clear = np.full(n, np.inf)
         min_clear_t = np.full(n, np.nan)
         min_clear_after = np.full(n, np.inf)
@@ -433,7 +434,13 @@ class Engine:
                 ejected |= ej_now
             riser_len = ten_len[:, trz]
             stretch_now = ejected & np.isinf(t_ls) & (riser_len >= L_riser)
-            t_ls[stretch_now] = t
+            if stretch_now.any():
+                # the crossing, interpolated within the step, so that the filling
+                # clock does not jitter by a step
+                grow = riser_len - prev_riser
+                frac = (L_riser - prev_riser) / np.where(grow > 0, grow, 1.0)
+                t_ls = np.where(stretch_now, t - dt + np.clip(frac, 0.0, 1.0) * dt, t_ls)
+            prev_riser = riser_len.copy()
 
             # ---------------------------------------------------- state
             rot_b = xmat[:, ib].reshape(n, 3, 3)

@@ -111,12 +111,12 @@ def _numeric(spec: mujoco.MjSpec, name: str) -> float:
 
 def _shift_body(body: mujoco.MjsBody, dx: float) -> None:
     for g in body.geoms:
-        g.pos = g.pos + np.array([dx, 0, 0])
-        if np.any(np.asarray(g.fromto)[:3] != 0) or np.any(np.asarray(g.fromto)[3:] != 0):
-            ft = np.asarray(g.fromto, dtype=float).copy()
-            if np.all(np.isfinite(ft)):
-                ft[[0, 3]] += dx
-                g.fromto = ft
+        ft = np.asarray(g.fromto, dtype=float).copy()
+        if np.all(np.isfinite(ft)):  # unset fromto is NaN
+            ft[[0, 3]] += dx
+            g.fromto = ft
+        else:
+            g.pos = g.pos + np.array([dx, 0, 0])
     for s in body.sites:
         s.pos = s.pos + np.array([dx, 0, 0])
 

@@ -426,9 +426,7 @@ def _validate(sc: Scenario, fname: str) -> None:
     if sc.parachute.mass_kg >= sc.payload.mass_kg:
         raise ScenarioError(fname, "parachute.mass_kg", "must be less than payload.mass_kg")
     if sc.environment.atmosphere_model not in ("us76", "constant"):
-        raise ScenarioError(
-            fname, "environment.atmosphere_model", "must be \"us76\" or \"constant\""
-        )
+        raise ScenarioError(fname, "environment.atmosphere_model", 'must be "us76" or "constant"')
     if sc.integration.integrator not in INTEGRATORS:
         raise ScenarioError(
             fname, "integration.integrator", f"must be one of {', '.join(INTEGRATORS)}"

@@ -1,0 +1,409 @@
+"""Rerun recordings of a run: 3D scene, time-series plots, events and a blueprint.
+
+`write_recording` turns one world of a traced `RunResult` into an `.rrd` file
+that the Rerun Viewer (`rerun file.rrd`) opens with `default_blueprint()`'s
+layout. Everything goes through an explicit `rr.RecordingStream`; the global
+recording is never touched.
+
+Layout of the recording (timeline "sim_time", a duration: s after clamp release):
+
+- `world`: static view coordinates (right-handed, z up: x downrange, y crossrange).
+- `world/booster`, `world/payload`: a Transform3D per sample (body frame origin,
+  the stage CG, and orientation); under each, static geometry from the MjModel:
+  `geom/<name>` (visual geoms, plus collision-only ones such as fins) and
+  `collision/<name>` (every collision geom, hidden by the default blueprint).
+- `world/chute`: the parachute as a point, radius growing with S*C_D;
+  `world/riser`: a line strip from the payload's riser attachment to the chute.
+- `world/trajectory/booster`, `world/trajectory/payload`: static CG paths.
+- `plots/...`: Scalars with SeriesLines styling (see `SERIES`), plus
+  `plots/d_rel/safe_distance`, the analysis safe distance as a constant line.
+- `events`: TextLog entries at clamp release, bag ejection, line stretch, disreef,
+  spring stroke end and, for a failed world, the failure.
+
+3D positions are written relative to `origin_m`, the booster CG at the first
+sample (logged as static AnyValues on `world`), because Rerun stores positions
+and translations as float32: at tens of km from the launch site that would
+round to millimetres, the scale of the first instants of separation. Scalars are
+float64 and carry the trace values exactly.
+"""
+
+from __future__ import annotations
+
+import uuid
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from sepmj import parachute
+from sepmj.engine import RunResult
+from sepmj.model import Vehicle
+from sepmj.scenario import Scenario
+
+TIMELINE = "sim_time"
+STAGES = ("booster", "payload")
+VISUAL_GROUP_MAX = 2  # geom groups 0..2 are drawn; group 3 holds collision geoms
+COLLISION_GROUP = 3
+
+# Scalar series: entity path -> (trace key, legend name, RGB colour, scale to plot units).
+SERIES: dict[str, tuple[str, str, tuple[int, int, int], float]] = {
+    "plots/d_rel/d_rel": ("d_rel", "d_rel [m]", (30, 120, 220), 1.0),
+    "plots/clearance": ("clearance", "clearance [m]", (40, 160, 80), 1.0),
+    "plots/mach/booster": ("mach_booster", "booster Mach", (220, 110, 40), 1.0),
+    "plots/mach/payload": ("mach_payload", "payload Mach", (60, 110, 220), 1.0),
+    "plots/q/booster": ("q_booster", "booster q [Pa]", (220, 110, 40), 1.0),
+    "plots/q/payload": ("q_payload", "payload q [Pa]", (60, 110, 220), 1.0),
+    "plots/alpha/booster": ("alpha_booster", "booster alpha_t [deg]", (220, 110, 40), 180 / np.pi),
+    "plots/alpha/payload": ("alpha_payload", "payload alpha_t [deg]", (60, 110, 220), 180 / np.pi),
+    "plots/spring_force": ("spring_force", "spring force [N]", (40, 170, 60), 1.0),
+    "plots/riser_tension": ("riser_tension", "riser tension [N]", (200, 170, 20), 1.0),
+    "plots/drag/booster": ("drag_booster", "booster axial drag [N]", (220, 110, 40), 1.0),
+    "plots/drag/payload": ("drag_payload", "payload axial drag [N]", (60, 110, 220), 1.0),
+    "plots/drag/chute": ("chute_drag", "chute drag [N]", (230, 190, 20), 1.0),
+    "plots/thrust": ("thrust", "residual thrust [N]", (200, 40, 40), 1.0),
+    "plots/chute_cd_s": ("chute_cd_s", "chute S*C_D [m^2]", (230, 190, 20), 1.0),
+}
+SAFE_PATH = "plots/d_rel/safe_distance"
+STAGE_RGB = {"booster": (220, 110, 40), "payload": (60, 110, 220)}
+CHUTE_RGB = (240, 200, 30)
+CHUTE_MIN_RADIUS_M = 0.12  # the stowed bag's drawn radius
+
+
+def _xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
+    """MuJoCo w-first quaternions (..., 4) as Rerun's x, y, z, w order."""
+    q = np.asarray(quat_wxyz, dtype=float)
+    return np.concatenate([q[..., 1:], q[..., :1]], axis=-1)
+
+
+def _durations(t_s: np.ndarray) -> np.ndarray:
+    """Times in s as timedelta64[ns], rounded (not truncated) to the nanosecond."""
+    return np.rint(np.asarray(t_s, dtype=float) * 1e9).astype(np.int64).astype("timedelta64[ns]")
+
+
+def _rgba8(rgba: np.ndarray, alpha: float | None = None) -> np.ndarray:
+    """MuJoCo float RGBA (4,) in [0, 1] as uint8, optionally with a new alpha."""
+    c = np.clip(np.asarray(rgba, dtype=float), 0.0, 1.0).copy()
+    if alpha is not None:
+        c[3] = alpha
+    return np.rint(c * 255).astype(np.uint8)
+
+
+def _geom_archetype(
+    m: mujoco.MjModel, g: int, color: np.ndarray, fill: rr.components.FillMode
+) -> rr.AsComponents | None:
+    """One MjModel geom as a Rerun primitive in its body's frame, or None if unsupported.
+
+    Args:
+        m: the model.
+        g: geom id.
+        color: (4,) uint8 RGBA.
+        fill: the primitive's fill mode.
+    """
+    gtype = mujoco.mjtGeom(int(m.geom_type[g]))
+    size = np.asarray(m.geom_size[g], dtype=float)
+    center = np.asarray(m.geom_pos[g], dtype=float)[None]
+    quat = _xyzw(m.geom_quat[g])[None]
+    if gtype == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        # MuJoCo: size = (radius, half-length), axis along geom z, as Rerun's cylinders.
+        return rr.Cylinders3D(
+            lengths=[2.0 * size[1]],
+            radii=[size[0]],
+            centers=center,
+            quaternions=quat,
+            colors=[color],
+            fill_mode=fill,
+        )
+    if gtype == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
+        return rr.Ellipsoids3D(
+            half_sizes=[size[:3]],
+            centers=center,
+            quaternions=quat,
+            colors=[color],
+            fill_mode=fill,
+        )
+    if gtype == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return rr.Ellipsoids3D(
+            half_sizes=[np.full(3, size[0])],
+            centers=center,
+            quaternions=quat,
+            colors=[color],
+            fill_mode=fill,
+        )
+    if gtype == mujoco.mjtGeom.mjGEOM_BOX:
+        return rr.Boxes3D(
+            half_sizes=[size[:3]],
+            centers=center,
+            quaternions=quat,
+            colors=[color],
+            fill_mode=fill,
+        )
+    return None
+
+
+def _same_shape(m: mujoco.MjModel, a: int, b: int) -> bool:
+    """Whether geoms a and b have the same type, size and local pose."""
+    return bool(
+        m.geom_type[a] == m.geom_type[b]
+        and np.allclose(m.geom_size[a], m.geom_size[b])
+        and np.allclose(m.geom_pos[a], m.geom_pos[b])
+        and np.allclose(m.geom_quat[a], m.geom_quat[b])
+    )
+
+
+def _log_geometry(rec: rr.RecordingStream, vehicle: Vehicle) -> list[str]:
+    """Log each stage's geoms, static, in the stage's frame.
+
+    Visual geoms (groups 0..2) go to `world/<stage>/geom/<name>`, solid; so do
+    collision geoms (group 3) that no visual geom duplicates (e.g. fins), opaque.
+    Every collision geom also goes to `world/<stage>/collision/<name>` as a
+    wireframe, which `default_blueprint` hides.
+
+    Returns:
+        The entity paths logged.
+    """
+    m = vehicle.model
+    solid, wire = rr.components.FillMode.Solid, rr.components.FillMode.DenseWireframe
+    paths = []
+    for stage in STAGES:
+        bid = vehicle.body[stage]
+        geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == bid]
+        visual = [g for g in geoms if m.geom_group[g] <= VISUAL_GROUP_MAX]
+        collision = [g for g in geoms if m.geom_group[g] == COLLISION_GROUP]
+        drawn = [(g, "geom", _rgba8(m.geom_rgba[g]), solid) for g in visual]
+        drawn += [
+            (g, "geom", _rgba8(m.geom_rgba[g], alpha=1.0), solid)
+            for g in collision
+            if not any(_same_shape(m, g, v) for v in visual)
+        ]
+        drawn += [(g, "collision", _rgba8(m.geom_rgba[g]), wire) for g in collision]
+        for g, kind, color, fill in drawn:
+            arch = _geom_archetype(m, g, color, fill)
+            if arch is None:
+                continue
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom_{g}"
+            path = f"world/{stage}/{kind}/{name}"
+            rec.log(path, arch, static=True)
+            paths.append(path)
+    return paths
+
+
+def _events(
+    t: np.ndarray, tr: dict[str, np.ndarray], result: RunResult, world: int, t_release_s: float
+) -> list[tuple[float, str, str]]:
+    """The run's events as (time after release s, text, level), time-ordered.
+
+    Clamp release, bag ejection, line stretch and disreef come from the trace's
+    released/ejected/phase transitions (sample resolution); spring stroke end and
+    a failure from the result.
+    """
+    out: list[tuple[float, str, str]] = []
+
+    def first(mask: np.ndarray) -> int | None:
+        idx = np.flatnonzero(mask)
+        return int(idx[0]) if idx.size else None
+
+    released = tr["released"][:, world].astype(bool)
+    ejected = tr["ejected"][:, world].astype(bool)
+    phase = tr["phase"][:, world].astype(int)
+    names = parachute.PHASE_NAMES
+    for mask, text in (
+        (released, "clamp release"),
+        (ejected, f"bag ejection: parachute phase '{names[parachute.BAG]}'"),
+        (phase >= parachute.REEFED, f"line stretch: canopy phase '{names[parachute.REEFED]}'"),
+        (phase >= parachute.FULL, f"disreef: canopy phase '{names[parachute.FULL]}'"),
+    ):
+        k = first(mask)
+        if k is not None:
+            out.append((float(t[k]), text, rr.TextLogLevel.INFO))
+    stroke = float(result.stroke_end_s[world])
+    if np.isfinite(stroke):
+        out.append((stroke, "spring stroke end", rr.TextLogLevel.INFO))
+    if bool(result.failed[world]):
+        t_fail = float(result.fail_time_s[world]) - t_release_s
+        out.append((t_fail, f"world failed: {result.fail_reason[world]}", rr.TextLogLevel.ERROR))
+    out.sort(key=lambda e: e[0])
+    return out
+
+
+def default_blueprint(*, tracking_entity: str | None = "world/payload") -> rrb.Blueprint:
+    """The viewer layout: the 3D scene beside the time-series panels.
+
+    Panels: d_rel with the safe-distance line; clearance; Mach; dynamic pressure;
+    spring force and riser tension; drag and thrust; the events log. The 3D view
+    shows `world/**`, hides the collision geoms and, if tracking_entity is given,
+    keeps its eye on that entity (Rerun's EyeControls3D tracking).
+
+    Args:
+        tracking_entity: entity path the 3D eye follows, or None for a free eye.
+    """
+    eye = rrb.EyeControls3D(tracking_entity=tracking_entity) if tracking_entity else None
+    hidden = {f"world/{s}/collision": rrb.EntityBehavior(visible=False) for s in STAGES}
+    scene = rrb.Spatial3DView(
+        name="stack",
+        origin="world",
+        contents="$origin/**",
+        eye_controls=eye,
+        overrides=hidden,
+    )
+
+    def plot(name: str, *paths: str) -> rrb.TimeSeriesView:
+        return rrb.TimeSeriesView(
+            name=name,
+            origin="/",
+            contents=list(paths),
+            plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
+        )
+
+    plots = rrb.Grid(
+        plot("d_rel [m]", "plots/d_rel/d_rel", SAFE_PATH),
+        plot("clearance [m]", "plots/clearance"),
+        plot("Mach", "plots/mach/booster", "plots/mach/payload"),
+        plot("q [Pa]", "plots/q/booster", "plots/q/payload"),
+        plot("spring force, riser tension [N]", "plots/spring_force", "plots/riser_tension"),
+        plot(
+            "drag, thrust [N]",
+            "plots/drag/booster",
+            "plots/drag/payload",
+            "plots/drag/chute",
+            "plots/thrust",
+        ),
+        grid_columns=2,
+    )
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                scene,
+                rrb.TextLogView(name="events", origin="events"),
+                row_shares=[4, 1],
+            ),
+            plots,
+            column_shares=[1, 1],
+        ),
+        rrb.TimePanel(timeline=TIMELINE),
+    )
+
+
+def write_recording(
+    path: str | Path,
+    result: RunResult,
+    vehicle: Vehicle,
+    scenario: Scenario,
+    *,
+    world: int = 0,
+    application_id: str = "sepmj",
+) -> Path:
+    """Write one world of a traced run to an .rrd file.
+
+    Args:
+        path: the .rrd file to write (its folder is created; an existing file is replaced).
+        result: a run made with `trace=True`.
+        vehicle: the run's compiled vehicle (geometry is read from vehicle.model).
+        scenario: the run's scenario (safe distance, release time).
+        world: which world of the batch to record.
+        application_id: the Rerun application id (the viewer keys blueprints on it).
+
+    Returns:
+        The path written, once the file is complete (flushed and closed).
+
+    Raises:
+        ValueError: the result has no trace, or world is out of range.
+    """
+    if result.trace is None:
+        raise ValueError("the result has no trace: run the engine with trace=True")
+    tr = result.trace.arrays()
+    t = np.asarray(tr["t_s"], dtype=float)
+    n_world = tr["d_rel"].shape[1]
+    if not 0 <= world < n_world:
+        raise ValueError(f"world {world} is out of range: the run has {n_world} worlds")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    times = [rr.TimeColumn(TIMELINE, duration=_durations(t))]
+    origin = np.asarray(tr["booster_pos"][0, world], dtype=float)
+
+    rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
+    rec.save(path, default_blueprint=default_blueprint())
+    try:
+        # ---------------------------------------------------- static scene
+        rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        rec.log("world", rr.AnyValues(origin_m=origin), static=True)
+        _log_geometry(rec, vehicle)
+        for stage in STAGES:
+            pos = tr[f"{stage}_pos"][:, world] - origin
+            rec.log(
+                f"world/trajectory/{stage}",
+                rr.LineStrips3D([pos], colors=[STAGE_RGB[stage]], radii=[0.01]),
+                static=True,
+            )
+
+        # ---------------------------------------------------- per sample 3D
+        for stage in STAGES:
+            rec.send_columns(
+                f"world/{stage}",
+                indexes=times,
+                columns=rr.Transform3D.columns(
+                    translation=tr[f"{stage}_pos"][:, world] - origin,
+                    quaternion=_xyzw(tr[f"{stage}_quat"][:, world]),
+                ),
+            )
+        chute = tr["chute_pos"][:, world] - origin
+        # radius of a disc of area S*C_D: grows from the bag to the open canopy
+        r_chute = np.maximum(
+            np.sqrt(np.maximum(tr["chute_cd_s"][:, world], 0.0) / np.pi), CHUTE_MIN_RADIUS_M
+        )
+        rec.log("world/chute", rr.Points3D.from_fields(colors=[CHUTE_RGB]), static=True)
+        rec.send_columns(
+            "world/chute",
+            indexes=times,
+            columns=rr.Points3D.columns(positions=chute, radii=r_chute),
+        )
+        attach = tr["riser_attach"][:, world] - origin
+        rec.log(
+            "world/riser",
+            rr.LineStrips3D.from_fields(colors=[CHUTE_RGB], radii=[0.01]),
+            static=True,
+        )
+        rec.send_columns(
+            "world/riser",
+            indexes=times,
+            columns=rr.LineStrips3D.columns(strips=np.stack([attach, chute], axis=1)),
+        )
+
+        # ---------------------------------------------------- time series
+        for entity, (key, name, rgb, scale) in SERIES.items():
+            rec.log(entity, rr.SeriesLines(names=name, colors=[rgb], widths=1.5), static=True)
+            rec.send_columns(
+                entity,
+                indexes=times,
+                columns=rr.Scalars.columns(scalars=np.asarray(tr[key][:, world], float) * scale),
+            )
+        safe = float(scenario.analysis.safe_distance_m)
+        rec.log(
+            SAFE_PATH,
+            rr.SeriesLines(names="safe distance [m]", colors=[(200, 40, 40)], widths=1.0),
+            static=True,
+        )
+        rec.send_columns(
+            SAFE_PATH,
+            indexes=[rr.TimeColumn(TIMELINE, duration=_durations(t[[0, -1]]))],
+            columns=rr.Scalars.columns(scalars=[safe, safe]),
+        )
+
+        # ---------------------------------------------------- events
+        t_release = float(scenario.clamp.release_time_s)
+        events = _events(t, tr, result, world, t_release)
+        if events:
+            rec.send_columns(
+                "events",
+                indexes=[
+                    rr.TimeColumn(TIMELINE, duration=_durations(np.array([e[0] for e in events])))
+                ],
+                columns=rr.TextLog.columns(
+                    text=[e[1] for e in events], level=[str(e[2]) for e in events]
+                ),
+            )
+    finally:
+        rec.flush()
+        rec.disconnect()  # drops the file sink: footer written, file closed
+    return path

@@ -1,0 +1,83 @@
+"""The run summary: summary.json content and the one-screen text report."""
+
+from __future__ import annotations
+
+import math
+
+from sepmj.engine import RunResult
+from sepmj.scenario import Scenario
+
+
+def _f(x: float) -> float | None:
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def summarize(res: RunResult, sc: Scenario, world: int = 0) -> dict:
+    """JSON-ready summary of one world of a run.
+
+    Times are after clamp release, s; distances m; forces N.
+    """
+    i = world
+    at = []
+    for j, t in enumerate(res.analysis_times_s):
+        x, y, z = (float(c) for c in res.rel_pos_m[i, j])
+        at.append(
+            {
+                "t_after_release_s": float(t),
+                "d_rel_m": _f(res.d_rel_m[i, j]),
+                "rel_pos_m": {"x": _f(x), "y": _f(y), "z": _f(z)},
+                "safe": bool(res.d_rel_m[i, j] >= sc.analysis.safe_distance_m),
+            }
+        )
+    return {
+        "scenario": sc.name,
+        "description": sc.description,
+        "analysis_times": at,
+        "safe_distance_m": sc.analysis.safe_distance_m,
+        "min_clearance_m": _f(res.min_clearance_m[i]),
+        "min_clearance_time_s": _f(res.min_clearance_time_s[i]),
+        "min_clearance_after_stroke_m": _f(res.min_clearance_after_stroke_m[i]),
+        "recontact": bool(res.recontact[i]),
+        "spring_stroke_end_s": _f(res.stroke_end_s[i]),
+        "line_stretch_s": _f(res.line_stretch_s[i]),
+        "mach_at_separation": _f(res.mach_at_sep[i]),
+        "payload_axial_force_at_separation_n": _f(res.payload_axial_n_at_sep[i]),
+        "failed": bool(res.failed[i]),
+        "fail_reason": res.fail_reason[i],
+        "notes": {
+            "d_rel": "CG to CG (paper Eq. 5.12), payload stage CG (Table 2 point) minus booster CG",
+            "rel_pos_m": "launch-site frame: x downrange, y cross-range, z up",
+            "min_clearance_m": "surface to surface between the stages' collision geometry",
+            "times": "after clamp release",
+        },
+    }
+
+
+def format_text(s: dict) -> str:
+    """The one-screen text summary of `summarize` output."""
+    lines = [f"sepmj simulate: {s['scenario']} - {s['description']}"]
+    if s["failed"]:
+        lines.append(f"  RUN FAILED: {s['fail_reason']}")
+    lines.append(
+        f"  separation: Mach {s['mach_at_separation']:.3f}, "
+        f"payload axial force {s['payload_axial_force_at_separation_n']:,.0f} N"
+    )
+    lines.append(
+        f"  spring stroke ends at +{s['spring_stroke_end_s'] * 1e3:.1f} ms; "
+        f"line stretch at +{s['line_stretch_s']:.3f} s"
+    )
+    lines.append(f"  {'t after release':>16s} {'d_rel':>9s} {'x':>8s} {'y':>8s} {'z':>8s}")
+    for a in s["analysis_times"]:
+        r = a["rel_pos_m"]
+        flag = "" if a["safe"] else f"  < safe {s['safe_distance_m']:g} m"
+        lines.append(
+            f"  {a['t_after_release_s']:14.2f} s {a['d_rel_m']:7.2f} m "
+            f"{r['x']:7.2f} {r['y']:8.2f} {r['z']:8.2f}{flag}"
+        )
+    lines.append(
+        f"  min clearance {s['min_clearance_m']:.4f} m at +{s['min_clearance_time_s']:.3f} s; "
+        f"after the stroke {s['min_clearance_after_stroke_m']:.3f} m; "
+        f"recontact: {'YES' if s['recontact'] else 'no'}"
+    )
+    return "\n".join(lines)
