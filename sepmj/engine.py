@@ -25,7 +25,6 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
-from mujoco import batch as mjbatch
 from scipy.spatial.transform import Rotation
 
 from sepmj import atmosphere, earth, gravity, parachute, thrust, wind
@@ -34,6 +33,7 @@ from sepmj.errors import SepmjError
 from sepmj.forces import Loads
 from sepmj.model import Vehicle, build, split_payload
 from sepmj.scenario import Scenario, get_path, replace_path, scalar_paths
+from sepmj.sims import BatchSim, LoopSim
 
 # Paths whose per-world values go into the compiled model (read back afterwards).
 MODEL_PATHS = (
@@ -53,6 +53,10 @@ MODEL_PATHS = (
 )
 # Paths that change geometry: one value for the whole batch.
 STRUCTURAL_PATHS = ("booster.x_cg_m", "payload.x_cg_m")
+
+# Bound on how far the stages can close within one step (relative speed x dt:
+# 1000 m/s x 1 ms), used to decide when the clearance sensor must run.
+CLEARANCE_GATE_M = 1.0
 
 FAIL_NONFINITE = "non-finite state"
 FAIL_WARNING = "MuJoCo warning"
@@ -214,16 +218,16 @@ class Engine:
             )
         return atmosphere.us76(alt_m)
 
-    def _apply_model_values(self, b: mjbatch.Batch) -> dict[str, np.ndarray]:
+    def _apply_model_values(self, b) -> dict[str, np.ndarray]:
         """Write per-world model fields, and read every one back."""
         v, p, n = self.vehicle, self.p, self.n
         ib, ip, ic = (v.body[k] for k in ("booster", "payload", "chute"))
         ts, tr = v.tendon["spring"], v.tendon["riser"]
         ov = self._model_overrides
         if any(k.startswith(("booster.", "payload.", "parachute.mass")) for k in ov):
-            mass = b.expand("body_mass")
-            inertia = b.expand("body_inertia")
-            ipos = b.expand("body_ipos")
+            mass = b.field("body_mass")
+            inertia = b.field("body_inertia")
+            ipos = b.field("body_ipos")
             mass[:, ib] = p.booster.mass_kg
             inertia[:, ib] = np.stack(
                 [p.booster.ixx_kg_m2, p.booster.iyy_kg_m2, p.booster.izz_kg_m2], axis=1
@@ -244,26 +248,22 @@ class Engine:
                 ipos[i, ip] = (s.struct_com_x_m, 0.0, 0.0)
                 inertia[i, ip] = s.struct_inertia_kg_m2
             mass[:, ic] = p.parachute.mass_kg
-            b.set_const()
         if "spring.stiffness_n_m" in ov or "parachute.riser_stiffness_n_m" in ov:
-            k = b.expand("tendon_stiffness")
+            k = b.field("tendon_stiffness")
             k[:, ts] = p.spring.stiffness_n_m
             k[:, tr] = p.parachute.riser_stiffness_n_m
         if "spring.compression_m" in ov or "parachute.riser_length_m" in ov:
-            ls = b.expand("tendon_lengthspring")
+            ls = b.field("tendon_lengthspring")
             clamped = v.spring_free_length_m - self.scenario.spring.compression_m
             ls[:, ts, 0] = clamped + p.spring.compression_m
             ls[:, tr, 1] = p.parachute.riser_length_m
+        b.set_const()
         return self.model_values(b)
 
-    def model_values(self, b: mjbatch.Batch) -> dict[str, np.ndarray]:
+    def model_values(self, b) -> dict[str, np.ndarray]:
         """Per-world parameter values as the compiled models hold them. (N,) each."""
-        v, m, n = self.vehicle, self.vehicle.model, self.n
-
-        def field_(name: str) -> np.ndarray:
-            e = b.expanded(name)
-            base = getattr(m, name)
-            return e if e is not None else np.broadcast_to(base, (n,) + base.shape)
+        v, m = self.vehicle, self.vehicle.model
+        field_ = b.field_values
 
         mass, inertia = field_("body_mass"), field_("body_inertia")
         ipos = field_("body_ipos")
@@ -291,6 +291,20 @@ class Engine:
             "parachute.riser_stiffness_n_m": k[:, tr].copy(),
             "parachute.riser_length_m": ls[:, tr, 1].copy(),
         }
+
+    def _bounding_radii(self) -> float:
+        """Booster plus payload radius about their frame origins, m.
+
+        Clearance >= d_rel - r_sum by the triangle inequality, d_rel measured
+        between the frame origins.
+        """
+        m, v = self.vehicle.model, self.vehicle
+        r = 0.0
+        for name in ("booster", "payload"):
+            b = v.body[name]
+            sel = np.nonzero((m.geom_bodyid == b) & (m.geom_contype | m.geom_conaffinity > 0))[0]
+            r += float(np.max(np.linalg.norm(m.geom_pos[sel], axis=1) + m.geom_rbound[sel]))
+        return r
 
     def _initial_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
         """Place the clamped stack at the separation state, every world."""
@@ -332,7 +346,12 @@ class Engine:
     # ------------------------------------------------------------------ run
 
     def run(
-        self, *, trace: bool = False, grid_interval_s: float = 0.05, step_callback=None
+        self,
+        *,
+        trace: bool = False,
+        grid_interval_s: float = 0.05,
+        step_callback=None,
+        reference: bool = False,
     ) -> RunResult:
         """Simulate every world from separation to the end of the analysis.
 
@@ -340,6 +359,8 @@ class Engine:
             trace: keep time series (for recordings and plots; small N only).
             grid_interval_s: spacing of the d_rel grid kept for every world, s.
             step_callback: called as f(step, nsteps) after each step (progress).
+            reference: step with the plain one-MjData-per-world loop instead of
+                the batch (the reference the batch is tested against).
 
         Returns:
             The run's outputs.
@@ -347,19 +368,21 @@ class Engine:
         sc, p, v, n = self.scenario, self.p, self.vehicle, self.n
         m = v.model
         dt = float(m.opt.timestep)
-        b = mjbatch.Batch(m, n, nthread=self.nthread, persistent=True)
-        model_values = self._apply_model_values(b)
-        qpos, qvel = b.bind("qpos"), b.bind("qvel")
-        eq, xfrc = b.bind("eq_active"), b.bind("xfrc_applied")
-        b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        sim = (LoopSim if reference else BatchSim)(m, n, self.nthread)
+        model_values = self._apply_model_values(sim)
+        qpos, qvel = sim.qpos, sim.qvel
+        eq, xfrc = sim.eq_active, sim.xfrc_applied
         self._initial_state(qpos, qvel)
         eq[:, v.eq["clamp"]] = 1.0
         eq[:, v.eq["stowage"]] = 1.0
-        b.forward(stage=mujoco.mjtStage.mjSTAGE_VEL)
-        xpos, xipos, xmat = b.bind("xpos"), b.bind("xipos"), b.bind("xmat")
-        site, ten_len = b.bind("site_xpos"), b.bind("ten_length")
-        ten_vel, sens = b.bind("ten_velocity"), b.bind("sensordata")
-        warn = b.warning
+        sim.set_sensors(np.ones(n, bool))
+        sim.forward()
+        xpos, xipos, xmat = sim.xpos, sim.xipos, sim.xmat
+        site, ten_len = sim.site_xpos, sim.ten_length
+        ten_vel, sens = sim.ten_velocity, sim.sensordata
+        warn = sim.warning
+        r_sum = self._bounding_radii()
+        sensor_on = np.ones(n, bool)
 
         t_rel0 = sc.clamp.release_time_s
         t_release = p.clamp.release_time_s
@@ -545,7 +568,7 @@ class Engine:
             # ---------------------------------------------------- outputs
             rel = xpos[:, ip] - xpos[:, ib]
             d = np.linalg.norm(rel, axis=1)
-            clear = sens[:, v.clearance_adr]
+            clear = np.where(sensor_on, sens[:, v.clearance_adr], np.inf)
             tr_rel = t - t_release
             after = released & (tr_rel > 0)
             better = after & (clear < min_clear)
@@ -588,9 +611,9 @@ class Engine:
                 tr.add(
                     t - t_rel0,
                     booster_pos=xpos[:, ib],
-                    booster_quat=b.bind("xquat")[:, ib],
+                    booster_quat=sim.xquat[:, ib],
                     payload_pos=xpos[:, ip],
-                    payload_quat=b.bind("xquat")[:, ip],
+                    payload_quat=sim.xquat[:, ip],
                     chute_pos=xpos[:, ic],
                     riser_attach=site[:, sid["payload_riser_attach"]],
                     booster_vel=vel_b,
@@ -623,15 +646,21 @@ class Engine:
             live = np.nonzero(~failed)[0]
             if live.size == 0:
                 break
-            try:
-                b.step(ids=None if live.size == n else live, stage=mujoco.mjtStage.mjSTAGE_VEL)
-            except mjbatch.SimulationError as e:
-                for i in np.asarray(e.ids):
-                    failed[i], fail_reason[i], fail_time[i] = (
-                        True,
-                        f"{FAIL_ERROR}: {b.error(int(i))}",
-                        t,
-                    )
+            # The clearance sensor (a convex distance per geom pair, the dearest
+            # part of a step) runs only where it can matter: while clamped or in
+            # the spring stroke, when tracing, or where the bounding-sphere bound
+            # d - r_sum could fall within a step to the smallest clearance seen
+            # since the stroke. Elsewhere the true clearance provably exceeds
+            # that minimum, so both minima and recontact stay exact.
+            if trace:
+                sensor_on = np.ones(n, bool)
+            else:
+                ref = np.where(done_stroke, min_clear_after, np.inf)
+                sensor_on = ~released | (d - r_sum <= ref + CLEARANCE_GATE_M)
+            sim.set_sensors(sensor_on)
+            errors = sim.step(None if live.size == n else live)
+            for i, msg in errors.items():
+                failed[i], fail_reason[i], fail_time[i] = True, f"{FAIL_ERROR}: {msg}", t
             bad = ~failed & ~(np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1))
             wsum = warn[:, :, 0].sum(axis=1)
             warned = ~failed & (wsum > warn_prev)

@@ -1,0 +1,170 @@
+"""Two ways to step N worlds of one model behind one interface.
+
+`BatchSim` is the fast path: `mujoco.batch.Batch`, stepping every world in C on
+a thread pool, with live (N, ...) views of MjData fields. `LoopSim` is the
+plain reference: one MjModel copy and one MjData per world, `mj_step` in a
+Python loop. The engine runs on either; tests check they agree bit for bit
+(the `py_rollout` pattern of MuJoCo's rollout tests).
+
+Both expose the same (N, ...) arrays: writable state and inputs `qpos`, `qvel`,
+`eq_active`, `xfrc_applied`; derived fields `xpos`, `xipos`, `xmat`, `xquat`,
+`site_xpos`, `ten_length`, `ten_velocity`, `sensordata`, current at the state
+(position and velocity stages); and `warning` (N, mjNWARNING, 2).
+"""
+
+from __future__ import annotations
+
+import copy
+
+import mujoco
+import numpy as np
+from mujoco import batch as mjbatch
+
+DERIVED = (
+    "xpos",
+    "xipos",
+    "xmat",
+    "xquat",
+    "site_xpos",
+    "ten_length",
+    "ten_velocity",
+    "sensordata",
+)
+INPUTS = ("qpos", "qvel", "eq_active", "xfrc_applied")
+VEL = mujoco.mjtStage.mjSTAGE_VEL
+SENSOR_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+
+
+class BatchSim:
+    """N worlds on `mujoco.batch.Batch` (persistent MjData per world).
+
+    Args:
+        model: the compiled model.
+        n: number of worlds.
+        nthread: threads (0: all CPUs); results do not depend on it.
+    """
+
+    def __init__(self, model: mujoco.MjModel, n: int, nthread: int = 0) -> None:
+        self.model, self.n = model, n
+        self.b = mjbatch.Batch(model, n, nthread=nthread, persistent=True)
+        self.b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+        for name in INPUTS + DERIVED:
+            setattr(self, name, self.b.bind(name))
+        self.warning = self.b.warning
+        self._flags = None
+
+    def field(self, name: str) -> np.ndarray:
+        """Writable per-world model values, (N, ...) (`Batch.expand`)."""
+        return self.b.expand(name)
+
+    def field_values(self, name: str) -> np.ndarray:
+        """Per-world model values, (N, ...), read back from the batch."""
+        e = self.b.expanded(name)
+        base = getattr(self.model, name)
+        return e if e is not None else np.broadcast_to(base, (self.n,) + np.shape(base))
+
+    def set_const(self) -> None:
+        self.b.set_const()
+
+    def set_sensors(self, on: np.ndarray) -> None:
+        """Enable the sensor stage in the worlds where `on` (N,) is true."""
+        if self._flags is None:
+            self._flags = self.b.expand("opt.disableflags")
+            self._base_flags = int(self.model.opt.disableflags)
+        self._flags[:] = np.where(on, self._base_flags, self._base_flags | SENSOR_OFF)
+
+    def forward(self) -> None:
+        self.b.forward(stage=VEL)
+
+    def step(self, ids: np.ndarray | None) -> dict[int, str]:
+        """One mj_step of the worlds `ids` (None: all); errors by world."""
+        try:
+            self.b.step(ids=ids, stage=VEL)
+        except mjbatch.SimulationError as e:
+            return {int(i): self.b.error(int(i)) for i in np.asarray(e.ids)}
+        return {}
+
+
+class LoopSim:
+    """The plain reference: a Python loop over one MjData per world."""
+
+    def __init__(self, model: mujoco.MjModel, n: int, nthread: int = 0) -> None:
+        del nthread
+        self.model, self.n = model, n
+        self.models = [copy.deepcopy(model) for _ in range(n)]
+        self.datas = [mujoco.MjData(m) for m in self.models]
+        d0 = self.datas[0]
+        for name in INPUTS + DERIVED:
+            setattr(self, name, np.zeros((n,) + np.shape(getattr(d0, name))))
+        self.warning = np.zeros((n, len(d0.warning), 2))
+        self._fields: dict[str, np.ndarray] = {}
+        self._pull()
+
+    def field(self, name: str) -> np.ndarray:
+        if name not in self._fields:
+            self._fields[name] = np.stack([self._get(m, name) for m in self.models])
+        return self._fields[name]
+
+    def field_values(self, name: str) -> np.ndarray:
+        return np.stack([self._get(m, name) for m in self.models])
+
+    @staticmethod
+    def _get(m: mujoco.MjModel, name: str) -> np.ndarray:
+        if name.startswith("opt."):
+            return np.asarray(getattr(m.opt, name[4:]))
+        return np.array(getattr(m, name))
+
+    def _push_fields(self) -> None:
+        for name, arr in self._fields.items():
+            for m, row in zip(self.models, arr, strict=True):
+                if name.startswith("opt."):
+                    setattr(m.opt, name[4:], type(getattr(m.opt, name[4:]))(row))
+                else:
+                    getattr(m, name)[...] = row
+
+    def set_const(self) -> None:
+        self._push_fields()
+        for m, d in zip(self.models, self.datas, strict=True):
+            mujoco.mj_setConst(m, d)
+
+    def set_sensors(self, on: np.ndarray) -> None:
+        base = int(self.model.opt.disableflags)
+        for m, o in zip(self.models, on, strict=True):
+            m.opt.disableflags = base if o else base | SENSOR_OFF
+
+    def _push(self) -> None:
+        self._push_fields()
+        for i, d in enumerate(self.datas):
+            d.qpos[:] = self.qpos[i]
+            d.qvel[:] = self.qvel[i]
+            d.eq_active[:] = self.eq_active[i]
+            d.xfrc_applied[:] = self.xfrc_applied[i]
+
+    def _pull(self) -> None:
+        for i, d in enumerate(self.datas):
+            for name in INPUTS + DERIVED:
+                getattr(self, name)[i] = getattr(d, name)
+            for j, w in enumerate(d.warning):
+                self.warning[i, j] = (w.number, w.lastinfo)
+
+    def forward(self) -> None:
+        self._push()
+        for m, d in zip(self.models, self.datas, strict=True):
+            mujoco.mj_fwdPosition(m, d)
+            mujoco.mj_sensorPos(m, d)
+            mujoco.mj_fwdVelocity(m, d)
+            mujoco.mj_sensorVel(m, d)
+        self._pull()
+
+    def step(self, ids: np.ndarray | None) -> dict[int, str]:
+        self._push()
+        errors = {}
+        for i in range(self.n) if ids is None else ids:
+            m, d = self.models[i], self.datas[i]
+            try:
+                mujoco.mj_step(m, d)
+                mujoco.mj_step1(m, d)  # the new state's position/velocity stages
+            except mujoco.FatalError as e:
+                errors[int(i)] = str(e)
+        self._pull()
+        return errors
