@@ -29,7 +29,9 @@ def _check_writable(out: Path) -> None:
         if probe.parent == probe:
             break
         probe = probe.parent
-    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+    if not probe.is_dir():
+        raise SepmjError(f"cannot create output directory {out}: {probe} is not a directory")
+    if not os.access(probe, os.W_OK | os.X_OK):
         raise SepmjError(f"output directory {out} is not writable (checked {probe})")
 
 
@@ -154,8 +156,20 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _quiet_mujoco() -> None:
+    """MuJoCo warnings are counted per world and reported in the results; keep
+    them off the console and out of a MUJOCO_LOG.TXT in the working directory."""
+    import mujoco
+
+    cfg = mujoco.MjLogConfig.get()
+    cfg.logto_console = False
+    cfg.logto_file = False
+    cfg.set()
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    _quiet_mujoco()
     try:
         return args.func(args)
     except SepmjError as e:

@@ -20,11 +20,20 @@ def mjcf_dir() -> Path:
 
 
 def mjcf_path(name: str) -> Path:
-    """Resolve a scenario's `mjcf` entry: an existing path, else a packaged file name."""
+    """Resolve a scenario's `mjcf` entry.
+
+    An absolute path is taken as it is (`scenario.load` makes a path relative to
+    the scenario file absolute); any other name is a packaged file in mjcf/. The
+    current directory is never searched, so a stray scene.xml cannot hijack a run.
+    """
     p = Path(name)
-    if p.is_file():
-        return p
+    if p.is_absolute():
+        if p.is_file():
+            return p
+        raise SepmjError(f"MJCF file '{name}' not found")
     q = mjcf_dir() / name
     if q.is_file():
         return q
-    raise SepmjError(f"MJCF file '{name}' not found (looked in ./ and {mjcf_dir()})")
+    raise SepmjError(
+        f"MJCF file '{name}' not found (looked next to the scenario file and in {mjcf_dir()})"
+    )

@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
+import types
 import typing
 from dataclasses import dataclass, field
 from importlib import resources
@@ -222,6 +223,48 @@ class Analysis:
     recontact_threshold_m: float = _nonneg(default=0.0)
 
 
+LAWS = ("normal", "truncnormal", "uniform")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Dispersion:
+    """One uncertain parameter: where it lives, its law and its spread.
+
+    Spread is given by exactly one of: three_sigma / three_sigma_pct (normal and
+    truncated normal: the +-3 sigma range, absolute or in % of the nominal) or
+    half_width / half_width_pct (uniform). A truncated normal is cut at
+    +-truncate_sigma sigma. nominal defaults to the scenario's value at path.
+    """
+
+    path: str
+    law: str = "normal"
+    label: str = ""
+    nominal: float | None = None
+    three_sigma: float | None = None
+    three_sigma_pct: float | None = None
+    half_width: float | None = None
+    half_width_pct: float | None = None
+    truncate_sigma: float = _pos(default=3.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Correlation:
+    """Correlation coefficient between two dispersed parameters (Gaussian copula)."""
+
+    a: str
+    b: str
+    rho: float = _range(-1.0, 1.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Uncertainty:
+    """The dispersions of a campaign, and its Monte Carlo defaults."""
+
+    mc_runs: int = 20000
+    seed: int = 20261213
+    chunk_size: int = 2000
+
+
 @dataclass(frozen=True, kw_only=True)
 class Scenario:
     name: str
@@ -237,6 +280,9 @@ class Scenario:
     environment: Environment = field(default_factory=Environment)
     integration: Integration = field(default_factory=Integration)
     analysis: Analysis = field(default_factory=Analysis)
+    uncertainty: Uncertainty = field(default_factory=Uncertainty)
+    dispersions: tuple[Dispersion, ...] = ()
+    correlations: tuple[Correlation, ...] = ()
     mjcf: str = "scene.xml"
 
     @property
@@ -287,7 +333,17 @@ def load(path: str | Path | None = None, overrides: typing.Sequence[str] = ()) -
         raise ScenarioError(fname, "", f"malformed TOML: {e}") from None
     for item in overrides:
         apply_override(raw, item)
-    return from_dict(raw, fname)
+    mj = raw.get("mjcf")
+    if isinstance(mj, str) and not Path(mj).is_absolute() and (p.parent / mj).is_file():
+        raw["mjcf"] = str((p.parent / mj).resolve())  # relative to the scenario file
+    try:
+        return from_dict(raw, fname)
+    except ScenarioError as e:
+        for item in overrides:
+            key = item.partition("=")[0].strip()
+            if e.key == key or e.key.startswith(key + "."):
+                raise ScenarioError(f"--set {item.strip()} (on {fname})", e.key, e.reason) from None
+        raise
 
 
 def apply_override(raw: dict, item: str) -> None:
@@ -331,6 +387,9 @@ def _type_name(tp: Any) -> str:
 
 
 def _convert(tp: Any, value: Any, key: str, fname: str) -> Any:
+    if typing.get_origin(tp) is types.UnionType and type(None) in typing.get_args(tp):
+        inner = [a for a in typing.get_args(tp) if a is not type(None)][0]
+        return _convert(inner, value, key, fname)
     bad = ScenarioError(fname, key, f"expected {_type_name(tp)}, got {value!r}")
     if tp is bool:
         if not isinstance(value, bool):
@@ -384,7 +443,14 @@ def _build(cls: type, raw: Any, prefix: str, fname: str) -> Any:
                 raise ScenarioError(fname, key, "required key is missing")
             continue
         value = raw[name]
-        if dataclasses.is_dataclass(tp):
+        if typing.get_origin(tp) is tuple and dataclasses.is_dataclass(typing.get_args(tp)[0]):
+            if not isinstance(value, list):
+                raise ScenarioError(fname, key, "expected an array of tables ([[...]])")
+            item = typing.get_args(tp)[0]
+            kwargs[name] = tuple(
+                _build(item, v, f"{key}[{i}].", fname) for i, v in enumerate(value)
+            )
+        elif dataclasses.is_dataclass(tp):
             kwargs[name] = _build(tp, value, key + ".", fname)
         else:
             kwargs[name] = _convert(tp, value, key, fname)
@@ -453,6 +519,7 @@ def _validate(sc: Scenario, fname: str) -> None:
         )
     for sname in ("booster", "payload"):
         _validate_aero(getattr(sc.aero, sname), f"aero.{sname}", fname)
+    _validate_dispersions(sc, fname)
     w = sc.environment.wind_profile
     wk = "environment.wind_profile"
     n = len(w.altitude_m)
@@ -463,6 +530,67 @@ def _validate(sc: Scenario, fname: str) -> None:
             raise ScenarioError(fname, f"{wk}.{k}", f"needs {n} values, one per altitude")
     if any(s < 0 for s in w.speed_m_s):
         raise ScenarioError(fname, f"{wk}.speed_m_s", "wind speeds must be >= 0")
+
+
+def _validate_dispersions(sc: Scenario, fname: str) -> None:
+    known = set(scalar_paths())
+    seen: set[str] = set()
+    u = sc.uncertainty
+    if u.mc_runs < 1:
+        raise ScenarioError(fname, "uncertainty.mc_runs", "must be >= 1")
+    if u.chunk_size < 1:
+        raise ScenarioError(fname, "uncertainty.chunk_size", "must be >= 1")
+    if u.seed < 0:
+        raise ScenarioError(fname, "uncertainty.seed", "must be >= 0")
+    for i, d in enumerate(sc.dispersions):
+        key = f"dispersions[{i}]"
+        if d.path not in known:
+            close = [p for p in known if p.endswith(d.path.split(".")[-1])][:1]
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise ScenarioError(fname, f"{key}.path", f"'{d.path}' is not a numeric key{hint}")
+        if d.path in seen:
+            raise ScenarioError(fname, f"{key}.path", f"'{d.path}' is dispersed twice")
+        seen.add(d.path)
+        if d.law not in LAWS:
+            raise ScenarioError(fname, f"{key}.law", f"must be one of {', '.join(LAWS)}")
+        spreads = {
+            k: getattr(d, k)
+            for k in ("three_sigma", "three_sigma_pct", "half_width", "half_width_pct")
+            if getattr(d, k) is not None
+        }
+        want = (
+            ("half_width", "half_width_pct")
+            if d.law == "uniform"
+            else ("three_sigma", "three_sigma_pct")
+        )
+        if len(spreads) != 1 or next(iter(spreads)) not in want:
+            raise ScenarioError(
+                fname, key, f"a {d.law} law needs exactly one of {' or '.join(want)}"
+            )
+        ((k, v),) = spreads.items()
+        if not v > 0:
+            raise ScenarioError(fname, f"{key}.{k}", f"must be > 0, got {v!r}")
+    disp = {d.path for d in sc.dispersions}
+    for i, c in enumerate(sc.correlations):
+        for side in ("a", "b"):
+            if getattr(c, side) not in disp:
+                raise ScenarioError(
+                    fname, f"correlations[{i}].{side}", "must name a dispersed parameter's path"
+                )
+        if c.a == c.b:
+            raise ScenarioError(fname, f"correlations[{i}]", "a and b must differ")
+    if sc.correlations:
+        import numpy as np
+
+        paths = [d.path for d in sc.dispersions]
+        r = np.eye(len(paths))
+        for c in sc.correlations:
+            i, j = paths.index(c.a), paths.index(c.b)
+            r[i, j] = r[j, i] = c.rho
+        if np.linalg.eigvalsh(r).min() <= 1e-12:
+            raise ScenarioError(
+                fname, "correlations", "correlation matrix is not positive definite"
+            )
 
 
 def _validate_aero(a: Aero, key: str, fname: str) -> None:

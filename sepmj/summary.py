@@ -54,30 +54,35 @@ def summarize(res: RunResult, sc: Scenario, world: int = 0) -> dict:
     }
 
 
+def _n(x: float | None, fmt: str, scale: float = 1.0) -> str:
+    return "n/a" if x is None else format(x * scale, fmt)
+
+
 def format_text(s: dict) -> str:
-    """The one-screen text summary of `summarize` output."""
+    """The one-screen text summary of `summarize` output (None prints as n/a)."""
     lines = [f"sepmj simulate: {s['scenario']} - {s['description']}"]
     if s["failed"]:
         lines.append(f"  RUN FAILED: {s['fail_reason']}")
     lines.append(
-        f"  separation: Mach {s['mach_at_separation']:.3f}, "
-        f"payload axial force {s['payload_axial_force_at_separation_n']:,.0f} N"
+        f"  separation: Mach {_n(s['mach_at_separation'], '.3f')}, "
+        f"payload axial force {_n(s['payload_axial_force_at_separation_n'], ',.0f')} N"
     )
     lines.append(
-        f"  spring stroke ends at +{s['spring_stroke_end_s'] * 1e3:.1f} ms; "
-        f"line stretch at +{s['line_stretch_s']:.3f} s"
+        f"  spring stroke ends at +{_n(s['spring_stroke_end_s'], '.1f', 1e3)} ms; "
+        f"line stretch at +{_n(s['line_stretch_s'], '.3f')} s"
     )
     lines.append(f"  {'t after release':>16s} {'d_rel':>9s} {'x':>8s} {'y':>8s} {'z':>8s}")
     for a in s["analysis_times"]:
         r = a["rel_pos_m"]
         flag = "" if a["safe"] else f"  < safe {s['safe_distance_m']:g} m"
         lines.append(
-            f"  {a['t_after_release_s']:14.2f} s {a['d_rel_m']:7.2f} m "
-            f"{r['x']:7.2f} {r['y']:8.2f} {r['z']:8.2f}{flag}"
+            f"  {a['t_after_release_s']:14.2f} s {_n(a['d_rel_m'], '7.2f')} m "
+            f"{_n(r['x'], '7.2f')} {_n(r['y'], '8.2f')} {_n(r['z'], '8.2f')}{flag}"
         )
     lines.append(
-        f"  min clearance {s['min_clearance_m']:.4f} m at +{s['min_clearance_time_s']:.3f} s; "
-        f"after the stroke {s['min_clearance_after_stroke_m']:.3f} m; "
+        f"  min clearance {_n(s['min_clearance_m'], '.4f')} m at "
+        f"+{_n(s['min_clearance_time_s'], '.3f')} s; "
+        f"after the stroke {_n(s['min_clearance_after_stroke_m'], '.3f')} m; "
         f"recontact: {'YES' if s['recontact'] else 'no'}"
     )
     return "\n".join(lines)

@@ -137,7 +137,7 @@ def test_unwritable_output_exit_2_nothing_written(tmp_path, capsys):
     blocker.write_text("not a directory")
     rc = main(["simulate", "--out", str(blocker / "out")])
     err = capsys.readouterr().err
-    assert rc == 2 and "not writable" in err
+    assert rc == 2 and "is not a directory" in err
     assert blocker.read_text() == "not a directory"
 
 
@@ -169,3 +169,42 @@ def test_init_writes_editable_paper_case(tmp_path, capsys):
     assert scenario.load(dest) == scenario.load()
     assert main(["init", str(dest)]) == 2  # refuses to overwrite
     assert main(["init", str(dest), "--force"]) == 0
+
+
+def test_diverged_run_exits_1_with_summary_and_no_mujoco_log(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    rc = main(
+        [
+            "simulate",
+            "--set",
+            "spring.stiffness_n_m=1e12",
+            "--set",
+            "integration.timestep_s=0.01",
+            "--out",
+            "o",
+        ]
+    )
+    cap = capsys.readouterr()
+    assert rc == 1
+    assert "RUN FAILED" in cap.out and "n/a" in cap.out
+    assert cap.err == ""
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert s["failed"] and "MuJoCo" in s["fail_reason"]
+
+
+def test_set_errors_name_the_override(capsys):
+    assert main(["simulate", "--set", "booster.mass_kg=-1"]) == 2
+    err = capsys.readouterr().err
+    assert "--set booster.mass_kg=-1" in err
+
+
+def test_stray_scene_xml_in_cwd_is_ignored(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "scene.xml").write_text("<mujoco/>")
+    sc = scenario.load(
+        None, ["analysis.end_after_release_s=0.1", "analysis.times_after_release_s=[0.1]"]
+    )
+    from sepmj.model import build
+
+    assert build(sc).model.nv == 15
