@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sepmj import vec
 from sepmj.scenario import Aero
 
 
@@ -62,15 +63,17 @@ def interp_tables(tab: AeroTable, mach: np.ndarray, alpha_rad: np.ndarray):
     """
     i, wi = _bracket(tab.mach, mach)
     j, wj = _bracket(tab.alpha_rad, alpha_rad)
-    p = tab.planes
+    na = tab.planes.shape[2]
+    flat = tab.planes.reshape(3, -1)
+    k = i * na + j
     planes = (
-        p[:, i, j] * (1 - wi) * (1 - wj)
-        + p[:, i + 1, j] * wi * (1 - wj)
-        + p[:, i, j + 1] * (1 - wi) * wj
-        + p[:, i + 1, j + 1] * wi * wj
+        np.take(flat, k, axis=1) * ((1 - wi) * (1 - wj))
+        + np.take(flat, k + na, axis=1) * (wi * (1 - wj))
+        + np.take(flat, k + 1, axis=1) * ((1 - wi) * wj)
+        + np.take(flat, k + na + 1, axis=1) * (wi * wj)
     )
     d = tab.damping
-    damping = d[:, i] * (1 - wi) + d[:, i + 1] * wi
+    damping = np.take(d, i, axis=1) * (1 - wi) + np.take(d, i + 1, axis=1) * wi
     return planes, damping
 
 
@@ -116,8 +119,8 @@ def aero_loads(
     Returns:
         The loads; zero where the airspeed is zero.
     """
-    vb = np.einsum("nji,nj->ni", rot, v_air_m_s)
-    speed = np.linalg.norm(vb, axis=1)
+    vb = vec.rmatvec(rot, v_air_m_s)
+    speed = vec.norm(vb)
     cross = np.hypot(vb[:, 1], vb[:, 2])
     alpha = np.arctan2(cross, vb[:, 0])
     safe_cross = np.where(cross > 0, cross, 1.0)
@@ -141,8 +144,8 @@ def aero_loads(
     )
     m_body[:, 0] += qsd * cl0
     return AeroResult(
-        force_n=np.einsum("nij,nj->ni", rot, f_body),
-        moment_nm=np.einsum("nij,nj->ni", rot, m_body),
+        force_n=vec.matvec(rot, f_body),
+        moment_nm=vec.matvec(rot, m_body),
         mach=mach,
         q_pa=q,
         alpha_t_rad=alpha,

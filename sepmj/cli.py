@@ -58,15 +58,69 @@ class _Staging:
             shutil.rmtree(self.tmp, ignore_errors=True)
 
 
+def _replay(args: argparse.Namespace):
+    """Scenario, overrides and stored outputs of one Monte Carlo sample."""
+    import numpy as np
+
+    from sepmj import campaign, uncertainty
+
+    src = Path(args.from_dir)
+    cfg = campaign.CampaignConfig.load(src)
+    sc = campaign.campaign_scenario(src, cfg)
+    table = campaign.load_samples(src)
+    if args.worst:
+        k = campaign.worst_sample(table)
+        if k is None:
+            raise SepmjError(f"{src}: every sample failed; no worst-clearance sample")
+    else:
+        k = args.sample
+    if k is None or not 0 <= k < cfg.runs:
+        raise SepmjError(f"--sample must be in [0, {cfg.runs - 1}]")
+    params = uncertainty.resolve(sc)
+    x = table["inputs"][k]
+    ov = {q.path: np.array([x[i]]) for i, q in enumerate(params)}
+    return (
+        sc,
+        ov,
+        k,
+        {key: table[key][k] for key in ("d_rel_m", "rel_pos_m", "min_clearance_m", "failed")},
+    )
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from sepmj import engine, plots, record, scenario, summary
 
-    sc = scenario.load(args.scenario, args.set)
+    if args.sample is not None or args.worst:
+        if not args.from_dir:
+            raise SepmjError("--sample and --worst need --from MC_DIR")
+    if args.from_dir:
+        if args.scenario or args.set:
+            raise SepmjError("--from replays a campaign sample: give no SCENARIO or --set")
+        if args.sample is None and not args.worst:
+            raise SepmjError("--from needs --sample K or --worst")
+        sc, ov, k, stored = _replay(args)
+    else:
+        sc, ov, k, stored = scenario.load(args.scenario, args.set), {}, None, None
     out = Path(args.out)
     _check_writable(out)
-    eng = engine.Engine(sc, 1, nthread=1)
+    eng = engine.Engine(sc, 1, ov, nthread=1)
     res = eng.run(trace=True)
     s = summary.summarize(res, sc)
+    if stored is not None:
+        same = bool(
+            np.array_equal(res.d_rel_m[0], stored["d_rel_m"], equal_nan=True)
+            and np.array_equal(res.rel_pos_m[0], stored["rel_pos_m"], equal_nan=True)
+            and np.array_equal(res.min_clearance_m[0], stored["min_clearance_m"], equal_nan=True)
+            and bool(res.failed[0]) == bool(stored["failed"])
+        )
+        s["replay"] = {
+            "from": str(args.from_dir),
+            "sample": int(k),
+            "inputs": {p: float(v[0]) for p, v in ov.items()},
+            "reproduces_stored_outputs_exactly": same,
+        }
     tr = res.trace.arrays()
     with _Staging(out) as tmp:
         (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
@@ -75,6 +129,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         plots.inertial_positions(tr, tmp / "inertial_positions.png")
     if not args.quiet:
         print(summary.format_text(s))
+        if "replay" in s:
+            r = s["replay"]
+            print(
+                f"  replayed sample {r['sample']} of {r['from']}: reproduces the stored "
+                f"outputs exactly: {'yes' if r['reproduces_stored_outputs_exactly'] else 'NO'}"
+            )
         print(
             f"  wrote {out}/: separation.rrd, summary.json, relative_distance.png, "
             "inertial_positions.png"
@@ -97,6 +157,105 @@ def cmd_init(args: argparse.Namespace) -> int:
         raise SepmjError(f"cannot write {dest}: {e.strerror}") from None
     print(f"wrote {dest} (the paper case; edit it and run `sepmj simulate {dest}`)")
     return 0
+
+
+def _print_stats(st: dict) -> None:
+    print(f"{st['method'].upper()} of {st['scenario']}: {st['runs']} runs, {st['failed']} failed")
+    print(f"  {'output':10s} {'t':>6s} {'E-3s':>9s} {'E':>9s} {'E+3s':>9s} {'sigma':>8s}")
+    for name, per_t in st["outputs"].items():
+        for t, o in per_t.items():
+            print(
+                f"  {name:10s} {t:>5s}s {o['minus3sigma']:9.3f} {o['mean']:9.3f} "
+                f"{o['plus3sigma']:9.3f} {o['std']:8.3f}"
+            )
+    for t, p in st["p_unsafe"].items():
+        ci = f" [{p['ci95'][0]:.3g}, {p['ci95'][1]:.3g}]" if "ci95" in p else ""
+        print(f"  P(d_rel < safe distance) at +{t} s: {p['p']:.3g}{ci}")
+    if "p_recontact" in st:
+        p = st["p_recontact"]
+        print(f"  P(recontact): {p['p']:.3g} [{p['ci95'][0]:.3g}, {p['ci95'][1]:.3g}]")
+
+
+def cmd_fosm(args: argparse.Namespace) -> int:
+    from sepmj import campaign, scenario, uqplots
+
+    sc = scenario.load(args.scenario, args.set)
+    out = Path(args.out)
+    _check_writable(out)
+    st = campaign.run_fosm(sc, out, nthread=args.threads)
+    with _Staging(out) as tmp:
+        (tmp / "stats.json").write_text(json.dumps(st, indent=2) + "\n")
+        uqplots.fosm_figures(tmp, st, sc.analysis.safe_distance_m)
+    if not args.quiet:
+        _print_stats(st)
+        print(f"  wrote {out}/: stats.json, envelope.png, importance.png")
+    return 0
+
+
+def cmd_mc(args: argparse.Namespace) -> int:
+    from sepmj import campaign, scenario
+
+    if args.resume:
+        if args.scenario or args.set or args.out != DEFAULT_MC_OUT:
+            raise SepmjError("--resume DIR continues a campaign: give no SCENARIO, --set or --out")
+        out = Path(args.resume)
+        campaign.CampaignConfig.load(out)
+    else:
+        base = scenario.load(args.scenario, args.set)
+        u = base.uncertainty
+        out = Path(args.out)
+        _check_writable(out)
+        campaign.prepare(
+            out,
+            args.scenario,
+            args.set,
+            "mc",
+            args.runs if args.runs is not None else u.mc_runs,
+            args.seed if args.seed is not None else u.seed,
+            args.chunk_size if args.chunk_size is not None else u.chunk_size,
+        )
+    try:
+        campaign.run_mc(out, threads=args.threads, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        print(
+            f"sepmj: interrupted; finished chunks are kept in {out}. "
+            f"Resume with: sepmj mc --resume {out}",
+            file=sys.stderr,
+        )
+        return 130
+    if not args.quiet:
+        _print_stats(json.loads((out / "stats.json").read_text()))
+        print(
+            f"  wrote {out}/: samples.npz, samples.csv, stats.json, convergence.png, "
+            "histograms.png, payload_drag_pdf.png, envelope.png"
+        )
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from sepmj import report, uqplots
+
+    fosm, mc = report.load_stats(Path(args.fosm_dir)), report.load_stats(Path(args.mc_dir))
+    c = report.compare(fosm, mc)
+    out = Path(args.out)
+    _check_writable(out)
+    with _Staging(out) as tmp:
+        uqplots.envelope(
+            tmp / "envelope_compare.png",
+            mc["grid"],
+            15.0,
+            "E and E ± 3σ of d_rel: Monte Carlo (band) and FOSM",
+            other=fosm["grid"],
+            other_label="FOSM",
+        )
+        (tmp / "comparison.json").write_text(json.dumps(c, indent=2) + "\n")
+        (tmp / "report.md").write_text(report.markdown(c, fosm, mc, ["envelope_compare.png"]))
+    if not args.quiet:
+        print((out / "report.md").read_text())
+    return 0
+
+
+DEFAULT_MC_OUT = "sepmj-mc"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -137,7 +296,109 @@ def build_parser() -> argparse.ArgumentParser:
         "(VALUE is parsed as TOML; repeatable)",
     )
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    p.add_argument(
+        "--from",
+        dest="from_dir",
+        metavar="MC_DIR",
+        help="replay one sample of a Monte Carlo campaign directory",
+    )
+    p.add_argument("--sample", type=int, metavar="K", help="the sample index to replay (--from)")
+    p.add_argument(
+        "--worst",
+        action="store_true",
+        help="replay the sample with the smallest clearance after the spring stroke",
+    )
     p.set_defaults(func=cmd_simulate)
+
+    def common(p: argparse.ArgumentParser, out_default: str) -> None:
+        p.add_argument(
+            "scenario",
+            nargs="?",
+            default=None,
+            metavar="SCENARIO",
+            help="scenario TOML file (default: the packaged paper case)",
+        )
+        p.add_argument(
+            "--out",
+            default=out_default,
+            metavar="DIR",
+            help=f"output directory (default: ./{out_default})",
+        )
+        p.add_argument(
+            "--set",
+            action="append",
+            default=[],
+            metavar="SECTION.KEY=VALUE",
+            help="override one scenario value (repeatable)",
+        )
+        p.add_argument(
+            "--threads",
+            type=int,
+            default=0,
+            metavar="T",
+            help="threads (default 0: all CPUs); results do not depend on it",
+        )
+        p.add_argument("--quiet", action="store_true", help="print nothing on success")
+
+    p = sub.add_parser(
+        "fosm",
+        help="first-order Taylor statistics (paper Eq. 7.1) in 2P + 1 runs",
+        description="FOSM of the scenario's [[dispersions]]: central differences at +-1 sigma "
+        "give the gradient and diagonal curvature; the first-order variance and second-order "
+        "mean of Eq. 7.1 and importance factors at every analysis time, and E, E +- 3 sigma of "
+        "d_rel on a time grid. Writes DIR/stats.json, envelope.png, importance.png.",
+    )
+    common(p, "sepmj-fosm")
+    p.set_defaults(func=cmd_fosm)
+
+    p = sub.add_parser(
+        "mc",
+        help="Monte Carlo batch mode over batched MuJoCo rollouts",
+        description="Monte Carlo of the scenario's [[dispersions]]. Sample i is seeded by "
+        "(seed, i), so results are identical whatever the chunk size or thread count. "
+        "Finished chunks are kept in DIR/chunks; Ctrl-C stops at a chunk boundary and "
+        "--resume DIR finishes the campaign. Writes DIR/samples.npz (exact), samples.csv, "
+        "stats.json and figures.",
+    )
+    common(p, DEFAULT_MC_OUT)
+    p.add_argument(
+        "--runs",
+        type=int,
+        metavar="N",
+        help="number of samples (default: the scenario's uncertainty.mc_runs)",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        metavar="S",
+        help="campaign seed (default: the scenario's uncertainty.seed)",
+    )
+    p.add_argument(
+        "--chunk-size",
+        type=int,
+        metavar="C",
+        help="samples per batch (default: uncertainty.chunk_size)",
+    )
+    p.add_argument("--resume", metavar="DIR", help="finish an interrupted campaign in DIR")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.set_defaults(func=cmd_mc)
+
+    p = sub.add_parser(
+        "compare",
+        help="FOSM against Monte Carlo, next to the paper's Tables 3-5",
+        description="Write DIR/report.md, comparison.json and envelope_compare.png from a "
+        "FOSM and a Monte Carlo directory.",
+    )
+    p.add_argument("fosm_dir", metavar="FOSM_DIR", help="output directory of `sepmj fosm`")
+    p.add_argument("mc_dir", metavar="MC_DIR", help="output directory of `sepmj mc`")
+    p.add_argument(
+        "--out",
+        default="sepmj-compare",
+        metavar="DIR",
+        help="output directory (default: ./sepmj-compare)",
+    )
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    p.set_defaults(func=cmd_compare)
 
     p = sub.add_parser(
         "init",

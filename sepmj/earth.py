@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sepmj import vec
 from sepmj.gravity import R_EARTH_M
 
 OMEGA_EARTH_RAD_S = 7.292115e-5
@@ -47,4 +48,4 @@ def apparent_accel(pos_m: np.ndarray, vel_m_s: np.ndarray, omega_rad_s: np.ndarr
     rc = np.array(pos_m, dtype=float, copy=True)
     rc[..., 2] += R_EARTH_M
     w = np.broadcast_to(omega_rad_s, np.shape(vel_m_s))
-    return -2.0 * np.cross(w, vel_m_s) - np.cross(w, np.cross(w, rc))
+    return -2.0 * vec.cross(w, vel_m_s) - vec.cross(w, vec.cross(w, rc))

@@ -27,7 +27,7 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from sepmj import atmosphere, earth, gravity, parachute, thrust, wind
+from sepmj import atmosphere, earth, gravity, parachute, thrust, vec, wind
 from sepmj.aero import AeroTable, aero_loads
 from sepmj.errors import SepmjError
 from sepmj.forces import Loads
@@ -379,9 +379,11 @@ class Engine:
         sim.forward()
         xpos, xipos, xmat = sim.xpos, sim.xipos, sim.xmat
         site, ten_len = sim.site_xpos, sim.ten_length
-        ten_vel, sens = sim.ten_velocity, sim.sensordata
+        sens = sim.sensordata
         warn = sim.warning
         r_sum = self._bounding_radii()
+        half_dt = 0.5 * dt
+        acc_prev = np.zeros_like(qvel)
         sensor_on = np.ones(n, bool)
 
         t_rel0 = sc.clamp.release_time_s
@@ -468,21 +470,23 @@ class Engine:
             # ---------------------------------------------------- state
             rot_b = xmat[:, ib].reshape(n, 3, 3)
             rot_p = xmat[:, ip].reshape(n, 3, 3)
-            om_b = qvel[:, qv_b + 3 : qv_b + 6]
-            om_p = qvel[:, qv_p + 3 : qv_p + 6]
+            # Leapfrog reading of MuJoCo's semi-implicit Euler: the stored qvel
+            # is the half-step velocity v(t - dt/2), so the velocity at t is
+            # qvel + a dt/2, with a the last step's acceleration. Forces use it,
+            # which makes positions second-order accurate (see _half_kick).
+            qv = qvel + half_dt * acc_prev
+            om_b = qv[:, qv_b + 3 : qv_b + 6]
+            om_p = qv[:, qv_p + 3 : qv_p + 6]
             com_b, com_p, pos_c = xipos[:, ib], xipos[:, ip], xipos[:, ic]
-            vel_b = qvel[:, qv_b : qv_b + 3] + np.cross(
-                np.einsum("nij,nj->ni", rot_b, om_b), com_b - xpos[:, ib]
-            )
-            vel_p = qvel[:, qv_p : qv_p + 3] + np.cross(
-                np.einsum("nij,nj->ni", rot_p, om_p), com_p - xpos[:, ip]
-            )
-            vel_c = qvel[:, qv_c : qv_c + 3]
+            vel_b = qv[:, qv_b : qv_b + 3] + vec.cross(vec.matvec(rot_b, om_b), com_b - xpos[:, ib])
+            om_p_w = vec.matvec(rot_p, om_p)
+            vel_p = qv[:, qv_p : qv_p + 3] + vec.cross(om_p_w, com_p - xpos[:, ip])
+            vel_c = qv[:, qv_c : qv_c + 3]
             coms = np.concatenate([com_b, com_p, pos_c])
             vels = np.concatenate([vel_b, vel_p, vel_c])
             rc = coms.copy()
             rc[:, 2] += gravity.R_EARTH_M
-            alt = np.linalg.norm(rc, axis=1) - gravity.R_EARTH_M
+            alt = vec.norm(rc) - gravity.R_EARTH_M
             atm = self._atm(alt)
             rho = atm.density_kg_m3 if env.atmosphere else np.zeros(3 * n)
             sound = atm.speed_of_sound_m_s
@@ -542,16 +546,20 @@ class Engine:
                 p.parachute.cd_s_scale,
             )
             vair_c = vair[2 * n :]
-            sp_c = np.linalg.norm(vair_c, axis=1)
+            sp_c = vec.norm(vair_c)
             q_c = 0.5 * rho[2 * n :] * sp_c**2
             f_chute = -(q_c * cds / np.where(sp_c > 0, sp_c, 1.0))[:, None] * vair_c
-            # riser damping, dead-banded like the riser spring (tendon damping is not)
+            # riser damping, dead-banded like the riser spring (tendon damping is
+            # not), on the riser's rate at t from the mid-step velocities
             taut = riser_len > L_riser
+            attach = site[:, sid["payload_riser_attach"]]
+            u = site[:, sid["chute_apex"]] - attach
+            u /= np.maximum(vec.norm(u), 1e-12)[:, None]
+            v_attach = vel_p + vec.cross(om_p_w, attach - com_p)
+            rate = vec.dot(u, vel_c - v_attach)
             f_damp = np.where(
-                taut, np.maximum(c_riser * ten_vel[:, trz], -k_riser * (riser_len - L_riser)), 0.0
+                taut, np.maximum(c_riser * rate, -k_riser * (riser_len - L_riser)), 0.0
             )
-            u = site[:, sid["chute_apex"]] - site[:, sid["payload_riser_attach"]]
-            u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-12)
             f_riser_d = f_damp[:, None] * u
 
             loads.clear()
@@ -564,10 +572,18 @@ class Engine:
             loads.add_at_com(ic, f_chute - f_riser_d)
             loads.add(ip, f_riser_d, site[:, sid["payload_riser_attach"]], com_p)
             xfrc[:] = loads.xfrc
+            if k == 0:
+                # The half kick: start the stored velocity at v(0) - a(0) dt/2,
+                # a(0) from mj_forward with the loads just written, so that
+                # the first step lands on v(dt/2).
+                sim.forward(acc=True)
+                a0 = np.where(np.isfinite(sim.qacc), sim.qacc, 0.0)
+                qvel -= half_dt * a0
+                acc_prev = a0
 
             # ---------------------------------------------------- outputs
             rel = xpos[:, ip] - xpos[:, ib]
-            d = np.linalg.norm(rel, axis=1)
+            d = vec.norm(rel)
             clear = np.where(sensor_on, sens[:, v.clearance_adr], np.inf)
             tr_rel = t - t_release
             after = released & (tr_rel > 0)
@@ -658,7 +674,9 @@ class Engine:
                 ref = np.where(done_stroke, min_clear_after, np.inf)
                 sensor_on = ~released | (d - r_sum <= ref + CLEARANCE_GATE_M)
             sim.set_sensors(sensor_on)
+            qvel_before = qvel.copy()
             errors = sim.step(None if live.size == n else live)
+            acc_prev = (qvel - qvel_before) / dt
             for i, msg in errors.items():
                 failed[i], fail_reason[i], fail_time[i] = True, f"{FAIL_ERROR}: {msg}", t
             bad = ~failed & ~(np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1))

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from sepmj import vec
+
 
 class Loads:
     """Accumulates loads of N worlds into an (N, nbody, 6) xfrc_applied array.
@@ -46,6 +48,6 @@ class Loads:
             moment_nm: (N, 3) N m, world frame, or None.
         """
         self.xfrc[:, body, :3] += force_n
-        self.xfrc[:, body, 3:] += np.cross(point_m - com_m, force_n)
+        self.xfrc[:, body, 3:] += vec.cross(point_m - com_m, force_n)
         if moment_nm is not None:
             self.xfrc[:, body, 3:] += moment_nm

@@ -26,5 +26,5 @@ def gravity_accel(pos_m: np.ndarray) -> np.ndarray:
     """
     rc = np.array(pos_m, dtype=float, copy=True)
     rc[..., 2] += R_EARTH_M
-    r = np.linalg.norm(rc, axis=-1, keepdims=True)
-    return -GM_M3_S2 * rc / r**3
+    r2 = rc[..., 0] ** 2 + rc[..., 1] ** 2 + rc[..., 2] ** 2
+    return (-GM_M3_S2 / (r2 * np.sqrt(r2)))[..., None] * rc

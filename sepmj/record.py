@@ -312,7 +312,12 @@ def write_recording(
     """
     if result.trace is None:
         raise ValueError("the result has no trace: run the engine with trace=True")
-    tr = result.trace.arrays()
+    # A diverged world's last samples can hold values beyond float32 (Rerun's
+    # 3D type): show them as missing rather than overflowing.
+    tr = {
+        k: np.where(np.abs(a) < 1e30, a, np.nan) if a.dtype.kind == "f" else a
+        for k, a in result.trace.arrays().items()
+    }
     t = np.asarray(tr["t_s"], dtype=float)
     n_world = tr["d_rel"].shape[1]
     if not 0 <= world < n_world:

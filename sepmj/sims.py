@@ -9,7 +9,8 @@ Python loop. The engine runs on either; tests check they agree bit for bit
 Both expose the same (N, ...) arrays: writable state and inputs `qpos`, `qvel`,
 `eq_active`, `xfrc_applied`; derived fields `xpos`, `xipos`, `xmat`, `xquat`,
 `site_xpos`, `ten_length`, `ten_velocity`, `sensordata`, current at the state
-(position and velocity stages); and `warning` (N, mjNWARNING, 2).
+(position and velocity stages; `qacc` is the last step's); and `warning`
+(N, mjNWARNING, 2).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ DERIVED = (
     "ten_length",
     "ten_velocity",
     "sensordata",
+    "qacc",
 )
 INPUTS = ("qpos", "qvel", "eq_active", "xfrc_applied")
 VEL = mujoco.mjtStage.mjSTAGE_VEL
@@ -46,7 +48,7 @@ class BatchSim:
 
     def __init__(self, model: mujoco.MjModel, n: int, nthread: int = 0) -> None:
         self.model, self.n = model, n
-        self.b = mjbatch.Batch(model, n, nthread=nthread, persistent=True)
+        self.b = mjbatch.Batch(model, n, nthread=nthread, persistent=False)
         self.b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
         for name in INPUTS + DERIVED:
             setattr(self, name, self.b.bind(name))
@@ -73,8 +75,9 @@ class BatchSim:
             self._base_flags = int(self.model.opt.disableflags)
         self._flags[:] = np.where(on, self._base_flags, self._base_flags | SENSOR_OFF)
 
-    def forward(self) -> None:
-        self.b.forward(stage=VEL)
+    def forward(self, acc: bool = False) -> None:
+        """Recompute derived fields at the current state (acc: through mj_forward)."""
+        self.b.forward(stage=mujoco.mjtStage.mjSTAGE_ACC if acc else VEL)
 
     def step(self, ids: np.ndarray | None) -> dict[int, str]:
         """One mj_step of the worlds `ids` (None: all); errors by world."""
@@ -147,13 +150,16 @@ class LoopSim:
             for j, w in enumerate(d.warning):
                 self.warning[i, j] = (w.number, w.lastinfo)
 
-    def forward(self) -> None:
+    def forward(self, acc: bool = False) -> None:
         self._push()
         for m, d in zip(self.models, self.datas, strict=True):
-            mujoco.mj_fwdPosition(m, d)
-            mujoco.mj_sensorPos(m, d)
-            mujoco.mj_fwdVelocity(m, d)
-            mujoco.mj_sensorVel(m, d)
+            if acc:
+                mujoco.mj_forward(m, d)
+            else:
+                mujoco.mj_fwdPosition(m, d)
+                mujoco.mj_sensorPos(m, d)
+                mujoco.mj_fwdVelocity(m, d)
+                mujoco.mj_sensorVel(m, d)
         self._pull()
 
     def step(self, ids: np.ndarray | None) -> dict[int, str]:

@@ -1,0 +1,142 @@
+"""Figures of FOSM and Monte Carlo campaigns (consumers of results only).
+
+Analogues of the paper's figures: Fig. 2b (E and E +- 3 sigma of d_rel against
+time), Fig. 3 (running mean), Fig. 4 (distributions of d_rel), Fig. 5 (payload
+drag distribution).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from scipy import stats as st  # noqa: E402
+
+from sepmj import stats  # noqa: E402
+
+
+def envelope(
+    path: Path,
+    grid: dict,
+    safe_m: float,
+    title: str,
+    other: dict | None = None,
+    other_label: str = "",
+) -> Path:
+    """E and E +- 3 sigma of d_rel against time after separation."""
+    t = np.asarray(grid["t_s"])
+    m, s = np.asarray(grid["mean"]), np.asarray(grid["std"])
+    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
+    ax.fill_between(t, m - 3 * s, m + 3 * s, alpha=0.25, label="E ± 3σ")
+    ax.plot(t, m, lw=2, label="E(d_rel)")
+    ax.plot(t, m - 3 * s, lw=1, color="C0")
+    if other is not None:
+        to, mo, so = (np.asarray(other[k]) for k in ("t_s", "mean", "std"))
+        ax.plot(to, mo, lw=1.5, ls="--", color="C3", label=f"E(d_rel) {other_label}")
+        ax.plot(to, mo - 3 * so, lw=1, ls=":", color="C3", label=f"E − 3σ {other_label}")
+        ax.plot(to, mo + 3 * so, lw=1, ls=":", color="C3")
+    ax.axhline(safe_m, color="r", lw=1, label=f"safe distance {safe_m:g} m")
+    ax.set_xlabel("time after separation [s]")
+    ax.set_ylabel("d_rel [m]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def mc_figures(out: Path, table: dict, params, sc, st_json: dict) -> list[Path]:
+    """convergence.png, histograms.png, payload_drag_pdf.png and envelope.png."""
+    ok = ~table["failed"].astype(bool)
+    times = sc.analysis.times_after_release_s
+    paths = []
+    fig, axes = plt.subplots(1, len(times), figsize=(5 * len(times), 3.8), dpi=110, squeeze=False)
+    for j, t in enumerate(times):
+        x = table["d_rel_m"][ok, j]
+        m, h = stats.running_mean(x)
+        k = np.arange(1, len(m) + 1)
+        ax = axes[0, j]
+        ax.fill_between(k, m - h, m + h, alpha=0.3, label="95% band")
+        ax.plot(k, m, lw=1.2, label="running mean")
+        ax.set_xscale("log")
+        ax.set_xlabel("samples")
+        ax.set_ylabel(f"E(d_rel) at +{t:g} s [m]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Monte Carlo convergence (paper Fig. 3)")
+    fig.tight_layout()
+    paths.append(out / "convergence.png")
+    fig.savefig(paths[-1])
+    plt.close(fig)
+
+    fig, axes = plt.subplots(1, len(times), figsize=(5 * len(times), 3.8), dpi=110, squeeze=False)
+    for j, t in enumerate(times):
+        x = table["d_rel_m"][ok, j]
+        ax = axes[0, j]
+        ax.hist(x, bins=60, density=True, alpha=0.6, label="Monte Carlo")
+        if len(x) > 1:
+            g = np.linspace(x.min(), x.max(), 200)
+            ax.plot(g, st.norm.pdf(g, x.mean(), x.std(ddof=1)), lw=1.5, label="normal fit")
+        ax.axvline(sc.analysis.safe_distance_m, color="r", lw=1, label="safe distance")
+        ax.set_xlabel(f"d_rel at +{t:g} s [m]")
+        ax.set_ylabel("PDF")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Distribution of the relative distance (paper Fig. 4)")
+    fig.tight_layout()
+    paths.append(out / "histograms.png")
+    fig.savefig(paths[-1])
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 3.8), dpi=110)
+    x = table["payload_axial_n_at_sep"][ok]
+    ax.hist(x, bins=60, density=True, alpha=0.6)
+    if len(x) > 1:
+        g = np.linspace(x.min(), x.max(), 200)
+        ax.plot(g, st.norm.pdf(g, x.mean(), x.std(ddof=1)), lw=1.5)
+    ax.set_xlabel("payload axial force at separation [N]")
+    ax.set_ylabel("PDF")
+    ax.set_title("Payload drag distribution (paper Fig. 5)")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    paths.append(out / "payload_drag_pdf.png")
+    fig.savefig(paths[-1])
+    plt.close(fig)
+
+    paths.append(
+        envelope(
+            out / "envelope.png",
+            st_json["grid"],
+            sc.analysis.safe_distance_m,
+            f"Monte Carlo, {int(ok.sum())} samples",
+        )
+    )
+    return paths
+
+
+def fosm_figures(out: Path, st_json: dict, safe_m: float) -> list[Path]:
+    """envelope.png (paper Fig. 2b) and importance.png."""
+    paths = [envelope(out / "envelope.png", st_json["grid"], safe_m, "FOSM (Eq. 7.1)")]
+    times = [f"{t:g}" for t in st_json["analysis_times_s"]]
+    labels = [q["label"] for q in st_json["parameters"]]
+    fig, ax = plt.subplots(figsize=(7, 3.8), dpi=110)
+    w = 0.8 / len(times)
+    for j, t in enumerate(times):
+        imp = st_json["outputs"]["d_rel_m"][t]["importance"]
+        vals = [imp[q["path"]] for q in st_json["parameters"]]
+        ax.bar(np.arange(len(labels)) + j * w, vals, w, label=f"+{t} s")
+    ax.set_xticks(np.arange(len(labels)) + w * (len(times) - 1) / 2, labels, rotation=20)
+    ax.set_ylabel("importance factor of d_rel")
+    ax.legend()
+    ax.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    paths.append(out / "importance.png")
+    fig.savefig(paths[-1])
+    plt.close(fig)
+    return paths
