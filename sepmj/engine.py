@@ -27,7 +27,7 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from sepmj import atmosphere, earth, gravity, parachute, thrust, vec, wind
+from sepmj import atmosphere, earth, gravity, kinematics, parachute, thrust, vec, wind
 from sepmj.aero import AeroTable, aero_loads
 from sepmj.errors import SepmjError
 from sepmj.forces import Loads
@@ -54,9 +54,10 @@ MODEL_PATHS = (
 # Paths that change geometry: one value for the whole batch.
 STRUCTURAL_PATHS = ("booster.x_cg_m", "payload.x_cg_m")
 
-# Bound on how far the stages can close within one step (relative speed x dt:
-# 1000 m/s x 1 ms), used to decide when the clearance sensor must run.
-CLEARANCE_GATE_M = 1.0
+# Clearance sensor cutoff when not tracing. Clearances above it read as the
+# cutoff, which cannot change the reported minima: the clearance at the end of
+# the spring stroke is about the 0.1 m spring stroke, far below the cutoff.
+CLEARANCE_CUTOFF_M = 2.0
 
 FAIL_NONFINITE = "non-finite state"
 FAIL_WARNING = "MuJoCo warning"
@@ -126,6 +127,7 @@ class RunResult:
         failed: (N,) bool; fail_reason: list of str ('' for good worlds);
         fail_time_s: (N,) s, nan for good worlds.
         model_values: path -> (N,) values read back from the compiled models.
+        sensor_world_steps: world-steps that ran the clearance sensor (benchmarks).
         trace: the time series, or None.
     """
 
@@ -146,6 +148,7 @@ class RunResult:
     fail_reason: list
     fail_time_s: np.ndarray
     model_values: dict
+    sensor_world_steps: int = 0
     trace: Trace | None = None
 
 
@@ -192,6 +195,10 @@ class Engine:
         self.scenario = sc
         self.n = n
         self.vehicle = vehicle if vehicle is not None and not structural else build(sc)
+        self._layout = kinematics.Layout.of(self.vehicle.model, tuple(self.vehicle.site.values()))
+        self._clearance_sensor = mujoco.mj_name2id(
+            self.vehicle.model, mujoco.mjtObj.mjOBJ_SENSOR, "clearance"
+        )
         self.p = batched_scenario(sc, overrides, n)
         self.nthread = nthread
         self._model_overrides = {k: v for k, v in overrides.items() if k in MODEL_PATHS}
@@ -345,6 +352,8 @@ class Engine:
 
     # ------------------------------------------------------------------ run
 
+    # diverging worlds overflow before they are caught and marked failed
+    @np.errstate(over="ignore", invalid="ignore")
     def run(
         self,
         *,
@@ -370,21 +379,26 @@ class Engine:
         dt = float(m.opt.timestep)
         sim = (LoopSim if reference else BatchSim)(m, n, self.nthread)
         model_values = self._apply_model_values(sim)
+        if not trace:
+            # Readings above the cutoff come back as the cutoff; MuJoCo skips the
+            # geom pairs whose bounding spheres are farther apart, the bulk of
+            # the sensor's cost. Exact for the minima: see CLEARANCE_CUTOFF_M.
+            sim.field("sensor_cutoff")[:, self._clearance_sensor] = CLEARANCE_CUTOFF_M
         qpos, qvel = sim.qpos, sim.qvel
         eq, xfrc = sim.eq_active, sim.xfrc_applied
         self._initial_state(qpos, qvel)
         eq[:, v.eq["clamp"]] = 1.0
         eq[:, v.eq["stowage"]] = 1.0
-        sim.set_sensors(np.ones(n, bool))
-        sim.forward()
-        xpos, xipos, xmat = sim.xpos, sim.xipos, sim.xmat
-        site, ten_len = sim.site_xpos, sim.ten_length
         sens = sim.sensordata
+        body_ipos = sim.field_values("body_ipos")
+        kin = kinematics.kinematics(self._layout, qpos, body_ipos)
+        ten_len = kin.ten_length
         warn = sim.warning
         r_sum = self._bounding_radii()
         half_dt = 0.5 * dt
         acc_prev = np.zeros_like(qvel)
         sensor_on = np.ones(n, bool)
+        sensor_world_steps = 0
 
         t_rel0 = sc.clamp.release_time_s
         t_release = p.clamp.release_time_s
@@ -442,8 +456,28 @@ class Engine:
         loads = Loads(n, m.nbody)
         prev_rel = None
 
+        done_stroke = np.zeros(n, bool)
         for k in range(nsteps + 1):
             t = k * dt
+            kin = kinematics.kinematics(self._layout, qpos, body_ipos)
+            xpos, xipos, xmat = kin.xpos, kin.xipos, kin.xmat
+            site, ten_len = kin.site_xpos, kin.ten_length
+            # The clearance sensor (a convex distance per geom pair, the dearest
+            # part of a step) runs only where it can matter: while clamped or in
+            # the spring stroke, when tracing, or where the bounding-sphere bound
+            # d - r_sum reaches the smallest clearance since the stroke. Elsewhere
+            # the true clearance provably exceeds that minimum, so both minima
+            # and the recontact flag stay exact.
+            d_now = vec.norm(xpos[:, ip] - xpos[:, ib])
+            if trace:
+                sensor_on = ~failed
+            else:
+                ref = np.where(done_stroke, min_clear_after, np.inf)
+                sensor_on = ~failed & (~released | (d_now - r_sum <= ref))
+            sensed = np.nonzero(sensor_on)[0]
+            if sensed.size:
+                sim.sense(sensed)
+            sensor_world_steps += sensed.size
             # ---------------------------------------------------- events
             rel_now = k == k_release
             if rel_now.any():
@@ -627,9 +661,9 @@ class Engine:
                 tr.add(
                     t - t_rel0,
                     booster_pos=xpos[:, ib],
-                    booster_quat=sim.xquat[:, ib],
+                    booster_quat=kin.xquat[:, ib],
                     payload_pos=xpos[:, ip],
-                    payload_quat=sim.xquat[:, ip],
+                    payload_quat=kin.xquat[:, ip],
                     chute_pos=xpos[:, ic],
                     riser_attach=site[:, sid["payload_riser_attach"]],
                     booster_vel=vel_b,
@@ -662,18 +696,6 @@ class Engine:
             live = np.nonzero(~failed)[0]
             if live.size == 0:
                 break
-            # The clearance sensor (a convex distance per geom pair, the dearest
-            # part of a step) runs only where it can matter: while clamped or in
-            # the spring stroke, when tracing, or where the bounding-sphere bound
-            # d - r_sum could fall within a step to the smallest clearance seen
-            # since the stroke. Elsewhere the true clearance provably exceeds
-            # that minimum, so both minima and recontact stay exact.
-            if trace:
-                sensor_on = np.ones(n, bool)
-            else:
-                ref = np.where(done_stroke, min_clear_after, np.inf)
-                sensor_on = ~released | (d - r_sum <= ref + CLEARANCE_GATE_M)
-            sim.set_sensors(sensor_on)
             qvel_before = qvel.copy()
             errors = sim.step(None if live.size == n else live)
             acc_prev = (qvel - qvel_before) / dt
@@ -717,6 +739,7 @@ class Engine:
             fail_reason=fail_reason,
             fail_time_s=fail_time,
             model_values=model_values,
+            sensor_world_steps=sensor_world_steps,
             trace=tr,
         )
 

@@ -79,10 +79,22 @@ class BatchSim:
         """Recompute derived fields at the current state (acc: through mj_forward)."""
         self.b.forward(stage=mujoco.mjtStage.mjSTAGE_ACC if acc else VEL)
 
+    def sense(self, ids: np.ndarray) -> None:
+        """Position stage and its sensors at the current state, worlds `ids` only."""
+        on = np.zeros(self.n, bool)
+        on[ids] = True
+        self.set_sensors(on)
+        self.b.forward(ids=ids, stage=mujoco.mjtStage.mjSTAGE_POS)
+        self.set_sensors(np.zeros(self.n, bool))
+
     def step(self, ids: np.ndarray | None) -> dict[int, str]:
-        """One mj_step of the worlds `ids` (None: all); errors by world."""
+        """One mj_step of the worlds `ids` (None: all); errors by world.
+
+        Derived fields are NOT recomputed at the new state (sepmj.kinematics
+        gives what the engine needs, `sense` the sensors).
+        """
         try:
-            self.b.step(ids=ids, stage=VEL)
+            self.b.step(ids=ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
         except mjbatch.SimulationError as e:
             return {int(i): self.b.error(int(i)) for i in np.asarray(e.ids)}
         return {}
@@ -162,6 +174,17 @@ class LoopSim:
                 mujoco.mj_sensorVel(m, d)
         self._pull()
 
+    def sense(self, ids: np.ndarray) -> None:
+        self._push()
+        base = int(self.model.opt.disableflags)
+        for i in ids:
+            m, d = self.models[i], self.datas[i]
+            m.opt.disableflags = base
+            mujoco.mj_fwdPosition(m, d)
+            mujoco.mj_sensorPos(m, d)
+            m.opt.disableflags = base | SENSOR_OFF
+        self._pull()
+
     def step(self, ids: np.ndarray | None) -> dict[int, str]:
         self._push()
         errors = {}
@@ -169,7 +192,6 @@ class LoopSim:
             m, d = self.models[i], self.datas[i]
             try:
                 mujoco.mj_step(m, d)
-                mujoco.mj_step1(m, d)  # the new state's position/velocity stages
             except mujoco.FatalError as e:
                 errors[int(i)] = str(e)
         self._pull()

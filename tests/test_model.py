@@ -88,3 +88,35 @@ def test_geometry_follows_scenario_cg():
     nose = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "booster_nose")
     assert m.site_pos[nose, 0] == pytest.approx(0.9)
     assert d.sensordata[v.clearance_adr] == pytest.approx(0.002, abs=1e-9)
+
+
+def test_closed_form_kinematics_match_mujoco(paper):
+    """sepmj.kinematics (used between steps) against MuJoCo's own position stage."""
+    from sepmj import kinematics
+
+    v = build(paper)
+    m = v.model
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(0)
+    lay = kinematics.Layout.of(m)
+    qs = []
+    for _ in range(5):
+        d.qpos[:] = rng.normal(size=m.nq) * 3
+        mujoco.mj_forward(m, d)  # normalises nothing in qpos; kinematics must
+        qs.append(
+            (
+                d.qpos.copy(),
+                d.xpos.copy(),
+                d.xipos.copy(),
+                d.xmat.copy(),
+                d.site_xpos.copy(),
+                d.ten_length.copy(),
+            )
+        )
+    kin = kinematics.kinematics(lay, np.array([q[0] for q in qs]), m.body_ipos)
+    for i, (_q, xpos, xipos, xmat, site, ten) in enumerate(qs):
+        assert kin.xpos[i] == pytest.approx(xpos, abs=1e-12)
+        assert kin.xmat[i] == pytest.approx(xmat, abs=1e-12)
+        assert kin.xipos[i] == pytest.approx(xipos, abs=1e-12)
+        assert kin.site_xpos[i] == pytest.approx(site, abs=1e-12)
+        assert kin.ten_length[i] == pytest.approx(ten, abs=1e-12)
