@@ -24,7 +24,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -205,6 +205,64 @@ class Progress:
             sys.stderr.flush()
 
 
+# Worker processes: each holds its campaign's scenario once, steps its chunks
+# on a single-threaded batch, and reports progress and watches for a stop
+# request through shared memory. Processes (not threads) keep the numpy force
+# evaluation of one chunk from waiting on another's for the GIL.
+_W: dict = {}
+
+
+def _worker_init(out: str, counter, stop) -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides on Ctrl-C
+    from sepmj.cli import _quiet_mujoco
+
+    _quiet_mujoco()
+    _W.update(out=Path(out), counter=counter, stop=stop)
+
+
+def _run_chunk(out: Path, start: int, stop_: int, on_steps=None, should_stop=None) -> int:
+    """Run samples [start, stop_) and write their chunk file atomically."""
+    cfg = CampaignConfig.load(out)
+    if _W.get("key") != str(out):
+        sc = campaign_scenario(out, cfg)
+        _W.update(
+            key=str(out),
+            sc=sc,
+            params=uncertainty.resolve(sc),
+            corr=uncertainty.correlation_matrix(sc),
+        )
+    sc, params, corr = _W["sc"], _W["params"], _W["corr"]
+    n = stop_ - start
+
+    def cb(k: int, _total: int) -> None:
+        if should_stop is not None and should_stop():
+            raise Interrupted
+        if on_steps is not None and k % 25 == 0:
+            on_steps(25 * n)
+
+    x = uncertainty.sample(params, corr, cfg.seed, np.arange(start, stop_))
+    res = run_samples(sc, params, x, nthread=1, step_callback=cb)
+    _atomic_savez(
+        _chunk_path(out, start, stop_),
+        index=np.arange(start, stop_),
+        inputs=x,
+        **sample_columns(res),
+    )
+    return n
+
+
+def _pool_job(start: int, stop_: int) -> int:
+    counter, stop = _W["counter"], _W["stop"]
+
+    def on_steps(k: int) -> None:
+        with counter.get_lock():
+            counter.value += k
+
+    return _run_chunk(_W["out"], start, stop_, on_steps, lambda: bool(stop.value))
+
+
 def run_mc(
     out: Path, *, threads: int = 0, progress: bool = True, max_chunks: int | None = None
 ) -> bool:
@@ -212,9 +270,9 @@ def run_mc(
 
     Args:
         out: a directory made by `prepare`.
-        threads: worker threads (0: all CPUs). Each runs one chunk at a time on
-            a single-threaded batch, so one chunk's numpy force evaluation
-            overlaps another's MuJoCo stepping; results do not depend on it.
+        threads: worker processes (0: one per CPU; 1: in this process). Each
+            steps one chunk at a time on a single-threaded batch. Results do
+            not depend on it.
         progress: draw the progress bar.
         max_chunks: stop after this many new chunks (for tests of resume).
 
@@ -224,11 +282,14 @@ def run_mc(
     Raises:
         KeyboardInterrupt: after finished chunks are safely on disk.
     """
+    import multiprocessing as mp
+
     cfg = CampaignConfig.load(out)
     sc = campaign_scenario(out, cfg)
     params = uncertainty.resolve(sc)
-    corr = uncertainty.correlation_matrix(sc)
-    todo = [r for r in chunk_ranges(cfg.runs, cfg.chunk_size) if not _chunk_path(out, *r).exists()]
+    ranges = chunk_ranges(cfg.runs, cfg.chunk_size)
+    todo = [r for r in ranges if not _chunk_path(out, *r).exists()]
+    done_samples = cfg.runs - sum(b - a for a, b in todo)
     if max_chunks is not None:
         todo = todo[:max_chunks]
     nsteps = int(
@@ -237,45 +298,35 @@ def run_mc(
             - 1e-9
         )
     )
-    done_samples = cfg.runs - sum(
-        b - a
-        for a, b in [
-            r for r in chunk_ranges(cfg.runs, cfg.chunk_size) if not _chunk_path(out, *r).exists()
-        ]
-    )
     bar = Progress(cfg.runs * nsteps, done_samples * nsteps, enabled=progress)
-    stop = threading.Event()
-    workers = threads if threads > 0 else (os.cpu_count() or 1)
-
-    def one(start: int, stop_: int) -> None:
-        n = stop_ - start
-
-        def cb(k: int, _total: int) -> None:
-            if stop.is_set():
-                raise Interrupted
-            bar.add(n)
-
-        x = uncertainty.sample(params, corr, cfg.seed, np.arange(start, stop_))
-        res = run_samples(sc, params, x, nthread=1, step_callback=cb)
-        cols = sample_columns(res)
-        _atomic_savez(
-            _chunk_path(out, start, stop_), index=np.arange(start, stop_), inputs=x, **cols
-        )
-
+    workers = min(threads if threads > 0 else (os.cpu_count() or 1), max(len(todo), 1))
+    ctx = mp.get_context("spawn")
+    counter, stop = ctx.Value("q", 0), ctx.Value("b", 0)
     try:
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            pending = {pool.submit(one, a, b) for a, b in todo}
-            try:
-                while pending:
-                    finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-                    for f in finished:
-                        f.result()
-            except KeyboardInterrupt:
-                stop.set()
-                for f in pending:
-                    f.cancel()
-                wait(pending)
-                raise
+        if workers <= 1:
+            for a, b in todo:
+                _run_chunk(out, a, b, bar.add)
+        else:
+            with ProcessPoolExecutor(
+                workers,
+                mp_context=ctx,
+                initializer=_worker_init,
+                initargs=(str(out), counter, stop),
+            ) as pool:
+                pending = {pool.submit(_pool_job, a, b) for a, b in todo}
+                try:
+                    while pending:
+                        finished, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+                        for f in finished:
+                            f.result()
+                        bar.done = done_samples * nsteps
+                        bar.add(counter.value)  # redraws
+                except KeyboardInterrupt:
+                    stop.value = 1
+                    for f in pending:
+                        f.cancel()
+                    wait(pending)
+                    raise
     finally:
         bar.close()
     complete = all(_chunk_path(out, *r).exists() for r in chunk_ranges(cfg.runs, cfg.chunk_size))

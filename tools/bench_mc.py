@@ -10,7 +10,8 @@
    in the loop, on all threads.
 
 Reports world-steps/s of each, their ratio, the campaign's wall time and the
-process's peak memory (ru_maxrss).
+peak memory (ru_maxrss of this process and of the largest worker process; the
+total bound adds one such worker per thread).
 
 Usage: python tools/bench_mc.py [SCENARIO] [--runs 20000] [--threads 0] [--set K=V ...]
 """
@@ -97,6 +98,7 @@ def main() -> None:
         wall = time.perf_counter() - t0
         table = campaign.load_samples(out)
     rss_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    child_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     # the engine's own count of sensor world-steps, re-run on one chunk per 10 for speed
     sens = 0
     probe = campaign.chunk_ranges(a.runs, chunk)
@@ -128,7 +130,9 @@ def main() -> None:
         "floor_wall_s": round(t_floor, 2),
         "floor_world_steps_per_s": round(world_steps / t_floor),
         "ratio_campaign_to_floor": round(t_floor / wall, 3),
-        "peak_rss_mib": round(rss_mib, 1),
+        "peak_rss_mib_main": round(rss_mib, 1),
+        "peak_rss_mib_largest_worker": round(child_mib, 1),
+        "peak_rss_mib_total_bound": round(rss_mib + threads * child_mib, 1),
         "failed_samples": int(table["failed"].sum()),
     }
     for k, v in res.items():
