@@ -8,6 +8,9 @@
   <option timestep="0.001" integrator="Euler" gravity="0 0 0" density="0" viscosity="0">
     <flag autoreset="disable"/>
   </option>
+  <!-- The ground plane would make MuJoCo's automatic extent (and so its near
+       clipping plane, znear x extent) kilometres large; the vehicle is ~10 m. -->
+  <statistic extent="10" center="0 0 0"/>
   <visual>
     <global offwidth="1920" offheight="1080"/>
     <map znear="0.01" zfar="20000"/>
@@ -24,6 +27,5 @@
     <light name="sun" directional="true" pos="0 0 1" dir="0.3 0.3 -1" diffuse="0.9 0.9 0.9"/>
     <geom name="ground" type="plane" size="20000 20000 1" material="ground"
           contype="0" conaffinity="0" group="1"/>
-    <camera name="side" mode="targetbody" target="payload" pos="0 -60 0"/>
   </worldbody>
 </mujoco>

@@ -85,6 +85,9 @@
       <site name="payload_aero_ref" class="stage" pos="1.60 0 0"/>
       <site name="payload_nose" class="stage" pos="1.60 0 0"/>
       <camera name="chase" mode="trackcom" pos="-6 -22 6" xyaxes="0.96 -0.26 0 0.08 0.3 0.95"/>
+      <!-- Fixed side view: 80 m to starboard, world-fixed orientation, following
+           the payload's CG (x downrange to the right, z up). -->
+      <camera name="side" mode="trackcom" pos="-10 -80 0" xyaxes="1 0 0 0 0 1"/>
     </body>
 
     <!-- Parachute and bag: a 3-DOF point mass, stowed at payload_chute_stowage

@@ -258,6 +258,75 @@ def cmd_compare(args: argparse.Namespace) -> int:
 DEFAULT_MC_OUT = "sepmj-mc"
 
 
+def cmd_render(args: argparse.Namespace) -> int:
+    from sepmj import engine, render, scenario
+
+    if args.width % 2 or args.height % 2 or args.width < 16 or args.height < 16:
+        raise SepmjError("--width and --height must be even and >= 16 (H.264 needs even sizes)")
+    if args.fps <= 0:
+        raise SepmjError("--fps must be > 0")
+    out = Path(args.out)
+    if out.suffix.lower() not in (".mp4", ".gif"):
+        raise SepmjError(f"--out {out}: must end in .mp4 or .gif")
+    if args.from_dir:
+        if args.scenario or args.set:
+            raise SepmjError("--from renders a campaign sample: give no SCENARIO or --set")
+        if args.sample is None and not args.worst:
+            raise SepmjError("--from needs --sample K or --worst")
+        sc, ov, _k, _stored = _replay(args)
+    elif args.sample is not None or args.worst:
+        raise SepmjError("--sample and --worst need --from MC_DIR")
+    else:
+        sc, ov = scenario.load(args.scenario, args.set), {}
+    _check_writable(out.parent if str(out.parent) else Path("."))
+    if args.keyframes:
+        _check_writable(Path(args.keyframes))
+    spec = render.RenderSpec(args.width, args.height, args.fps, args.start, args.end, args.camera)
+    eng = engine.Engine(sc, 1, ov, nthread=1)
+    res = eng.run(trace=True)
+    tr = res.trace.arrays()
+    times = render.frame_times(tr["t_s"], spec)
+    rr = render.SeparationRenderer(eng.vehicle, tr, spec)
+    bar = None
+    if not args.quiet:
+        from sepmj.campaign import Progress
+
+        bar = Progress(len(times), label="render")
+    tmp = out.with_name(f".{out.stem}.partial{out.suffix}")
+    try:
+        n = render.write_video(
+            tmp,
+            (rr.frame(t) for t in times),
+            spec.fps,
+            (spec.width, spec.height),
+            progress=(lambda i: bar.add(1)) if bar else None,
+        )
+        os.replace(tmp, out)
+        written = [out]
+        if args.keyframes:
+            from PIL import Image
+
+            kdir = Path(args.keyframes)
+            kdir.mkdir(parents=True, exist_ok=True)
+            for name, t in render.event_times(tr, res).items():
+                f = kdir / f"{t:07.3f}s_{name.replace(' ', '_')}.png"
+                Image.fromarray(rr.frame(t)).save(f)
+                written.append(f)
+    finally:
+        if bar:
+            bar.close()
+        rr.close()
+        if tmp.exists():
+            tmp.unlink()
+    if not args.quiet:
+        print(
+            f"rendered {n} frames at {spec.fps:g} fps ({n / spec.fps:.2f} s), "
+            f"{spec.width}x{spec.height}, {spec.camera} camera, "
+            f"MUJOCO_GL={os.environ.get('MUJOCO_GL')}: " + ", ".join(map(str, written))
+        )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="sepmj",
@@ -384,6 +453,72 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_mc)
 
     p = sub.add_parser(
+        "render",
+        help="render the separation headless to MP4 or GIF (and PNG key frames)",
+        description="Render one separation offline with MuJoCo's Renderer (MUJOCO_GL=egl, "
+        "falling back to osmesa; a MUJOCO_GL you set is used alone). A text overlay shows "
+        "time, d_rel, clearance and the current event. Exit code 2 if no GL backend works.",
+    )
+    p.add_argument(
+        "scenario",
+        nargs="?",
+        default=None,
+        metavar="SCENARIO",
+        help="scenario TOML file (default: the packaged paper case)",
+    )
+    p.add_argument(
+        "--out",
+        default="separation.mp4",
+        metavar="FILE",
+        help="video to write, .mp4 or .gif (default: ./separation.mp4)",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override one scenario value (repeatable)",
+    )
+    p.add_argument("--width", type=int, default=640, help="frame width in pixels (even)")
+    p.add_argument("--height", type=int, default=360, help="frame height in pixels (even)")
+    p.add_argument("--fps", type=float, default=30.0, help="frames per second of sim time")
+    p.add_argument(
+        "--start",
+        type=float,
+        default=None,
+        metavar="S",
+        help="window start, s after separation (default: the run's start)",
+    )
+    p.add_argument(
+        "--end",
+        type=float,
+        default=None,
+        metavar="S",
+        help="window end, s after separation (default: the run's end)",
+    )
+    p.add_argument(
+        "--camera",
+        choices=("chase", "side"),
+        default="chase",
+        help="chase: follows the stages and parachute; side: fixed MJCF camera",
+    )
+    p.add_argument("--keyframes", metavar="DIR", help="also write one PNG per event to DIR")
+    p.add_argument(
+        "--from",
+        dest="from_dir",
+        metavar="MC_DIR",
+        help="render one sample of a Monte Carlo campaign directory",
+    )
+    p.add_argument("--sample", type=int, metavar="K", help="the sample index to render (--from)")
+    p.add_argument(
+        "--worst",
+        action="store_true",
+        help="render the sample with the smallest clearance after the spring stroke",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser(
         "compare",
         help="FOSM against Monte Carlo, next to the paper's Tables 3-5",
         description="Write DIR/report.md, comparison.json and envelope_compare.png from a "
@@ -430,8 +565,15 @@ def _quiet_mujoco() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    _quiet_mujoco()
     try:
+        if args.command == "render":
+            from sepmj.render import select_gl_backend
+
+            select_gl_backend()  # before mujoco is imported: it binds GL at import
+        elif "mujoco" not in sys.modules:
+            # physics needs no OpenGL; a broken MUJOCO_GL must not stop it
+            os.environ["MUJOCO_GL"] = "disable"
+        _quiet_mujoco()
         return args.func(args)
     except SepmjError as e:
         print(f"sepmj: error: {e}", file=sys.stderr)
