@@ -124,7 +124,16 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     tr = res.trace.arrays()
     with _Staging(out) as tmp:
         (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
-        record.write_recording(tmp / "separation.rrd", res, eng.vehicle, sc)
+        frames = None
+        if args.frames:
+            from sepmj import render
+
+            rr_ = render.SeparationRenderer(eng.vehicle, tr, render.RenderSpec(640, 360))
+            try:
+                frames = [(t, rr_.frame(t)) for t in render.event_times(tr, res).values()]
+            finally:
+                rr_.close()
+        record.write_recording(tmp / "separation.rrd", res, eng.vehicle, sc, frames=frames)
         plots.relative_distance(tr, tmp / "relative_distance.png", sc.analysis.safe_distance_m)
         plots.inertial_positions(tr, tmp / "inertial_positions.png")
     if not args.quiet:
@@ -215,7 +224,7 @@ def cmd_mc(args: argparse.Namespace) -> int:
             args.chunk_size if args.chunk_size is not None else u.chunk_size,
         )
     try:
-        campaign.run_mc(out, threads=args.threads, progress=not args.no_progress)
+        campaign.run_mc(out, threads=args.threads, progress=not (args.no_progress or args.quiet))
     except KeyboardInterrupt:
         print(
             f"sepmj: interrupted; finished chunks are kept in {out}. "
@@ -377,6 +386,12 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="replay the sample with the smallest clearance after the spring stroke",
     )
+    p.add_argument(
+        "--frames",
+        action="store_true",
+        help="also render one key frame per event (headless GL, as `sepmj render`) into the "
+        "recording, so one file shows both",
+    )
     p.set_defaults(func=cmd_simulate)
 
     def common(p: argparse.ArgumentParser, out_default: str) -> None:
@@ -405,9 +420,12 @@ def build_parser() -> argparse.ArgumentParser:
             type=int,
             default=0,
             metavar="T",
-            help="threads (default 0: all CPUs); results do not depend on it",
+            help="parallelism (default 0: all CPUs): batch threads for fosm, worker "
+            "processes for mc; results do not depend on it",
         )
-        p.add_argument("--quiet", action="store_true", help="print nothing on success")
+        p.add_argument(
+            "--quiet", action="store_true", help="print nothing on success (no progress bar either)"
+        )
 
     p = sub.add_parser(
         "fosm",
@@ -446,7 +464,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--chunk-size",
         type=int,
         metavar="C",
-        help="samples per batch (default: uncertainty.chunk_size)",
+        help="samples per batch (default: the scenario's uncertainty.chunk_size)",
     )
     p.add_argument("--resume", metavar="DIR", help="finish an interrupted campaign in DIR")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -566,7 +584,7 @@ def _quiet_mujoco() -> None:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        if args.command == "render":
+        if args.command == "render" or getattr(args, "frames", False):
             from sepmj.render import select_gl_backend
 
             select_gl_backend()  # before mujoco is imported: it binds GL at import

@@ -227,7 +227,9 @@ def _events(
     return out
 
 
-def default_blueprint(*, tracking_entity: str | None = "world/payload") -> rrb.Blueprint:
+def default_blueprint(
+    *, tracking_entity: str | None = "world/payload", video: bool = False
+) -> rrb.Blueprint:
     """The viewer layout: the 3D scene beside the time-series panels.
 
     Panels: d_rel with the safe-distance line; clearance; Mach; dynamic pressure;
@@ -237,6 +239,7 @@ def default_blueprint(*, tracking_entity: str | None = "world/payload") -> rrb.B
 
     Args:
         tracking_entity: entity path the 3D eye follows, or None for a free eye.
+        video: add a view of the rendered key frames (`video/keyframe`).
     """
     eye = rrb.EyeControls3D(tracking_entity=tracking_entity) if tracking_entity else None
     hidden = {f"world/{s}/collision": rrb.EntityBehavior(visible=False) for s in STAGES}
@@ -275,8 +278,9 @@ def default_blueprint(*, tracking_entity: str | None = "world/payload") -> rrb.B
         rrb.Horizontal(
             rrb.Vertical(
                 scene,
+                *([rrb.Spatial2DView(name="rendered key frames", origin="video")] if video else []),
                 rrb.TextLogView(name="events", origin="events"),
-                row_shares=[4, 1],
+                row_shares=[4, 3, 1] if video else [4, 1],
             ),
             plots,
             column_shares=[1, 1],
@@ -293,6 +297,7 @@ def write_recording(
     *,
     world: int = 0,
     application_id: str = "sepmj",
+    frames: list[tuple[float, np.ndarray]] | None = None,
 ) -> Path:
     """Write one world of a traced run to an .rrd file.
 
@@ -303,6 +308,8 @@ def write_recording(
         scenario: the run's scenario (safe distance, release time).
         world: which world of the batch to record.
         application_id: the Rerun application id (the viewer keys blueprints on it).
+        frames: rendered key frames, (time after release s, (H, W, 3) uint8) each,
+            logged as images under `video/keyframe` (see `sepmj.render`).
 
     Returns:
         The path written, once the file is complete (flushed and closed).
@@ -328,8 +335,11 @@ def write_recording(
     origin = np.asarray(tr["booster_pos"][0, world], dtype=float)
 
     rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
-    rec.save(path, default_blueprint=default_blueprint())
+    rec.save(path, default_blueprint=default_blueprint(video=bool(frames)))
     try:
+        for t_f, img in frames or ():
+            rec.set_time(TIMELINE, duration=float(t_f))
+            rec.log("video/keyframe", rr.Image(img).compress(jpeg_quality=90))
         # ---------------------------------------------------- static scene
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         rec.log("world", rr.AnyValues(origin_m=origin), static=True)

@@ -20,6 +20,15 @@ def variant(*sets: str):
     return scenario.load(None, list(sets))
 
 
+@pytest.fixture(scope="session", autouse=True)
+def quiet_mujoco():
+    """Tests make worlds diverge on purpose: keep MuJoCo's warnings off the
+    console and out of a MUJOCO_LOG.TXT in the working directory, as the CLI does."""
+    from sepmj.cli import _quiet_mujoco
+
+    _quiet_mujoco()
+
+
 @pytest.fixture(scope="session")
 def paper():
     return scenario.load()

@@ -169,3 +169,18 @@ def test_bad_render_options_exit_2(tmp_path):
     assert r.returncode == 2 and "even" in r.stderr
     r = run(["render", "--out", str(tmp_path / "x.avi")])
     assert r.returncode == 2 and ".mp4 or .gif" in r.stderr
+
+
+def test_nominal_recording_holds_the_rendered_key_frames(tmp_path):
+    import rerun as rr
+
+    r = run(["simulate", *SHORT, "--frames", "--out", str(tmp_path / "o"), "--quiet"])
+    assert r.returncode == 0, r.stderr
+    rrd = tmp_path / "o" / "separation.rrd"
+    times = []
+    for c in rr.chunk.RrdReader(rrd).stream().to_chunks():
+        if c.entity_path.lstrip("/") == "video/keyframe" and not c.is_static:
+            rb = c.to_record_batch()
+            times += list(rb.column("sim_time").cast("int64").to_numpy() * 1e-9)
+    assert len(times) == 3  # clamp release, bag ejection, line stretch
+    assert min(times) == 0.0 and max(times) == pytest.approx(0.74, abs=0.02)
