@@ -108,7 +108,7 @@
          0.402 m (0.10 m compression). It pushes while shorter than its free length
          and never pulls (upper bound of the dead band far away). -->
     <spatial name="spring" stiffness="20000" springlength="0.402 1000" width="0.01"
-             rgba="0.2 0.9 0.2 1">
+             rgba="0.2 0.9 0.2 1" group="1">
       <site site="booster_spring_seat"/>
       <site site="payload_spring_seat"/>
     </spatial>

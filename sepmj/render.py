@@ -143,6 +143,7 @@ class SeparationRenderer:
         self.chute_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "chute_visual")
         self.opt = mujoco.MjvOption()
         self.opt.geomgroup[:] = [1, 1, 1, 0, 0, 0]  # visual geoms; collision/sites hidden
+        self.opt.tendongroup[:] = [1, 0, 0, 0, 0, 0]  # the riser; not the (group 1) spring
         self.cam = mujoco.MjvCamera()
         self.min_clear = np.inf
 
