@@ -117,7 +117,7 @@ def campaign_blueprint(
         name="d_rel [m]: E (black), E±3σ (orange), safe (red), samples (grey), worst (blue)",
         origin="/",
         contents=[
-            f"{TRAJECTORIES_PATH}",
+            TRAJECTORIES_PATH,
             MEAN_PATH,
             PLUS_PATH,
             MINUS_PATH,
@@ -127,12 +127,14 @@ def campaign_blueprint(
         plot_legend=rrb.PlotLegend(visible=False),
     )
     hist_views = [
-        rrb.BarChartView(
-            name=f"d_rel at {t:g} s [m]", origin=histogram_path(t), contents="$origin"
-        )
+        rrb.BarChartView(name=f"d_rel at {t:g} s [m]", origin=histogram_path(t), contents="$origin")
         for t in analysis_times_s
     ]
-    left = rrb.Vertical(envelope, rrb.Horizontal(*hist_views), row_shares=[3, 2]) if hist_views else envelope
+    left = (
+        rrb.Vertical(envelope, rrb.Horizontal(*hist_views), row_shares=[3, 2])
+        if hist_views
+        else envelope
+    )
     eye = rrb.EyeControls3D(tracking_entity=tracking_entity) if tracking_entity else None
     scene = rrb.Spatial3DView(
         name="worst-clearance sample",
@@ -237,17 +239,19 @@ def _read_stats(campaign_dir: Path) -> dict:
     try:
         st = json.loads(p.read_text())
     except FileNotFoundError:
-        raise SepmjError(f"{campaign_dir} has no {campaign.STATS}: is the campaign complete?") from None
+        raise SepmjError(
+            f"{campaign_dir} has no {campaign.STATS}: is the campaign complete?"
+        ) from None
     except (OSError, json.JSONDecodeError) as e:
         raise SepmjError(f"cannot read {p}: {e}") from None
     if st.get("method") != "mc":
-        raise SepmjError(f"{campaign_dir} is not a Monte Carlo campaign (method {st.get('method')!r})")
+        raise SepmjError(
+            f"{campaign_dir} is not a Monte Carlo campaign (method {st.get('method')!r})"
+        )
     return st
 
 
-def _log_worst(
-    rec: rr.RecordingStream, sc, params, table: dict, k: int, tmpdir: Path
-) -> dict:
+def _log_worst(rec: rr.RecordingStream, sc, params, table: dict, k: int, tmpdir: Path) -> dict:
     """Re-run sample k alone, traced, and send its single-run recording under `worst/`."""
     row = int(np.searchsorted(table["index"], k))
     if row >= len(table["index"]) or int(table["index"][row]) != k:
@@ -317,7 +321,9 @@ def write_campaign_recording(
             for k in ("index", "inputs", "failed", "d_rel_m", "d_rel_grid_m", "input_paths")
             if k in z.files
         }
-    if "input_paths" in table and [str(p) for p in table["input_paths"]] != [q.path for q in params]:
+    if "input_paths" in table and [str(p) for p in table["input_paths"]] != [
+        q.path for q in params
+    ]:
         raise SepmjError(f"{npz}: its inputs do not match the campaign scenario's dispersions")
     if np.any(np.diff(table["index"]) <= 0):
         raise SepmjError(f"{npz}: sample indices are not ascending")
@@ -345,9 +351,7 @@ def write_campaign_recording(
             series.append((MINUS_PATH, "E−3σ [m]", SIGMA_RGB, 1.5, mean - 3 * std))
         for entity, name, rgb, width, values in series:
             rec.log(entity, rr.SeriesLines(names=name, colors=[rgb], widths=width), static=True)
-            rec.send_columns(
-                entity, indexes=grid_times, columns=rr.Scalars.columns(scalars=values)
-            )
+            rec.send_columns(entity, indexes=grid_times, columns=rr.Scalars.columns(scalars=values))
         if len(t_grid):
             rec.log(
                 SAFE_PATH,
@@ -409,9 +413,7 @@ def write_campaign_recording(
                 worst = _log_worst(rec, sc, params, table, int(k), Path(tmp))
 
         # ------------------------------------------------ summary
-        text = _summary_markdown(
-            st, campaign_dir, safe, params, shown, int(ok.sum()), worst
-        )
+        text = _summary_markdown(st, campaign_dir, safe, params, shown, int(ok.sum()), worst)
         rec.log(SUMMARY_PATH, rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
     finally:
         rec.flush()

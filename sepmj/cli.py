@@ -232,6 +232,10 @@ def cmd_mc(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
+    if args.rrd:
+        from sepmj.campaign_record import write_campaign_recording
+
+        write_campaign_recording(out / "campaign.rrd", out)
     if not args.quiet:
         _print_stats(json.loads((out / "stats.json").read_text()))
         print(
@@ -265,6 +269,23 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 DEFAULT_MC_OUT = "sepmj-mc"
+
+
+def cmd_record(args: argparse.Namespace) -> int:
+    from sepmj.campaign_record import write_campaign_recording
+
+    out = Path(args.out) if args.out else Path(args.mc_dir) / "campaign.rrd"
+    _check_writable(out.parent)
+    tmp = out.with_name(f".{out.stem}.partial.rrd")
+    try:
+        write_campaign_recording(tmp, Path(args.mc_dir), max_trajectories=args.trajectories)
+        os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    if not args.quiet:
+        print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB)")
+    return 0
 
 
 def cmd_render(args: argparse.Namespace) -> int:
@@ -468,7 +489,36 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--resume", metavar="DIR", help="finish an interrupted campaign in DIR")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument(
+        "--rrd",
+        action="store_true",
+        help="also write DIR/campaign.rrd, the campaign's Rerun recording",
+    )
     p.set_defaults(func=cmd_mc)
+
+    p = sub.add_parser(
+        "record",
+        help="write the Rerun recording of a finished Monte Carlo campaign",
+        description="Write a small .rrd of a campaign: E and E +- 3 sigma of d_rel with the "
+        "safe line, a reproducible sample of d_rel trajectories, the worst-clearance sample "
+        "in 3D, histograms at the critical times and a summary.",
+    )
+    p.add_argument("mc_dir", metavar="MC_DIR", help="output directory of `sepmj mc`")
+    p.add_argument(
+        "--out",
+        default=None,
+        metavar="FILE",
+        help="the .rrd to write (default: MC_DIR/campaign.rrd)",
+    )
+    p.add_argument(
+        "--trajectories",
+        type=int,
+        default=200,
+        metavar="N",
+        help="at most N d_rel trajectories, chosen reproducibly (default 200)",
+    )
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    p.set_defaults(func=cmd_record)
 
     p = sub.add_parser(
         "render",

@@ -129,7 +129,7 @@ def _mc_cmd(*args):
 @pytest.mark.slow
 def test_killed_campaign_resumes_to_identical_table(tmp_path):
     sets = [a for s in SHORT for a in ("--set", s)]
-    common = ["--runs", "40", "--chunk-size", "4", "--seed", "5", "--threads", "1", *sets]
+    common = ["--runs", "60", "--chunk-size", "3", "--seed", "5", "--threads", "1", *sets]
     out = tmp_path / "killed"
     proc = subprocess.Popen(_mc_cmd(*common, "--out", str(out)), stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
@@ -140,7 +140,7 @@ def test_killed_campaign_resumes_to_identical_table(tmp_path):
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     done = sorted(p.name for p in (out / "chunks").glob("*.npz"))
-    assert 2 <= len(done) < 10, "the kill must land mid-campaign"
+    assert 2 <= len(done) < 20, f"the kill must land mid-campaign ({len(done)} of 20 done)"
     before = {n: (out / "chunks" / n).read_bytes() for n in done}
     r = subprocess.run(_mc_cmd("--resume", str(out)), capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
@@ -237,3 +237,12 @@ def test_mc_bad_input(tmp_path, capsys):
     assert not (tmp_path / "x").exists()
     assert main(["mc", "--resume", str(tmp_path)]) == 2
     assert "not a campaign directory" in capsys.readouterr().err
+
+
+def test_record_cli_writes_campaign_recording(tmp_path, capsys):
+    out, _t = make(tmp_path, "rec", runs=6, chunk=3)
+    assert main(["record", str(out), "--trajectories", "4", "--quiet"]) == 0
+    rrd = out / "campaign.rrd"
+    assert rrd.exists() and rrd.stat().st_size > 0
+    assert not list(out.glob(".*partial*"))
+    assert main(["record", str(tmp_path / "nope")]) == 2

@@ -1,0 +1,289 @@
+"""Tests for sepmj.campaign_record: a small campaign's .rrd verifies and holds its results."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pytest
+import rerun as rr
+import rerun.blueprint as rrb
+
+from sepmj import campaign, campaign_record
+from sepmj.errors import SepmjError
+
+SHORT = ["analysis.end_after_release_s=0.6", "analysis.times_after_release_s=[0.3, 0.6]"]
+RUNS, SEED, CHUNK = 12, 3, 6
+
+WORST_ENTITIES = (
+    "worst",
+    "worst/world",
+    "worst/world/booster",
+    "worst/world/payload",
+    "worst/world/chute",
+    "worst/world/riser",
+    "worst/world/trajectory/booster",
+    "worst/world/trajectory/payload",
+    "worst/world/booster/geom/booster_visual",
+    "worst/world/payload/geom/payload_visual",
+    "worst/world/booster/collision/booster_body",
+    "worst/plots/d_rel/d_rel",
+    "worst/events",
+)
+
+
+@pytest.fixture(scope="module")
+def mc(tmp_path_factory) -> Path:
+    """A complete 12-sample Monte Carlo campaign of the short paper case."""
+    out = tmp_path_factory.mktemp("mc") / "camp"
+    campaign.prepare(out, None, SHORT, "mc", RUNS, SEED, CHUNK)
+    assert campaign.run_mc(out, threads=1, progress=False)
+    return out
+
+
+@pytest.fixture(scope="module")
+def stats(mc) -> dict:
+    return json.loads((mc / campaign.STATS).read_text())
+
+
+@pytest.fixture(scope="module")
+def samples(mc) -> dict:
+    with np.load(mc / campaign.SAMPLES_NPZ) as z:
+        return {k: z[k] for k in z.files}
+
+
+@pytest.fixture(scope="module")
+def rrd(mc, tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("rrd") / "sub" / "campaign.rrd"
+    out = campaign_record.write_campaign_recording(path, mc)
+    assert out == path
+    return path
+
+
+def _rerun_cli() -> str:
+    exe = shutil.which("rerun")
+    return exe if exe is not None else str(Path(sys.executable).parent / "rerun")
+
+
+def _chunks(path: Path) -> dict[str, list[rr.chunk.Chunk]]:
+    """The recording store's chunks by entity path (no leading slash)."""
+    reader = rr.chunk.RrdReader(path)
+    assert len(reader.recordings()) == 1
+    out: dict[str, list] = {}
+    for c in reader.stream().to_chunks():
+        out.setdefault(c.entity_path.lstrip("/"), []).append(c)
+    return out
+
+
+def _series(chunks: list[rr.chunk.Chunk], component: str) -> tuple[np.ndarray, list]:
+    """Time (s) and values of one component over the temporal chunks, time-sorted."""
+    times, values = [], []
+    for c in chunks:
+        if c.is_static:
+            continue
+        rb = c.to_record_batch()
+        times.append(rb.column("sim_time").cast(pa.int64()).to_numpy() * 1e-9)
+        values.extend(rb.column(component).to_pylist())
+    t = np.concatenate(times)
+    order = np.argsort(t, kind="stable")
+    return t[order], [values[i] for i in order]
+
+
+def _static(chunks: list[rr.chunk.Chunk], component: str) -> list:
+    """The value (one row's list) of a static component, wherever it was logged."""
+    found = [
+        rb.column(component).to_pylist()[0]
+        for rb in (c.to_record_batch() for c in chunks if c.is_static)
+        if component in rb.schema.names
+    ]
+    assert len(found) == 1, f"{component}: {len(found)} static rows"
+    return found[0]
+
+
+def _tensor(row: list) -> np.ndarray:
+    """A 1-D TensorData component value as an array."""
+    (tensor,) = row
+    assert len(tensor["shape"]) == 1
+    return np.array(tensor["buffer"], dtype=float)
+
+
+def _shown(path: Path) -> np.ndarray:
+    return np.array(_static(_chunks(path)["plots/trajectories"], "sample_index"), dtype=np.int64)
+
+
+def _good(samples: dict) -> np.ndarray:
+    return samples["index"][~samples["failed"].astype(bool)]
+
+
+def test_file_is_written_and_closed(rrd):
+    assert rrd.is_file() and rrd.stat().st_size > 0
+
+
+def test_rrd_verify(rrd):
+    proc = subprocess.run(
+        [_rerun_cli(), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_blueprint_stored(rrd):
+    assert len(rr.chunk.RrdReader(rrd).blueprints()) == 1
+
+
+def test_entities_present(rrd, stats):
+    chunks = _chunks(rrd)
+    expected = [
+        campaign_record.MEAN_PATH,
+        campaign_record.PLUS_PATH,
+        campaign_record.MINUS_PATH,
+        campaign_record.SAFE_PATH,
+        campaign_record.TRAJECTORIES_PATH,
+        campaign_record.SUMMARY_PATH,
+        *WORST_ENTITIES,
+        *(f"histograms/d_rel_at_{t:g}s" for t in stats["analysis_times_s"]),
+    ]
+    missing = [e for e in expected if e not in chunks]
+    assert not missing, f"missing entities: {missing}; found {sorted(chunks)}"
+    # the single-run layout lives under worst/ only
+    assert not [e for e in chunks if e.startswith("world")]
+
+
+def test_envelope_matches_stats(rrd, stats):
+    chunks = _chunks(rrd)
+    grid = stats["grid"]
+    t_grid = np.array(grid["t_s"])
+    mean, std = np.array(grid["mean"]), np.array(grid["std"])
+    for path, expected in (
+        (campaign_record.MEAN_PATH, mean),
+        (campaign_record.PLUS_PATH, mean + 3 * std),
+        (campaign_record.MINUS_PATH, mean - 3 * std),
+    ):
+        t, vals = _series(chunks[path], "Scalars:scalars")
+        assert len(vals) == len(t_grid) == 13  # 0 .. 0.6 s every 50 ms
+        np.testing.assert_allclose(t, t_grid, rtol=0, atol=1e-9)
+        # Scalars are float64: the stats.json values come back exactly
+        np.testing.assert_array_equal(np.array([v[0] for v in vals]), expected)
+
+
+def test_safe_distance_line(rrd, mc, stats):
+    sc = campaign.campaign_scenario(mc, campaign.CampaignConfig.load(mc))
+    t, vals = _series(_chunks(rrd)[campaign_record.SAFE_PATH], "Scalars:scalars")
+    assert [v[0] for v in vals] == [sc.analysis.safe_distance_m] * 2
+    np.testing.assert_allclose(t, [0.0, stats["grid"]["t_s"][-1]], atol=1e-9)
+
+
+def test_trajectories(rrd, stats, samples):
+    good = _good(samples)
+    shown = _shown(rrd)
+    assert len(shown) == min(len(good), 200)
+    np.testing.assert_array_equal(
+        shown, np.sort(np.random.default_rng(stats["seed"]).choice(good, len(shown), replace=False))
+    )
+    t, vals = _series(_chunks(rrd)[campaign_record.TRAJECTORIES_PATH], "Scalars:scalars")
+    np.testing.assert_allclose(t, stats["grid"]["t_s"], atol=1e-9)
+    curves = np.array(vals)  # (G, K): one instance per curve
+    assert curves.shape == (len(t), len(shown))
+    rows = np.searchsorted(samples["index"], shown)
+    np.testing.assert_array_equal(curves.T, samples["d_rel_grid_m"][rows])
+
+
+def test_max_trajectories_reproducible(mc, stats, samples, tmp_path):
+    a = campaign_record.write_campaign_recording(tmp_path / "a.rrd", mc, max_trajectories=5)
+    b = campaign_record.write_campaign_recording(tmp_path / "b.rrd", mc, max_trajectories=5)
+    ia, ib = _shown(a), _shown(b)
+    assert len(ia) == 5
+    np.testing.assert_array_equal(ia, ib)
+    expected = np.sort(
+        np.random.default_rng(stats["seed"]).choice(_good(samples), 5, replace=False)
+    )
+    np.testing.assert_array_equal(ia, expected)
+    _, vals = _series(_chunks(a)[campaign_record.TRAJECTORIES_PATH], "Scalars:scalars")
+    assert {len(v) for v in vals} == {5}
+
+
+def test_trajectory_sample_skips_failed():
+    index = np.arange(10)
+    failed = np.zeros(10, bool)
+    failed[[2, 5]] = True
+    got = campaign_record.trajectory_sample(index, failed, 7, 100)
+    np.testing.assert_array_equal(got, [0, 1, 3, 4, 6, 7, 8, 9])
+    got = campaign_record.trajectory_sample(index, failed, 7, 3)
+    assert len(got) == 3 and not set(got) & {2, 5} and np.all(np.diff(got) > 0)
+    assert len(campaign_record.trajectory_sample(index, failed, 7, 0)) == 0
+
+
+def test_no_trajectories(mc, tmp_path):
+    p = campaign_record.write_campaign_recording(tmp_path / "x.rrd", mc, max_trajectories=0)
+    assert campaign_record.TRAJECTORIES_PATH not in _chunks(p)
+
+
+def test_worst_sample(rrd, stats, samples):
+    chunks = _chunks(rrd)
+    k = stats["worst_clearance_sample"]
+    assert _static(chunks["worst"], "sample_index") == [k]
+    assert _static(chunks["worst"], "reproduces_stored_outputs_exactly") == [True]
+    _, trans = _series(chunks["worst/world/payload"], "Transform3D:translation")
+    assert len(trans) > 100
+    t, d = _series(chunks["worst/plots/d_rel/d_rel"], "Scalars:scalars")
+    # the traced d_rel at the analysis end equals the stored grid's last value
+    row = int(np.searchsorted(samples["index"], k))
+    j = int(np.argmin(np.abs(t - stats["grid"]["t_s"][-1])))
+    assert d[j][0] == pytest.approx(samples["d_rel_grid_m"][row, -1], rel=1e-9)
+    origin = _static(chunks["worst/world"], "origin_m")
+    assert len(origin) == 3
+
+
+def test_histograms(rrd, stats, samples):
+    chunks = _chunks(rrd)
+    ok = ~samples["failed"].astype(bool)
+    for j, t in enumerate(stats["analysis_times_s"]):
+        c = chunks[campaign_record.histogram_path(t)]
+        values = _tensor(_static(c, "BarChart:values"))
+        centres = _tensor(_static(c, "BarChart:abscissa"))
+        widths = np.ravel(_static(c, "BarChart:widths"))
+        edges = np.array(_static(c, "bin_edges_m"))
+        d = samples["d_rel_m"][ok, j]
+        counts, expected_edges = np.histogram(d, bins=campaign_record.HIST_BINS)
+        assert len(values) == len(centres) == len(widths) == campaign_record.HIST_BINS
+        np.testing.assert_array_equal(values, counts)
+        np.testing.assert_array_equal(edges, expected_edges)
+        np.testing.assert_allclose(centres, 0.5 * (edges[:-1] + edges[1:]), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(widths, np.diff(edges), rtol=1e-6)
+        assert values.sum() == ok.sum()
+
+
+def test_summary(rrd, stats):
+    (text,) = _static(_chunks(rrd)[campaign_record.SUMMARY_PATH], "TextDocument:text")
+    assert f"runs: {RUNS}, failed: {stats['failed']}, seed: {SEED}" in text
+    for t in stats["analysis_times_s"]:
+        key = f"{t:g}"
+        m = stats["outputs"]["d_rel_m"][key]
+        assert f"| {key} | {m['n']} | {m['mean']:.4g} | {m['std']:.4g} |" in text
+    assert f"sample {stats['worst_clearance_sample']}" in text
+    assert "reproduces the stored outputs exactly: yes" in text
+
+
+def test_not_a_campaign(tmp_path):
+    with pytest.raises(SepmjError, match="campaign"):
+        campaign_record.write_campaign_recording(tmp_path / "x.rrd", tmp_path)
+
+
+def test_incomplete_campaign(tmp_path):
+    out = tmp_path / "camp"
+    campaign.prepare(out, None, SHORT, "mc", RUNS, SEED, CHUNK)
+    with pytest.raises(SepmjError, match="complete"):
+        campaign_record.write_campaign_recording(tmp_path / "x.rrd", out)
+    assert not (tmp_path / "x.rrd").exists()
+
+
+def test_campaign_blueprint():
+    assert isinstance(campaign_record.campaign_blueprint(), rrb.Blueprint)
+    assert isinstance(campaign_record.campaign_blueprint([0.6, 3.0]), rrb.Blueprint)
+    assert isinstance(
+        campaign_record.campaign_blueprint([0.6], tracking_entity=None), rrb.Blueprint
+    )
