@@ -184,3 +184,46 @@ def test_nominal_recording_holds_the_rendered_key_frames(tmp_path):
             times += list(rb.column("sim_time").cast("int64").to_numpy() * 1e-9)
     assert len(times) == 3  # clamp release, bag ejection, line stretch
     assert min(times) == 0.0 and max(times) == pytest.approx(0.74, abs=0.02)
+
+
+def test_render_a_campaign_sample_and_the_worst(tmp_path):
+    from sepmj import campaign
+
+    out = tmp_path / "mc"
+    campaign.prepare(
+        out,
+        None,
+        ["analysis.end_after_release_s=0.6", "analysis.times_after_release_s=[0.3, 0.6]"],
+        "mc",
+        4,
+        1,
+        2,
+    )
+    assert campaign.run_mc(out, threads=1, progress=False)
+    for sel in (["--sample", "2"], ["--worst"]):
+        v = tmp_path / f"v{sel[0]}.mp4"
+        r = run(
+            [
+                "render",
+                "--from",
+                str(out),
+                *sel,
+                "--end",
+                "0.2",
+                "--fps",
+                "10",
+                "--width",
+                "160",
+                "--height",
+                "90",
+                "--out",
+                str(v),
+                "--quiet",
+            ]
+        )
+        assert r.returncode == 0, r.stderr
+        import imageio_ffmpeg
+
+        assert imageio_ffmpeg.count_frames_and_secs(str(v))[0] == 3
+    r = run(["render", "--from", str(out), "--out", str(tmp_path / "x.mp4")])
+    assert r.returncode == 2 and "--sample K or --worst" in r.stderr
