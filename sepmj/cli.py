@@ -90,19 +90,9 @@ def _replay(args: argparse.Namespace):
 def cmd_simulate(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from sepmj import engine, plots, record, scenario, summary
+    from sepmj import engine, plots, record, summary
 
-    if args.sample is not None or args.worst:
-        if not args.from_dir:
-            raise SepmjError("--sample and --worst need --from MC_DIR")
-    if args.from_dir:
-        if args.scenario or args.set:
-            raise SepmjError("--from replays a campaign sample: give no SCENARIO or --set")
-        if args.sample is None and not args.worst:
-            raise SepmjError("--from needs --sample K or --worst")
-        sc, ov, k, stored = _replay(args)
-    else:
-        sc, ov, k, stored = scenario.load(args.scenario, args.set), {}, None, None
+    sc, ov, k, stored = _run_inputs(args)
     out = Path(args.out)
     _check_writable(out)
     eng = engine.Engine(sc, 1, ov, nthread=1)
@@ -289,7 +279,7 @@ def cmd_record(args: argparse.Namespace) -> int:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from sepmj import engine, render, scenario
+    from sepmj import engine, render
 
     if args.width % 2 or args.height % 2 or args.width < 16 or args.height < 16:
         raise SepmjError("--width and --height must be even and >= 16 (H.264 needs even sizes)")
@@ -298,16 +288,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.suffix.lower() not in (".mp4", ".gif"):
         raise SepmjError(f"--out {out}: must end in .mp4 or .gif")
-    if args.from_dir:
-        if args.scenario or args.set:
-            raise SepmjError("--from renders a campaign sample: give no SCENARIO or --set")
-        if args.sample is None and not args.worst:
-            raise SepmjError("--from needs --sample K or --worst")
-        sc, ov, _k, _stored = _replay(args)
-    elif args.sample is not None or args.worst:
-        raise SepmjError("--sample and --worst need --from MC_DIR")
-    else:
-        sc, ov = scenario.load(args.scenario, args.set), {}
+    sc, ov, _k, _stored = _run_inputs(args)
     _check_writable(out.parent if str(out.parent) else Path("."))
     if args.keyframes:
         _check_writable(Path(args.keyframes))
@@ -357,6 +338,38 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sample_args(p: argparse.ArgumentParser, verb: str) -> None:
+    """--from MC_DIR with --sample K or --worst: one Monte Carlo sample alone."""
+    p.add_argument(
+        "--from",
+        dest="from_dir",
+        metavar="MC_DIR",
+        help=f"{verb} one sample of a Monte Carlo campaign directory",
+    )
+    p.add_argument("--sample", type=int, metavar="K", help=f"the sample index to {verb} (--from)")
+    p.add_argument(
+        "--worst",
+        action="store_true",
+        help=f"{verb} the sample with the smallest clearance after the spring stroke",
+    )
+
+
+def _run_inputs(args: argparse.Namespace):
+    """Scenario, per-world overrides, sample index and stored outputs of a run:
+    the scenario (with --set), or one campaign sample (--from)."""
+    from sepmj import scenario
+
+    if args.from_dir:
+        if args.scenario or args.set:
+            raise SepmjError("--from runs a campaign sample: give no SCENARIO or --set")
+        if args.sample is None and not args.worst:
+            raise SepmjError("--from needs --sample K or --worst")
+        return _replay(args)
+    if args.sample is not None or args.worst:
+        raise SepmjError("--sample and --worst need --from MC_DIR")
+    return scenario.load(args.scenario, args.set), {}, None, None
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="sepmj",
@@ -395,18 +408,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(VALUE is parsed as TOML; repeatable)",
     )
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
-    p.add_argument(
-        "--from",
-        dest="from_dir",
-        metavar="MC_DIR",
-        help="replay one sample of a Monte Carlo campaign directory",
-    )
-    p.add_argument("--sample", type=int, metavar="K", help="the sample index to replay (--from)")
-    p.add_argument(
-        "--worst",
-        action="store_true",
-        help="replay the sample with the smallest clearance after the spring stroke",
-    )
+    _sample_args(p, "replay")
     p.add_argument(
         "--frames",
         action="store_true",
@@ -571,18 +573,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="chase: follows the stages and parachute; side: fixed MJCF camera",
     )
     p.add_argument("--keyframes", metavar="DIR", help="also write one PNG per event to DIR")
-    p.add_argument(
-        "--from",
-        dest="from_dir",
-        metavar="MC_DIR",
-        help="render one sample of a Monte Carlo campaign directory",
-    )
-    p.add_argument("--sample", type=int, metavar="K", help="the sample index to render (--from)")
-    p.add_argument(
-        "--worst",
-        action="store_true",
-        help="render the sample with the smallest clearance after the spring stroke",
-    )
+    _sample_args(p, "render")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.set_defaults(func=cmd_render)
 

@@ -3,19 +3,18 @@
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
 import pytest
 import rerun as rr
 import rerun.blueprint as rrb
 
 from sepmj import campaign, campaign_record
 from sepmj.errors import SepmjError
+from tests.rrd_helpers import chunks as read_chunks
+from tests.rrd_helpers import rerun_cli, series
 
 SHORT = ["analysis.end_after_release_s=0.6", "analysis.times_after_release_s=[0.3, 0.6]"]
 RUNS, SEED, CHUNK = 12, 3, 6
@@ -65,35 +64,6 @@ def rrd(mc, tmp_path_factory) -> Path:
     return path
 
 
-def _rerun_cli() -> str:
-    exe = shutil.which("rerun")
-    return exe if exe is not None else str(Path(sys.executable).parent / "rerun")
-
-
-def _chunks(path: Path) -> dict[str, list[rr.chunk.Chunk]]:
-    """The recording store's chunks by entity path (no leading slash)."""
-    reader = rr.chunk.RrdReader(path)
-    assert len(reader.recordings()) == 1
-    out: dict[str, list] = {}
-    for c in reader.stream().to_chunks():
-        out.setdefault(c.entity_path.lstrip("/"), []).append(c)
-    return out
-
-
-def _series(chunks: list[rr.chunk.Chunk], component: str) -> tuple[np.ndarray, list]:
-    """Time (s) and values of one component over the temporal chunks, time-sorted."""
-    times, values = [], []
-    for c in chunks:
-        if c.is_static:
-            continue
-        rb = c.to_record_batch()
-        times.append(rb.column("sim_time").cast(pa.int64()).to_numpy() * 1e-9)
-        values.extend(rb.column(component).to_pylist())
-    t = np.concatenate(times)
-    order = np.argsort(t, kind="stable")
-    return t[order], [values[i] for i in order]
-
-
 def _static(chunks: list[rr.chunk.Chunk], component: str) -> list:
     """The value (one row's list) of a static component, wherever it was logged."""
     found = [
@@ -113,7 +83,9 @@ def _tensor(row: list) -> np.ndarray:
 
 
 def _shown(path: Path) -> np.ndarray:
-    return np.array(_static(_chunks(path)["plots/trajectories"], "sample_index"), dtype=np.int64)
+    return np.array(
+        _static(read_chunks(path)["plots/trajectories"], "sample_index"), dtype=np.int64
+    )
 
 
 def _good(samples: dict) -> np.ndarray:
@@ -126,7 +98,7 @@ def test_file_is_written_and_closed(rrd):
 
 def test_rrd_verify(rrd):
     proc = subprocess.run(
-        [_rerun_cli(), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=120
+        [rerun_cli(), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=120
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
@@ -136,7 +108,7 @@ def test_blueprint_stored(rrd):
 
 
 def test_entities_present(rrd, stats):
-    chunks = _chunks(rrd)
+    chunks = read_chunks(rrd)
     expected = [
         campaign_record.MEAN_PATH,
         campaign_record.PLUS_PATH,
@@ -154,7 +126,7 @@ def test_entities_present(rrd, stats):
 
 
 def test_envelope_matches_stats(rrd, stats):
-    chunks = _chunks(rrd)
+    chunks = read_chunks(rrd)
     grid = stats["grid"]
     t_grid = np.array(grid["t_s"])
     mean, std = np.array(grid["mean"]), np.array(grid["std"])
@@ -163,7 +135,7 @@ def test_envelope_matches_stats(rrd, stats):
         (campaign_record.PLUS_PATH, mean + 3 * std),
         (campaign_record.MINUS_PATH, mean - 3 * std),
     ):
-        t, vals = _series(chunks[path], "Scalars:scalars")
+        t, vals = series(chunks[path], "Scalars:scalars")
         assert len(vals) == len(t_grid) == 13  # 0 .. 0.6 s every 50 ms
         np.testing.assert_allclose(t, t_grid, rtol=0, atol=1e-9)
         # Scalars are float64: the stats.json values come back exactly
@@ -172,7 +144,7 @@ def test_envelope_matches_stats(rrd, stats):
 
 def test_safe_distance_line(rrd, mc, stats):
     sc = campaign.campaign_scenario(mc, campaign.CampaignConfig.load(mc))
-    t, vals = _series(_chunks(rrd)[campaign_record.SAFE_PATH], "Scalars:scalars")
+    t, vals = series(read_chunks(rrd)[campaign_record.SAFE_PATH], "Scalars:scalars")
     assert [v[0] for v in vals] == [sc.analysis.safe_distance_m] * 2
     np.testing.assert_allclose(t, [0.0, stats["grid"]["t_s"][-1]], atol=1e-9)
 
@@ -184,7 +156,7 @@ def test_trajectories(rrd, stats, samples):
     np.testing.assert_array_equal(
         shown, np.sort(np.random.default_rng(stats["seed"]).choice(good, len(shown), replace=False))
     )
-    t, vals = _series(_chunks(rrd)[campaign_record.TRAJECTORIES_PATH], "Scalars:scalars")
+    t, vals = series(read_chunks(rrd)[campaign_record.TRAJECTORIES_PATH], "Scalars:scalars")
     np.testing.assert_allclose(t, stats["grid"]["t_s"], atol=1e-9)
     curves = np.array(vals)  # (G, K): one instance per curve
     assert curves.shape == (len(t), len(shown))
@@ -202,7 +174,7 @@ def test_max_trajectories_reproducible(mc, stats, samples, tmp_path):
         np.random.default_rng(stats["seed"]).choice(_good(samples), 5, replace=False)
     )
     np.testing.assert_array_equal(ia, expected)
-    _, vals = _series(_chunks(a)[campaign_record.TRAJECTORIES_PATH], "Scalars:scalars")
+    _, vals = series(read_chunks(a)[campaign_record.TRAJECTORIES_PATH], "Scalars:scalars")
     assert {len(v) for v in vals} == {5}
 
 
@@ -219,17 +191,17 @@ def test_trajectory_sample_skips_failed():
 
 def test_no_trajectories(mc, tmp_path):
     p = campaign_record.write_campaign_recording(tmp_path / "x.rrd", mc, max_trajectories=0)
-    assert campaign_record.TRAJECTORIES_PATH not in _chunks(p)
+    assert campaign_record.TRAJECTORIES_PATH not in read_chunks(p)
 
 
 def test_worst_sample(rrd, stats, samples):
-    chunks = _chunks(rrd)
+    chunks = read_chunks(rrd)
     k = stats["worst_clearance_sample"]
     assert _static(chunks["worst"], "sample_index") == [k]
     assert _static(chunks["worst"], "reproduces_stored_outputs_exactly") == [True]
-    _, trans = _series(chunks["worst/world/payload"], "Transform3D:translation")
+    _, trans = series(chunks["worst/world/payload"], "Transform3D:translation")
     assert len(trans) > 100
-    t, d = _series(chunks["worst/plots/d_rel/d_rel"], "Scalars:scalars")
+    t, d = series(chunks["worst/plots/d_rel/d_rel"], "Scalars:scalars")
     # the traced d_rel at the analysis end equals the stored grid's last value
     row = int(np.searchsorted(samples["index"], k))
     j = int(np.argmin(np.abs(t - stats["grid"]["t_s"][-1])))
@@ -239,7 +211,7 @@ def test_worst_sample(rrd, stats, samples):
 
 
 def test_histograms(rrd, stats, samples):
-    chunks = _chunks(rrd)
+    chunks = read_chunks(rrd)
     ok = ~samples["failed"].astype(bool)
     for j, t in enumerate(stats["analysis_times_s"]):
         c = chunks[campaign_record.histogram_path(t)]
@@ -258,7 +230,7 @@ def test_histograms(rrd, stats, samples):
 
 
 def test_summary(rrd, stats):
-    (text,) = _static(_chunks(rrd)[campaign_record.SUMMARY_PATH], "TextDocument:text")
+    (text,) = _static(read_chunks(rrd)[campaign_record.SUMMARY_PATH], "TextDocument:text")
     assert f"runs: {RUNS}, failed: {stats['failed']}, seed: {SEED}" in text
     for t in stats["analysis_times_s"]:
         key = f"{t:g}"

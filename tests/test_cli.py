@@ -3,22 +3,17 @@
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
 from sepmj import scenario
 from sepmj.cli import build_parser, main
+from tests.rrd_helpers import rerun_cli
 
 PAPER_TEXT = scenario.packaged_scenario_path().read_text()
 OUTPUTS = {"separation.rrd", "summary.json", "relative_distance.png", "inertial_positions.png"}
-
-
-def rerun_cli() -> str:
-    return shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
 
 
 @pytest.fixture(scope="module")

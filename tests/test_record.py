@@ -3,18 +3,17 @@
 from __future__ import annotations
 
 import dataclasses
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
 import pytest
 import rerun as rr
 import rerun.blueprint as rrb
 
 from sepmj import engine, record, scenario
+from tests.rrd_helpers import chunks as read_chunks
+from tests.rrd_helpers import rerun_cli, series
 
 SHORT = ["analysis.end_after_release_s=1.0", "analysis.times_after_release_s=[0.6, 1.0]"]
 
@@ -63,48 +62,19 @@ def rrd(run, tmp_path_factory) -> Path:
     return path
 
 
-def _rerun_cli() -> str:
-    exe = shutil.which("rerun")
-    return exe if exe is not None else str(Path(sys.executable).parent / "rerun")
-
-
-def _chunks(path: Path) -> dict[str, list[rr.chunk.Chunk]]:
-    """The recording store's chunks by entity path (no leading slash)."""
-    reader = rr.chunk.RrdReader(path)
-    assert len(reader.recordings()) == 1
-    out: dict[str, list] = {}
-    for c in reader.stream().to_chunks():
-        out.setdefault(c.entity_path.lstrip("/"), []).append(c)
-    return out
-
-
-def _series(chunks: list[rr.chunk.Chunk], component: str) -> tuple[np.ndarray, list]:
-    """Time (s) and values of one component over the temporal chunks, time-sorted."""
-    times, values = [], []
-    for c in chunks:
-        if c.is_static:
-            continue
-        rb = c.to_record_batch()
-        times.append(rb.column("sim_time").cast(pa.int64()).to_numpy() * 1e-9)
-        values.extend(rb.column(component).to_pylist())
-    t = np.concatenate(times)
-    order = np.argsort(t, kind="stable")
-    return t[order], [values[i] for i in order]
-
-
 def test_file_is_written_and_closed(rrd):
     assert rrd.is_file() and rrd.stat().st_size > 0
 
 
 def test_rrd_verify(rrd):
     proc = subprocess.run(
-        [_rerun_cli(), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=120
+        [rerun_cli(), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=120
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
 def test_entities_present(rrd):
-    chunks = _chunks(rrd)
+    chunks = read_chunks(rrd)
     missing = [e for e in EXPECTED_ENTITIES if e not in chunks]
     assert not missing, f"missing entities: {missing}; found {sorted(chunks)}"
 
@@ -116,7 +86,7 @@ def test_blueprint_stored(rrd):
 def test_d_rel_series_matches_trace(run, rrd):
     _, _, res = run
     tr = res.trace.arrays()
-    t, vals = _series(_chunks(rrd)["plots/d_rel/d_rel"], "Scalars:scalars")
+    t, vals = series(read_chunks(rrd)["plots/d_rel/d_rel"], "Scalars:scalars")
     assert len(vals) == len(tr["t_s"])
     np.testing.assert_allclose(t, tr["t_s"], rtol=0, atol=1e-9)
     # Scalars are float64 in Rerun: the trace values come back exactly.
@@ -126,15 +96,15 @@ def test_d_rel_series_matches_trace(run, rrd):
 def test_transforms_match_trace(run, rrd):
     _, _, res = run
     tr = res.trace.arrays()
-    chunks = _chunks(rrd)
+    chunks = read_chunks(rrd)
     (origin,) = [
         np.ravel(rb.column("origin_m").to_pylist())
         for rb in (c.to_record_batch() for c in chunks["world"])
         if "origin_m" in rb.schema.names
     ]
     np.testing.assert_array_equal(origin, tr["booster_pos"][0, 0])
-    _, trans = _series(chunks["world/payload"], "Transform3D:translation")
-    _, quat = _series(chunks["world/payload"], "Transform3D:quaternion")
+    _, trans = series(chunks["world/payload"], "Transform3D:translation")
+    _, quat = series(chunks["world/payload"], "Transform3D:quaternion")
     trans = np.array([v[0] for v in trans])
     quat = np.array([v[0] for v in quat])
     assert trans.shape == (len(tr["t_s"]), 3)
@@ -147,13 +117,13 @@ def test_transforms_match_trace(run, rrd):
 
 def test_safe_distance_line(run, rrd):
     sc, _, _ = run
-    _, vals = _series(_chunks(rrd)["plots/d_rel/safe_distance"], "Scalars:scalars")
+    _, vals = series(read_chunks(rrd)["plots/d_rel/safe_distance"], "Scalars:scalars")
     assert [v[0] for v in vals] == [sc.analysis.safe_distance_m] * 2
 
 
 def test_events(run, rrd):
     _, _, res = run
-    t, text = _series(_chunks(rrd)["events"], "TextLog:text")
+    t, text = series(read_chunks(rrd)["events"], "TextLog:text")
     text = [v[0] for v in text]
     assert text[0] == "clamp release" and t[0] == pytest.approx(0.0)
     assert any(s.startswith("bag ejection") for s in text)
