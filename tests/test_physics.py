@@ -13,18 +13,19 @@ from sepmj.forces import Loads
 from sepmj.model import build
 from tests.conftest import VACUUM, variant
 
-# Euler (semi-implicit) is first order: velocity is exact for the piecewise
-# spring force except at the stroke end, where the dead band is entered within
-# one step; the end-of-stroke velocity error is below 0.05% at 1 ms (measured).
+# Semi-implicit Euler, read as leapfrog (forces at qvel + a dt/2), is exact for
+# the piecewise spring force but for the step in which the dead band is
+# entered; the end-of-stroke velocity error is 0.006% at 2 ms (measured).
 SPRING_VELOCITY_REL_TOL = 5e-3  # the acceptance: 0.5%
 STROKE_TIME_ABS_TOL_S = 1e-3  # the acceptance: 1 ms (crossing interpolated)
-MOMENTUM_REL_TOL = 1e-9  # internal forces cancel to round-off; 3000 steps of ~1e-16
-# Symplectic Euler's position error for a decelerating body is a*t*dt/2, with
-# a ~ 60 m/s^2, t = 1 s, dt = 1 ms: 0.03 m on ~450 m, i.e. 7e-5 relative.
+MOMENTUM_REL_TOL = 1e-9  # internal forces cancel to round-off: 400 steps of ~1e-16
+# Plain symplectic Euler's position error for a decelerating body is a*t*dt/2,
+# a ~ 60 m/s^2, t = 1 s, dt = 2 ms: 0.06 m on ~450 m, 1.3e-4 relative; the
+# leapfrog force timing makes it second order, so this first-order bound is safe.
 DRAG_POSITION_REL_TOL = 2e-4
 DRAG_VELOCITY_REL_TOL = 1e-4  # velocity error a*dt*(dv/v) ~ 1e-5
 # Coriolis: the second-order expansion x0 + v t + a t^2/2 omits O(W^2 v t^3)
-# ~ 1e-5 m; Euler adds a*t*dt/2 ~ 1e-4 m. Deflection itself is ~0.1 m.
+# ~ 1e-5 m; first-order Euler would add a*t*dt/2 ~ 1e-4 m. Deflection is ~0.1 m.
 CORIOLIS_ABS_TOL_M = 5e-4
 APPLYFT_REL_TOL = 1e-10  # the same arithmetic, two codes: round-off only
 
