@@ -17,9 +17,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
-from sepmj import vec
 from sepmj.scenario import Aero
 
 
@@ -42,12 +42,36 @@ class AeroTable:
         )
 
 
-def _bracket(grid: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Lower index and weight of x in grid, clamped to its ends. (N,) each."""
-    xc = np.clip(x, grid[0], grid[-1])
-    i = np.clip(np.searchsorted(grid, xc, side="right") - 1, 0, len(grid) - 2)
-    w = (xc - grid[i]) / (grid[i + 1] - grid[i])
-    return i, w
+@numba.njit(cache=True, nogil=True)
+def _bracket(grid: np.ndarray, x: float) -> tuple[int, float]:
+    """Lower index and weight of x in grid (increasing), clamped to its ends."""
+    n = grid.shape[0]
+    if x <= grid[0]:
+        return 0, 0.0
+    if x >= grid[n - 1]:
+        return n - 2, 1.0
+    i = 0
+    while grid[i + 1] <= x:  # grids are a dozen points: a scan beats bisection
+        i += 1
+    return i, (x - grid[i]) / (grid[i + 1] - grid[i])
+
+
+@numba.njit(cache=True, nogil=True)
+def _interp(tab_mach, tab_alpha, planes, damping, mach, alpha, out):
+    """Bilinear C_A, C_N, C_m and linear C_mq, C_lp, C_l0 at one (mach, alpha).
+
+    Writes out[0:6]; held constant outside the grid.
+    """
+    i, wi = _bracket(tab_mach, mach)
+    j, wj = _bracket(tab_alpha, alpha)
+    for c in range(3):
+        out[c] = (
+            planes[c, i, j] * (1 - wi) * (1 - wj)
+            + planes[c, i + 1, j] * wi * (1 - wj)
+            + planes[c, i, j + 1] * (1 - wi) * wj
+            + planes[c, i + 1, j + 1] * wi * wj
+        )
+        out[3 + c] = damping[c, i] * (1 - wi) + damping[c, i + 1] * wi
 
 
 def interp_tables(tab: AeroTable, mach: np.ndarray, alpha_rad: np.ndarray):
@@ -61,20 +85,12 @@ def interp_tables(tab: AeroTable, mach: np.ndarray, alpha_rad: np.ndarray):
     Returns:
         planes (3, N): C_A, C_N, C_m; damping (3, N): C_mq, C_lp, C_l0.
     """
-    i, wi = _bracket(tab.mach, mach)
-    j, wj = _bracket(tab.alpha_rad, alpha_rad)
-    na = tab.planes.shape[2]
-    flat = tab.planes.reshape(3, -1)
-    k = i * na + j
-    planes = (
-        np.take(flat, k, axis=1) * ((1 - wi) * (1 - wj))
-        + np.take(flat, k + na, axis=1) * (wi * (1 - wj))
-        + np.take(flat, k + 1, axis=1) * ((1 - wi) * wj)
-        + np.take(flat, k + na + 1, axis=1) * (wi * wj)
-    )
-    d = tab.damping
-    damping = np.take(d, i, axis=1) * (1 - wi) + np.take(d, i + 1, axis=1) * wi
-    return planes, damping
+    mach = np.ascontiguousarray(mach, dtype=float)
+    alpha_rad = np.ascontiguousarray(alpha_rad, dtype=float)
+    out = np.empty((len(mach), 6))
+    for k in range(len(mach)):
+        _interp(tab.mach, tab.alpha_rad, tab.planes, tab.damping, mach[k], alpha_rad[k], out[k])
+    return out[:, :3].T.copy(), out[:, 3:].T.copy()
 
 
 @dataclass(frozen=True)
@@ -94,6 +110,59 @@ class AeroResult:
     ca: np.ndarray
 
 
+@numba.njit(cache=True, nogil=True)
+def _loads_kernel(
+    mach_grid,
+    alpha_grid,
+    planes,
+    damping,
+    rot,
+    v_air,
+    omega,
+    rho,
+    sound,
+    area,
+    length,
+    ca_scale,
+    force,
+    moment,
+    mach,
+    q,
+    alpha,
+    axial,
+    ca,
+):
+    """The loads of one stage in N worlds; see `aero_loads` for the formulas."""
+    c = np.empty(6)
+    for n in range(rot.shape[0]):
+        r = rot[n]
+        # body-axis airspeed: R^T v
+        u = r[0, 0] * v_air[n, 0] + r[1, 0] * v_air[n, 1] + r[2, 0] * v_air[n, 2]
+        v = r[0, 1] * v_air[n, 0] + r[1, 1] * v_air[n, 1] + r[2, 1] * v_air[n, 2]
+        w = r[0, 2] * v_air[n, 0] + r[1, 2] * v_air[n, 1] + r[2, 2] * v_air[n, 2]
+        speed = np.sqrt(u * u + v * v + w * w)
+        cross = np.hypot(v, w)
+        a = np.arctan2(cross, u)
+        ecy = v / cross if cross > 0 else 0.0
+        ecz = w / cross if cross > 0 else 0.0
+        m_ = speed / sound[n]
+        qq = 0.5 * rho[n] * speed * speed
+        _interp(mach_grid, alpha_grid, planes, damping, m_, a, c)
+        c_a = c[0] * ca_scale[n]
+        qs = qq * area[n]
+        qsd = qs * length[n]
+        half = length[n] / (2.0 * speed) if speed > 0 else 0.0
+        # body-frame force -qS (C_A x + C_N e_c); moment qSD (C_m (e_c x x) + damping)
+        fb0, fb1, fb2 = -qs * c_a, -qs * c[1] * ecy, -qs * c[1] * ecz
+        mb0 = qsd * (half * c[4] * omega[n, 0] + c[5])
+        mb1 = qsd * (c[2] * ecz + half * c[3] * omega[n, 1])
+        mb2 = qsd * (-c[2] * ecy + half * c[3] * omega[n, 2])
+        for i in range(3):
+            force[n, i] = r[i, 0] * fb0 + r[i, 1] * fb1 + r[i, 2] * fb2
+            moment[n, i] = r[i, 0] * mb0 + r[i, 1] * mb1 + r[i, 2] * mb2
+        mach[n], q[n], alpha[n], axial[n], ca[n] = m_, qq, a, qs * c_a, c_a
+
+
 def aero_loads(
     tab: AeroTable,
     rot: np.ndarray,
@@ -107,6 +176,9 @@ def aero_loads(
 ) -> AeroResult:
     """Forces and moments of one stage.
 
+    Compiled (numba) over the N worlds: at a few thousand worlds the numpy
+    form of these formulas spent more time than MuJoCo's step itself.
+
     Args:
         tab: coefficient tables.
         rot: (N, 3, 3) body-to-world rotation (columns are body axes).
@@ -119,36 +191,32 @@ def aero_loads(
     Returns:
         The loads; zero where the airspeed is zero.
     """
-    vb = vec.rmatvec(rot, v_air_m_s)
-    speed = vec.norm(vb)
-    cross = np.hypot(vb[:, 1], vb[:, 2])
-    alpha = np.arctan2(cross, vb[:, 0])
-    safe_cross = np.where(cross > 0, cross, 1.0)
-    ec = np.zeros_like(vb)
-    ec[:, 1] = np.where(cross > 0, vb[:, 1] / safe_cross, 0.0)
-    ec[:, 2] = np.where(cross > 0, vb[:, 2] / safe_cross, 0.0)
-    mach = speed / sound_m_s
-    q = 0.5 * rho_kg_m3 * speed**2
-    planes, damp = interp_tables(tab, mach, alpha)
-    ca = planes[0] * ca_scale
-    cn, cm = planes[1], planes[2]
-    qs = q * ref_area_m2
-    f_body = -qs[:, None] * (ca[:, None] * np.array([1.0, 0.0, 0.0]) + cn[:, None] * ec)
-    # e_c x x_b in body axes = (0, ec_z, -ec_y)
-    m_dir = np.stack([np.zeros_like(alpha), ec[:, 2], -ec[:, 1]], axis=1)
-    qsd = qs * ref_length_m
-    half = np.where(speed > 0, ref_length_m / (2.0 * np.where(speed > 0, speed, 1.0)), 0.0)
-    cmq, clp, cl0 = damp
-    m_body = qsd[:, None] * (
-        cm[:, None] * m_dir + (half[:, None] * np.stack([clp, cmq, cmq], axis=1)) * omega_body_rad_s
+    n = len(rot)
+
+    def arr(x, shape):
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float), shape))
+
+    force, moment = np.empty((n, 3)), np.empty((n, 3))
+    mach, q, alpha, axial, ca = (np.empty(n) for _ in range(5))
+    _loads_kernel(
+        tab.mach,
+        tab.alpha_rad,
+        tab.planes,
+        tab.damping,
+        arr(rot, (n, 3, 3)),
+        arr(v_air_m_s, (n, 3)),
+        arr(omega_body_rad_s, (n, 3)),
+        arr(rho_kg_m3, (n,)),
+        arr(sound_m_s, (n,)),
+        arr(ref_area_m2, (n,)),
+        arr(ref_length_m, (n,)),
+        arr(ca_scale, (n,)),
+        force,
+        moment,
+        mach,
+        q,
+        alpha,
+        axial,
+        ca,
     )
-    m_body[:, 0] += qsd * cl0
-    return AeroResult(
-        force_n=vec.matvec(rot, f_body),
-        moment_nm=vec.matvec(rot, m_body),
-        mach=mach,
-        q_pa=q,
-        alpha_t_rad=alpha,
-        axial_n=qs * ca,
-        ca=ca,
-    )
+    return AeroResult(force, moment, mach, q, alpha, axial, ca)

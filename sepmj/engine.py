@@ -457,6 +457,7 @@ class Engine:
         prev_rel = None
 
         done_stroke = np.zeros(n, bool)
+        grid_k = np.rint((grid_t + t_rel0) / dt).astype(np.int64)
         for k in range(nsteps + 1):
             t = k * dt
             kin = kinematics.kinematics(self._layout, qpos, body_ipos)
@@ -650,8 +651,7 @@ class Engine:
                     r = (1 - w1) * prev_rel + w1 * rel
                     rel_at[:, j] = r
                     d_at[:, j] = np.linalg.norm(r, axis=1)
-            gk = np.rint((grid_t + t_rel0) / dt).astype(np.int64)
-            hit = np.nonzero(gk == k)[0]
+            hit = np.nonzero(grid_k == k)[0]
             if hit.size:
                 d_grid[:, hit[0]] = d
             prev_rel = rel

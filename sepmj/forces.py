@@ -7,9 +7,27 @@ moment (p - xipos) x F, exactly as `mj_applyFT` does.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
-from sepmj import vec
+
+@numba.njit(cache=True, nogil=True)
+def _add(xfrc, body, force, point, com, moment, has_moment):
+    for n in range(xfrc.shape[0]):
+        rx = point[n, 0] - com[n, 0]
+        ry = point[n, 1] - com[n, 1]
+        rz = point[n, 2] - com[n, 2]
+        fx, fy, fz = force[n, 0], force[n, 1], force[n, 2]
+        xfrc[n, body, 0] += fx
+        xfrc[n, body, 1] += fy
+        xfrc[n, body, 2] += fz
+        xfrc[n, body, 3] += ry * fz - rz * fy
+        xfrc[n, body, 4] += rz * fx - rx * fz
+        xfrc[n, body, 5] += rx * fy - ry * fx
+        if has_moment:
+            xfrc[n, body, 3] += moment[n, 0]
+            xfrc[n, body, 4] += moment[n, 1]
+            xfrc[n, body, 5] += moment[n, 2]
 
 
 class Loads:
@@ -47,7 +65,14 @@ class Loads:
             com_m: (N, 3) m, the body's CoM (MjData.xipos), world frame.
             moment_nm: (N, 3) N m, world frame, or None.
         """
-        self.xfrc[:, body, :3] += force_n
-        self.xfrc[:, body, 3:] += vec.cross(point_m - com_m, force_n)
-        if moment_nm is not None:
-            self.xfrc[:, body, 3:] += moment_nm
+        f = np.ascontiguousarray(force_n, dtype=float)
+        m = f if moment_nm is None else np.ascontiguousarray(moment_nm, dtype=float)
+        _add(
+            self.xfrc,
+            body,
+            f,
+            np.ascontiguousarray(point_m, dtype=float),
+            np.ascontiguousarray(com_m, dtype=float),
+            m,
+            moment_nm is not None,
+        )

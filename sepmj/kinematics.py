@@ -18,23 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mujoco
+import numba
 import numpy as np
-
-
-def quat_to_mat(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices of unit w-first quaternions. (N, 4) -> (N, 9), row-major."""
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    out = np.empty((len(q), 9))
-    out[:, 0] = 1 - 2 * (y * y + z * z)
-    out[:, 1] = 2 * (x * y - w * z)
-    out[:, 2] = 2 * (x * z + w * y)
-    out[:, 3] = 2 * (x * y + w * z)
-    out[:, 4] = 1 - 2 * (x * x + z * z)
-    out[:, 5] = 2 * (y * z - w * x)
-    out[:, 6] = 2 * (x * z - w * y)
-    out[:, 7] = 2 * (y * z + w * x)
-    out[:, 8] = 1 - 2 * (x * x + y * y)
-    return out
 
 
 @dataclass(frozen=True)
@@ -48,6 +33,25 @@ class Layout:
     site_pos: np.ndarray  # (nsite, 3)
     tendon_sites: tuple[tuple[int, ...], ...]  # site ids of each spatial tendon
     nbody: int
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The kernel's int arrays: free, slide, site_body, segments, segment tendon."""
+        a = getattr(self, "_arrays", None)
+        if a is None:
+            seg = [
+                (s0, s1, t)
+                for t, ss in enumerate(self.tendon_sites)
+                for s0, s1 in zip(ss, ss[1:], strict=False)
+            ]
+            a = (
+                np.array(self.free, dtype=np.int64).reshape(-1, 2),
+                np.array(self.slide, dtype=np.int64).reshape(-1, 2),
+                self.site_body.astype(np.int64),
+                np.array([g[:2] for g in seg], dtype=np.int64).reshape(-1, 2),
+                np.array([g[2] for g in seg], dtype=np.int64),
+            )
+            object.__setattr__(self, "_arrays", a)  # a cache on a frozen dataclass
+        return a
 
     @classmethod
     def of(cls, m: mujoco.MjModel, sites: tuple[int, ...] | None = None) -> Layout:
@@ -96,8 +100,77 @@ class Kinematics:
     ten_length: np.ndarray
 
 
+@numba.njit(cache=True, nogil=True)
+def _kernel(
+    qpos,
+    ipos,
+    free,
+    slide,
+    body_pos,
+    site_body,
+    site_pos,
+    seg,
+    seg_tendon,
+    xpos,
+    xmat,
+    xquat,
+    xipos,
+    site,
+    ten,
+):
+    n = qpos.shape[0]
+    for w in range(n):
+        for f in range(free.shape[0]):
+            b, a = free[f, 0], free[f, 1]
+            qw, qx, qy, qz = qpos[w, a + 3], qpos[w, a + 4], qpos[w, a + 5], qpos[w, a + 6]
+            s_ = 1.0 / np.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+            qw, qx, qy, qz = qw * s_, qx * s_, qy * s_, qz * s_
+            xquat[w, b, 0], xquat[w, b, 1], xquat[w, b, 2], xquat[w, b, 3] = qw, qx, qy, qz
+            r = xmat[w, b]
+            r[0] = 1 - 2 * (qy * qy + qz * qz)
+            r[1] = 2 * (qx * qy - qw * qz)
+            r[2] = 2 * (qx * qz + qw * qy)
+            r[3] = 2 * (qx * qy + qw * qz)
+            r[4] = 1 - 2 * (qx * qx + qz * qz)
+            r[5] = 2 * (qy * qz - qw * qx)
+            r[6] = 2 * (qx * qz - qw * qy)
+            r[7] = 2 * (qy * qz + qw * qx)
+            r[8] = 1 - 2 * (qx * qx + qy * qy)
+            for i in range(3):
+                xpos[w, b, i] = qpos[w, a + i]
+            for i in range(3):
+                xipos[w, b, i] = xpos[w, b, i] + (
+                    r[3 * i] * ipos[w, b, 0]
+                    + r[3 * i + 1] * ipos[w, b, 1]
+                    + r[3 * i + 2] * ipos[w, b, 2]
+                )
+        for f in range(slide.shape[0]):
+            b, a = slide[f, 0], slide[f, 1]
+            for i in range(3):
+                xpos[w, b, i] = body_pos[b, i] + qpos[w, a + i]
+                xipos[w, b, i] = xpos[w, b, i] + ipos[w, b, i]
+        for k in range(site_body.shape[0]):
+            b = site_body[k]
+            if b < 0:
+                continue
+            r = xmat[w, b]
+            for i in range(3):
+                site[w, k, i] = xpos[w, b, i] + (
+                    r[3 * i] * site_pos[k, 0]
+                    + r[3 * i + 1] * site_pos[k, 1]
+                    + r[3 * i + 2] * site_pos[k, 2]
+                )
+        for t in range(ten.shape[1]):
+            ten[w, t] = 0.0
+        for g in range(seg.shape[0]):
+            d0 = site[w, seg[g, 1], 0] - site[w, seg[g, 0], 0]
+            d1 = site[w, seg[g, 1], 1] - site[w, seg[g, 0], 1]
+            d2 = site[w, seg[g, 1], 2] - site[w, seg[g, 0], 2]
+            ten[w, seg_tendon[g]] += np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+
+
 def kinematics(lay: Layout, qpos: np.ndarray, body_ipos: np.ndarray) -> Kinematics:
-    """Closed-form position kinematics.
+    """Closed-form position kinematics (compiled over the N worlds).
 
     Args:
         lay: the model's layout.
@@ -112,28 +185,24 @@ def kinematics(lay: Layout, qpos: np.ndarray, body_ipos: np.ndarray) -> Kinemati
     xquat[:, :, 0] = 1.0
     xipos = np.zeros((n, lay.nbody, 3))
     site = np.full((n, len(lay.site_body), 3), np.nan)
-    ipos = np.broadcast_to(body_ipos, (n, lay.nbody, 3))
-    for b, a in lay.free:
-        p = np.ascontiguousarray(qpos[:, a : a + 3])
-        q = qpos[:, a + 3 : a + 7]
-        q = q / np.sqrt(q[:, 0:1] ** 2 + q[:, 1:2] ** 2 + q[:, 2:3] ** 2 + q[:, 3:4] ** 2)
-        r = quat_to_mat(q)  # (n, 9), contiguous; columns r[:, c::3]
-        c0, c1, c2 = r[:, 0::3], r[:, 1::3], r[:, 2::3]
-        xpos[:, b], xquat[:, b], xmat[:, b] = p, q, r
-        ib = np.ascontiguousarray(ipos[:, b])
-        xipos[:, b] = p + c0 * ib[:, 0:1] + c1 * ib[:, 1:2] + c2 * ib[:, 2:3]
-        for s_ in np.nonzero(lay.site_body == b)[0]:
-            p0, p1, p2 = lay.site_pos[s_]
-            site[:, s_] = p + c0 * p0 + c1 * p1 + c2 * p2
-    for b, a in lay.slide:
-        p = lay.body_pos[b] + qpos[:, a : a + 3]
-        xpos[:, b] = p
-        xipos[:, b] = p + ipos[:, b]
-        for s_ in np.nonzero(lay.site_body == b)[0]:
-            site[:, s_] = p + lay.site_pos[s_]
     ten = np.zeros((n, len(lay.tendon_sites)))
-    for t, sites in enumerate(lay.tendon_sites):
-        for s0, s1 in zip(sites, sites[1:], strict=False):
-            d = site[:, s1] - site[:, s0]
-            ten[:, t] += np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2])
+    ipos = np.ascontiguousarray(np.broadcast_to(body_ipos, (n, lay.nbody, 3)), dtype=float)
+    free, slide, site_body, seg, seg_tendon = lay.arrays()
+    _kernel(
+        np.ascontiguousarray(qpos, dtype=float),
+        ipos,
+        free,
+        slide,
+        lay.body_pos,
+        site_body,
+        lay.site_pos,
+        seg,
+        seg_tendon,
+        xpos,
+        xmat,
+        xquat,
+        xipos,
+        site,
+        ten,
+    )
     return Kinematics(xpos, xmat, xquat, xipos, site, ten)
