@@ -81,12 +81,7 @@ class RenderSpec:
     camera: str = "chase"
 
 
-EVENT_NAMES = {
-    0: "clamped / spring stroke",
-    1: "bag ejection",
-    2: "line stretch, reefed",
-    3: "full inflation",
-}
+EVENT_NAMES = {1: "bag ejection", 2: "line stretch, reefed", 3: "full inflation"}
 
 
 def frame_times(t: np.ndarray, spec: RenderSpec) -> np.ndarray:
@@ -145,7 +140,9 @@ class SeparationRenderer:
         self.opt.geomgroup[:] = [1, 1, 1, 0, 0, 0]  # visual geoms; collision/sites hidden
         self.opt.tendongroup[:] = [1, 0, 0, 0, 0, 0]  # the riser; not the (group 1) spring
         self.cam = mujoco.MjvCamera()
-        self.min_clear = np.inf
+        # smallest clearance since release, up to each trace sample
+        c = np.where(tr["t_s"] > 0, tr["clearance"][:, world], np.inf)
+        self.min_clear = np.minimum.accumulate(np.where(np.isfinite(c), c, np.inf))
 
     def _state(self, t: float) -> int:
         """Set MjData from the trace sample nearest to t; returns the sample index."""
@@ -220,16 +217,21 @@ class SeparationRenderer:
 
         tr, w = self.tr, self.w
         c = float(tr["clearance"][k, w])
-        if tr["t_s"][k] > 0 and np.isfinite(c):
-            self.min_clear = min(self.min_clear, c)
+        low = min(float(self.min_clear[k]), c)
         phase = int(tr["phase"][k, w])
-        event = "clamped" if tr["t_s"][k] <= 0 else EVENT_NAMES.get(phase, "")
-        if phase == 0 and tr["t_s"][k] > 0:
-            event = "spring stroke" if tr["spring_force"][k, w] > 0 else "free flight"
+        t = tr["t_s"][k]
+        event = EVENT_NAMES.get(phase, "")
+        if phase == 0:
+            if t < 0:
+                event = "clamped"
+            elif t < 0.5 / self.spec.fps:
+                event = "clamp release"
+            else:
+                event = "spring stroke" if tr["spring_force"][k, w] > 0 else "free flight"
         lines = [
             f"t = {tr['t_s'][k]:+.3f} s",
             f"d_rel = {tr['d_rel'][k, w]:.2f} m",
-            f"clearance = {c:.3f} m (min {self.min_clear:.3f} m)",
+            f"clearance = {c:.3f} m (min so far {low:.3f} m)",
             f"event: {event}",
         ]
         im = Image.fromarray(img)
