@@ -39,3 +39,13 @@ def series(chunk_list: list[rr.chunk.Chunk], component: str) -> tuple[np.ndarray
     t = np.concatenate(times)
     order = np.argsort(t, kind="stable")
     return t[order], [values[i] for i in order]
+
+
+def assert_verifies(path: Path) -> None:
+    """`rerun rrd verify` accepts the file."""
+    import subprocess
+
+    proc = subprocess.run(
+        [rerun_cli(), "rrd", "verify", str(path)], capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -13,8 +12,8 @@ import rerun.blueprint as rrb
 
 from sepmj import campaign, campaign_record
 from sepmj.errors import SepmjError
+from tests.rrd_helpers import assert_verifies, series
 from tests.rrd_helpers import chunks as read_chunks
-from tests.rrd_helpers import rerun_cli, series
 
 SHORT = ["analysis.end_after_release_s=0.6", "analysis.times_after_release_s=[0.3, 0.6]"]
 RUNS, SEED, CHUNK = 12, 3, 6
@@ -97,10 +96,7 @@ def test_file_is_written_and_closed(rrd):
 
 
 def test_rrd_verify(rrd):
-    proc = subprocess.run(
-        [rerun_cli(), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=120
-    )
-    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert_verifies(rrd)
 
 
 def test_blueprint_stored(rrd):

@@ -10,7 +10,7 @@ import pytest
 
 from sepmj import scenario
 from sepmj.cli import build_parser, main
-from tests.rrd_helpers import rerun_cli
+from tests.rrd_helpers import assert_verifies
 
 PAPER_TEXT = scenario.packaged_scenario_path().read_text()
 OUTPUTS = {"separation.rrd", "summary.json", "relative_distance.png", "inertial_positions.png"}
@@ -46,13 +46,7 @@ def test_simulate_writes_recording_summary_and_plots(simulated):
 
 def test_recording_passes_rerun_verify(simulated):
     _rc, out = simulated
-    r = subprocess.run(
-        [rerun_cli(), "rrd", "verify", str(out / "separation.rrd")],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert r.returncode == 0, r.stdout + r.stderr
+    assert_verifies(out / "separation.rrd")
 
 
 def test_help_documents_every_option(capsys):
