@@ -338,6 +338,29 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _scenario_arg(p: argparse.ArgumentParser) -> None:
+    """The optional SCENARIO positional, defaulting to the packaged paper case."""
+    p.add_argument(
+        "scenario",
+        nargs="?",
+        default=None,
+        metavar="SCENARIO",
+        help="scenario TOML file (default: the packaged paper case; `sepmj init` writes it out)",
+    )
+
+
+def _set_arg(p: argparse.ArgumentParser) -> None:
+    """Repeatable --set SECTION.KEY=VALUE overrides."""
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override one scenario value, e.g. --set spring.stiffness_n_m=25000 "
+        "(VALUE is parsed as TOML; repeatable)",
+    )
+
+
 def _sample_args(p: argparse.ArgumentParser, verb: str) -> None:
     """--from MC_DIR with --sample K or --worst: one Monte Carlo sample alone."""
     p.add_argument(
@@ -386,27 +409,14 @@ def build_parser() -> argparse.ArgumentParser:
         "prints a one-screen summary. Exit code 0 on success, 1 if the simulation "
         "diverged, 2 on bad input.",
     )
-    p.add_argument(
-        "scenario",
-        nargs="?",
-        default=None,
-        metavar="SCENARIO",
-        help="scenario TOML file (default: the packaged paper case; `sepmj init` writes it out)",
-    )
+    _scenario_arg(p)
     p.add_argument(
         "--out",
         default=DEFAULT_OUT,
         metavar="DIR",
         help=f"output directory, created if needed (default: ./{DEFAULT_OUT})",
     )
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="SECTION.KEY=VALUE",
-        help="override one scenario value, e.g. --set spring.stiffness_n_m=25000 "
-        "(VALUE is parsed as TOML; repeatable)",
-    )
+    _set_arg(p)
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     _sample_args(p, "replay")
     p.add_argument(
@@ -418,26 +428,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_simulate)
 
     def common(p: argparse.ArgumentParser, out_default: str) -> None:
-        p.add_argument(
-            "scenario",
-            nargs="?",
-            default=None,
-            metavar="SCENARIO",
-            help="scenario TOML file (default: the packaged paper case)",
-        )
+        _scenario_arg(p)
         p.add_argument(
             "--out",
             default=out_default,
             metavar="DIR",
             help=f"output directory (default: ./{out_default})",
         )
-        p.add_argument(
-            "--set",
-            action="append",
-            default=[],
-            metavar="SECTION.KEY=VALUE",
-            help="override one scenario value (repeatable)",
-        )
+        _set_arg(p)
         p.add_argument(
             "--threads",
             type=int,
@@ -529,26 +527,14 @@ def build_parser() -> argparse.ArgumentParser:
         "falling back to osmesa; a MUJOCO_GL you set is used alone). A text overlay shows "
         "time, d_rel, clearance and the current event. Exit code 2 if no GL backend works.",
     )
-    p.add_argument(
-        "scenario",
-        nargs="?",
-        default=None,
-        metavar="SCENARIO",
-        help="scenario TOML file (default: the packaged paper case)",
-    )
+    _scenario_arg(p)
     p.add_argument(
         "--out",
         default="separation.mp4",
         metavar="FILE",
         help="video to write, .mp4 or .gif (default: ./separation.mp4)",
     )
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="SECTION.KEY=VALUE",
-        help="override one scenario value (repeatable)",
-    )
+    _set_arg(p)
     p.add_argument("--width", type=int, default=640, help="frame width in pixels (even)")
     p.add_argument("--height", type=int, default=360, help="frame height in pixels (even)")
     p.add_argument("--fps", type=float, default=30.0, help="frames per second of sim time")

@@ -19,6 +19,22 @@ from scipy import stats as st  # noqa: E402
 from sepmj import stats  # noqa: E402
 
 
+def _save(fig, path: Path) -> Path:
+    """Lay out, write and close a figure."""
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def _hist_with_normal(ax, x: np.ndarray, label=None, fit_label=None) -> None:
+    """A density histogram of x (n,) with the normal law of its mean and std."""
+    ax.hist(x, bins=60, density=True, alpha=0.6, label=label)
+    if len(x) > 1:
+        g = np.linspace(x.min(), x.max(), 200)
+        ax.plot(g, st.norm.pdf(g, x.mean(), x.std(ddof=1)), lw=1.5, label=fit_label)
+
+
 def envelope(
     path: Path,
     grid: dict,
@@ -45,10 +61,7 @@ def envelope(
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper left")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def mc_figures(out: Path, table: dict, params, sc, st_json: dict) -> list[Path]:
@@ -70,44 +83,29 @@ def mc_figures(out: Path, table: dict, params, sc, st_json: dict) -> list[Path]:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle("Monte Carlo convergence (paper Fig. 3)")
-    fig.tight_layout()
-    paths.append(out / "convergence.png")
-    fig.savefig(paths[-1])
-    plt.close(fig)
+    paths.append(_save(fig, out / "convergence.png"))
 
     fig, axes = plt.subplots(1, len(times), figsize=(5 * len(times), 3.8), dpi=110, squeeze=False)
     for j, t in enumerate(times):
         x = table["d_rel_m"][ok, j]
         ax = axes[0, j]
-        ax.hist(x, bins=60, density=True, alpha=0.6, label="Monte Carlo")
-        if len(x) > 1:
-            g = np.linspace(x.min(), x.max(), 200)
-            ax.plot(g, st.norm.pdf(g, x.mean(), x.std(ddof=1)), lw=1.5, label="normal fit")
+        _hist_with_normal(ax, x, "Monte Carlo", "normal fit")
         ax.axvline(sc.analysis.safe_distance_m, color="r", lw=1, label="safe distance")
         ax.set_xlabel(f"d_rel at +{t:g} s [m]")
         ax.set_ylabel("PDF")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle("Distribution of the relative distance (paper Fig. 4)")
-    fig.tight_layout()
-    paths.append(out / "histograms.png")
-    fig.savefig(paths[-1])
-    plt.close(fig)
+    paths.append(_save(fig, out / "histograms.png"))
 
     fig, ax = plt.subplots(figsize=(6, 3.8), dpi=110)
     x = table["payload_axial_n_at_sep"][ok]
-    ax.hist(x, bins=60, density=True, alpha=0.6)
-    if len(x) > 1:
-        g = np.linspace(x.min(), x.max(), 200)
-        ax.plot(g, st.norm.pdf(g, x.mean(), x.std(ddof=1)), lw=1.5)
+    _hist_with_normal(ax, x)
     ax.set_xlabel("payload axial force at separation [N]")
     ax.set_ylabel("PDF")
     ax.set_title("Payload drag distribution (paper Fig. 5)")
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    paths.append(out / "payload_drag_pdf.png")
-    fig.savefig(paths[-1])
-    plt.close(fig)
+    paths.append(_save(fig, out / "payload_drag_pdf.png"))
 
     paths.append(
         envelope(
@@ -135,8 +133,5 @@ def fosm_figures(out: Path, st_json: dict, safe_m: float) -> list[Path]:
     ax.set_ylabel("importance factor of d_rel")
     ax.legend()
     ax.grid(alpha=0.3, axis="y")
-    fig.tight_layout()
-    paths.append(out / "importance.png")
-    fig.savefig(paths[-1])
-    plt.close(fig)
+    paths.append(_save(fig, out / "importance.png"))
     return paths
