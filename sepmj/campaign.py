@@ -91,6 +91,17 @@ def campaign_scenario(out: Path, cfg: CampaignConfig) -> Scenario:
     return scn.load(out / SCENARIO_COPY, cfg.overrides)
 
 
+def check_new(out: Path, sc: Scenario, runs: int, chunk_size: int) -> None:
+    """The checks `prepare` makes before writing anything, for callers that
+    must fail early (before connecting to a cluster)."""
+    if not sc.dispersions:
+        raise SepmjError("the scenario has no [[dispersions]]: nothing to disperse")
+    if runs < 1 or chunk_size < 1:
+        raise SepmjError("--runs and --chunk-size must be >= 1")
+    if (out / CONFIG).exists():
+        raise SepmjError(f"{out} already holds a campaign: use --resume {out}, or another --out")
+
+
 def prepare(
     out: Path,
     scenario_path: str | None,
@@ -102,12 +113,7 @@ def prepare(
 ) -> tuple[Scenario, CampaignConfig]:
     """Validate inputs, then create the campaign directory. Nothing is written on error."""
     sc = scn.load(scenario_path, overrides)
-    if not sc.dispersions:
-        raise SepmjError("the scenario has no [[dispersions]]: nothing to disperse")
-    if runs < 1 or chunk_size < 1:
-        raise SepmjError("--runs and --chunk-size must be >= 1")
-    if (out / CONFIG).exists():
-        raise SepmjError(f"{out} already holds a campaign: use --resume {out}, or another --out")
+    check_new(out, sc, runs, chunk_size)
     src = scn.packaged_scenario_path() if scenario_path is None else Path(scenario_path)
     ov = list(overrides)
     if Path(sc.mjcf).is_absolute():  # pin a model found next to the original file
@@ -222,6 +228,39 @@ def _worker_init(out: str, counter, stop) -> None:
     _W.update(out=Path(out), counter=counter, stop=stop)
 
 
+def compute_chunk(
+    sc: Scenario,
+    params: list[uncertainty.Param],
+    corr: np.ndarray,
+    seed: int,
+    start: int,
+    stop_: int,
+    *,
+    step_callback: Callable | None = None,
+) -> dict[str, np.ndarray]:
+    """The chunk of samples [start, stop_): a pure function of its arguments.
+
+    The same arguments give the same bits on any machine, so a chunk lost with
+    its worker can be recomputed anywhere. Runs on a single-threaded batch.
+
+    Returns:
+        The chunk's columns: "index" (n,), "inputs" (n, P) and `sample_columns`.
+    """
+    x = uncertainty.sample(params, corr, seed, np.arange(start, stop_))
+    res = run_samples(sc, params, x, nthread=1, step_callback=step_callback)
+    return {"index": np.arange(start, stop_), "inputs": x, **sample_columns(res)}
+
+
+def save_chunk(out: Path, start: int, stop_: int, arrays: dict[str, np.ndarray]) -> Path:
+    """Checkpoint a computed chunk atomically into the campaign directory."""
+    idx = np.asarray(arrays.get("index"))
+    if idx.shape != (stop_ - start,) or not np.array_equal(idx, np.arange(start, stop_)):
+        raise SepmjError(f"chunk [{start}, {stop_}) came back with the wrong samples")
+    path = _chunk_path(out, start, stop_)
+    _atomic_savez(path, **arrays)
+    return path
+
+
 def _run_chunk(out: Path, start: int, stop_: int, on_steps=None, should_stop=None) -> int:
     """Run samples [start, stop_) and write their chunk file atomically."""
     cfg = CampaignConfig.load(out)
@@ -242,13 +281,8 @@ def _run_chunk(out: Path, start: int, stop_: int, on_steps=None, should_stop=Non
         if on_steps is not None and k % 25 == 0:
             on_steps(25 * n)
 
-    x = uncertainty.sample(params, corr, cfg.seed, np.arange(start, stop_))
-    res = run_samples(sc, params, x, nthread=1, step_callback=cb)
-    _atomic_savez(
-        _chunk_path(out, start, stop_),
-        index=np.arange(start, stop_),
-        inputs=x,
-        **sample_columns(res),
+    save_chunk(
+        out, start, stop_, compute_chunk(sc, params, corr, cfg.seed, start, stop_, step_callback=cb)
     )
     return n
 
@@ -263,8 +297,58 @@ def _pool_job(start: int, stop_: int) -> int:
     return _run_chunk(_W["out"], start, stop_, on_steps, lambda: bool(stop.value))
 
 
+@dataclass(frozen=True)
+class Plan:
+    """What is left of a campaign: its config, scenario and the chunks to run.
+
+    Attributes:
+        out: the campaign directory.
+        todo: (start, stop) of the chunks not yet on disk, in order.
+        done_samples: samples already on disk.
+        nsteps: engine steps per sample (progress accounting).
+    """
+
+    out: Path
+    cfg: CampaignConfig
+    sc: Scenario
+    params: list
+    todo: list
+    done_samples: int
+    nsteps: int
+
+
+def plan(out: Path, max_chunks: int | None = None) -> Plan:
+    """The chunks of the campaign in `out` still to run (at most max_chunks)."""
+    cfg = CampaignConfig.load(out)
+    sc = campaign_scenario(out, cfg)
+    todo = [r for r in chunk_ranges(cfg.runs, cfg.chunk_size) if not _chunk_path(out, *r).exists()]
+    done_samples = cfg.runs - sum(b - a for a, b in todo)
+    nsteps = int(
+        np.ceil(
+            (sc.clamp.release_time_s + sc.analysis.end_after_release_s) / sc.integration.timestep_s
+            - 1e-9
+        )
+    )
+    todo = todo[:max_chunks] if max_chunks is not None else todo
+    return Plan(out, cfg, sc, uncertainty.resolve(sc), todo, done_samples, nsteps)
+
+
+def finish_if_complete(p: Plan) -> bool:
+    """Write the table, stats and figures once every chunk is on disk."""
+    ranges = chunk_ranges(p.cfg.runs, p.cfg.chunk_size)
+    complete = all(_chunk_path(p.out, *r).exists() for r in ranges)
+    if complete:
+        finish_mc(p.out, p.cfg, p.sc, p.params)
+    return complete
+
+
 def run_mc(
-    out: Path, *, threads: int = 0, progress: bool = True, max_chunks: int | None = None
+    out: Path,
+    *,
+    threads: int = 0,
+    progress: bool = True,
+    max_chunks: int | None = None,
+    client=None,
 ) -> bool:
     """Run (or resume) the Monte Carlo campaign in `out` until complete.
 
@@ -275,6 +359,8 @@ def run_mc(
             not depend on it.
         progress: draw the progress bar.
         max_chunks: stop after this many new chunks (for tests of resume).
+        client: a `distributed.Client`: run the chunks on its Dask cluster
+            instead (`sepmj.cluster`; threads is then unused). Same results.
 
     Returns:
         True when every sample is done (then the table and stats are written).
@@ -282,23 +368,15 @@ def run_mc(
     Raises:
         KeyboardInterrupt: after finished chunks are safely on disk.
     """
+    if client is not None:
+        from sepmj import cluster
+
+        return cluster.run_campaigns(client, [out], progress=progress, max_chunks=max_chunks)[0]
     import multiprocessing as mp
 
-    cfg = CampaignConfig.load(out)
-    sc = campaign_scenario(out, cfg)
-    params = uncertainty.resolve(sc)
-    ranges = chunk_ranges(cfg.runs, cfg.chunk_size)
-    todo = [r for r in ranges if not _chunk_path(out, *r).exists()]
-    done_samples = cfg.runs - sum(b - a for a, b in todo)
-    if max_chunks is not None:
-        todo = todo[:max_chunks]
-    nsteps = int(
-        np.ceil(
-            (sc.clamp.release_time_s + sc.analysis.end_after_release_s) / sc.integration.timestep_s
-            - 1e-9
-        )
-    )
-    bar = Progress(cfg.runs * nsteps, done_samples * nsteps, enabled=progress)
+    p = plan(out, max_chunks)
+    todo, nsteps = p.todo, p.nsteps
+    bar = Progress(p.cfg.runs * nsteps, p.done_samples * nsteps, enabled=progress)
     workers = min(threads if threads > 0 else (os.cpu_count() or 1), max(len(todo), 1))
     ctx = mp.get_context("spawn")
     counter, stop = ctx.Value("q", 0), ctx.Value("b", 0)
@@ -319,7 +397,7 @@ def run_mc(
                         finished, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
                         for f in finished:
                             f.result()
-                        bar.done = done_samples * nsteps
+                        bar.done = p.done_samples * nsteps
                         bar.add(counter.value)  # redraws
                 except KeyboardInterrupt:
                     stop.value = 1
@@ -329,10 +407,7 @@ def run_mc(
                     raise
     finally:
         bar.close()
-    complete = all(_chunk_path(out, *r).exists() for r in chunk_ranges(cfg.runs, cfg.chunk_size))
-    if complete:
-        finish_mc(out, cfg, sc, params)
-    return complete
+    return finish_if_complete(p)
 
 
 def load_samples(out: Path) -> dict[str, np.ndarray]:

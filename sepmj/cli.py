@@ -15,6 +15,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from sepmj.cluster import DEFAULT_CONNECT_TIMEOUT_S
 from sepmj.errors import SepmjError
 
 DEFAULT_OUT = "sepmj-out"
@@ -191,6 +192,15 @@ def cmd_fosm(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cluster(args: argparse.Namespace):
+    """The Dask client of --scheduler / --workers (a context manager; None without them)."""
+    from sepmj import cluster
+
+    return cluster.open_client(
+        scheduler=args.scheduler, workers=args.workers, connect_timeout_s=args.connect_timeout
+    )
+
+
 def cmd_mc(args: argparse.Namespace) -> int:
     from sepmj import campaign, scenario
 
@@ -204,18 +214,20 @@ def cmd_mc(args: argparse.Namespace) -> int:
         u = base.uncertainty
         out = Path(args.out)
         _check_writable(out)
-        campaign.prepare(
-            out,
-            args.scenario,
-            args.set,
-            "mc",
-            args.runs if args.runs is not None else u.mc_runs,
-            args.seed if args.seed is not None else u.seed,
-            args.chunk_size if args.chunk_size is not None else u.chunk_size,
-        )
+        runs = args.runs if args.runs is not None else u.mc_runs
+        seed = args.seed if args.seed is not None else u.seed
+        chunk = args.chunk_size if args.chunk_size is not None else u.chunk_size
+        campaign.check_new(out, base, runs, chunk)
+    progress = not (args.no_progress or args.quiet)
     try:
-        campaign.run_mc(out, threads=args.threads, progress=not (args.no_progress or args.quiet))
+        # Connect first: an unreachable scheduler must leave nothing behind.
+        with _cluster(args) as client:
+            if not args.resume:
+                campaign.prepare(out, args.scenario, args.set, "mc", runs, seed, chunk)
+            campaign.run_mc(out, threads=args.threads, progress=progress, client=client)
     except KeyboardInterrupt:
+        if not (out / campaign.CONFIG).exists():
+            raise
         print(
             f"sepmj: interrupted; finished chunks are kept in {out}. "
             f"Resume with: sepmj mc --resume {out}",
@@ -361,6 +373,33 @@ def _set_arg(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _cluster_args(p: argparse.ArgumentParser) -> None:
+    """--scheduler ADDR | --workers N, and --connect-timeout: run on a Dask cluster."""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument(
+        "--scheduler",
+        metavar="ADDR",
+        help="run the chunks on the Dask distributed cluster of this scheduler, e.g. "
+        "tcp://127.0.0.1:8786 (workers need sepmj, same version); results are identical "
+        "to the in-process engine",
+    )
+    g.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="start a local Dask cluster of N single-threaded worker processes on "
+        "127.0.0.1 and run on it",
+    )
+    p.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=DEFAULT_CONNECT_TIMEOUT_S,
+        metavar="S",
+        help="give up on an unreachable scheduler, or one with no workers, after S seconds "
+        f"(default {DEFAULT_CONNECT_TIMEOUT_S:g})",
+    )
+
+
 def _sample_args(p: argparse.ArgumentParser, verb: str) -> None:
     """--from MC_DIR with --sample K or --worst: one Monte Carlo sample alone."""
     p.add_argument(
@@ -489,6 +528,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--resume", metavar="DIR", help="finish an interrupted campaign in DIR")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    _cluster_args(p)
     p.add_argument(
         "--rrd",
         action="store_true",
