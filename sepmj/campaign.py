@@ -555,6 +555,21 @@ def worst_sample(table: dict) -> int | None:
 # FOSM
 
 
+def normal_below(x: float, mean: float, std: float) -> dict:
+    """P(X <= x) for X normal(mean, std): {"p", "z"}; z is None when std is 0.
+
+    A non-finite mean or std (an output that was never measured) gives p None.
+    """
+    from scipy.stats import norm
+
+    if not (np.isfinite(mean) and np.isfinite(std)):
+        return {"p": None, "z": None}
+    if std == 0:
+        return {"p": float(mean <= x), "z": None}
+    z = (x - mean) / std
+    return {"p": float(norm.cdf(z)), "z": float(z)}
+
+
 def run_fosm(sc: Scenario, out: Path, *, nthread: int = 0) -> dict:
     """FOSM (Eq. 7.1) of the scenario: one batch of 2P + 1 worlds; writes stats.json."""
     params = uncertainty.resolve(sc)
@@ -601,6 +616,12 @@ def run_fosm(sc: Scenario, out: Path, *, nthread: int = 0) -> dict:
         safe_mom = (ms, ss)
         z = (ms - od["mean"]) / np.hypot(od["std"], ss)
         p_unsafe[key] = {"p": float(norm.cdf(z)), "z": float(z)}
+    # P(recontact) in FOSM's normal reading of the minimum clearance: the
+    # engine flags recontact exactly when min_clearance_m <= the threshold.
+    clear = uncertainty.fosm_moments(res.min_clearance_m, sigma, corr)
+    thr = sc.analysis.recontact_threshold_m
+    p_recontact = normal_below(thr, float(clear.mean), float(clear.std))
+    p_recontact["basis"] = "normal law of the FOSM mean and std of min_clearance_m"
     grid = uncertainty.fosm_moments(res.d_rel_grid_m, sigma, corr)
     st = {
         "method": "fosm",
@@ -614,6 +635,8 @@ def run_fosm(sc: Scenario, out: Path, *, nthread: int = 0) -> dict:
         "outputs": outputs,
         "p_unsafe": p_unsafe,
         "safe_distance_m": {"mean": safe_mom[0], "std": safe_mom[1]},
+        "min_clearance_m": {"mean": float(clear.mean), "std": float(clear.std)},
+        "p_recontact": p_recontact,
         "grid": {
             "t_s": _grid_t(sc, len(grid.mean)),
             "mean": grid.mean.tolist(),

@@ -1,0 +1,491 @@
+"""Design trade studies: FOSM or Monte Carlo at every point of a design grid.
+
+A grid is a few scenario keys, each with a list of values (`--grid
+spring.stiffness_n_m=15000,25000`); its points are their Cartesian product,
+first key slowest. Each point is the scenario with those values set, as
+`--set` would, so a point run alone (`sepmj fosm --set ...`) gives the same
+numbers. A dispersed key moves its dispersion's nominal (and a percentage
+spread with it).
+
+A sweep directory holds `sweep_config.json` (what to run), `scenario.toml`
+(the scenario copy), `points/NNN/` (per point: FOSM `stats.json`, or a whole
+Monte Carlo campaign directory, resumable), and once complete `sweep.json`,
+`sweep.csv` and `p_unsafe.png`. Monte Carlo points share the campaign seed,
+so they see the same input draws (common random numbers): differences between
+points are not blurred by sampling noise.
+
+Per point and critical time the table gives E and E +- 3 sigma of d_rel,
+P(d_rel < safe distance) and P(recontact):
+
+* Monte Carlo: the sample proportions (failed samples excluded) with their
+  Clopper-Pearson 95% intervals;
+* FOSM: the normal law of the FOSM mean and sigma (d_rel against the safe
+  distance; the minimum clearance against the recontact threshold). FOSM has
+  no sampling interval.
+"""
+
+from __future__ import annotations
+
+import difflib
+import itertools
+import json
+import math
+import os
+import shutil
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from sepmj import scenario as scn
+from sepmj.errors import SepmjError
+
+CONFIG = "sweep_config.json"
+SCENARIO_COPY = "scenario.toml"
+POINTS = "points"
+RESULT_JSON = "sweep.json"
+RESULT_CSV = "sweep.csv"
+FIGURE = "p_unsafe.png"
+METHODS = ("fosm", "mc")
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One grid dimension: a numeric scenario key and its values (the key's units)."""
+
+    key: str
+    values: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """What a sweep runs; enough to resume it.
+
+    Attributes:
+        method: "fosm" or "mc".
+        axes: the grid, first axis slowest.
+        overrides: --set overrides common to every point.
+        runs, seed, chunk_size: Monte Carlo settings per point (None for FOSM).
+    """
+
+    method: str
+    axes: tuple[Axis, ...]
+    overrides: tuple[str, ...]
+    runs: int | None = None
+    seed: int | None = None
+    chunk_size: int | None = None
+    format_version: int = FORMAT_VERSION
+
+    def points(self) -> list[tuple[float, ...]]:
+        """Grid values of every point, (npoints,) tuples of len(axes)."""
+        return list(itertools.product(*(a.values for a in self.axes)))
+
+    def point_overrides(self, values: Sequence[float]) -> list[str]:
+        """The --set overrides of one point (repr keeps every bit of the value)."""
+        return [
+            *self.overrides,
+            *(f"{a.key}={v!r}" for a, v in zip(self.axes, values, strict=True)),
+        ]
+
+    def save(self, out: Path) -> None:
+        _atomic_write_text(out / CONFIG, json.dumps(asdict(self), indent=2) + "\n")
+
+    @classmethod
+    def load(cls, out: Path) -> SweepConfig:
+        p = out / CONFIG
+        try:
+            raw = json.loads(p.read_text())
+        except FileNotFoundError:
+            raise SepmjError(f"{out} is not a sweep directory (no {CONFIG})") from None
+        except (OSError, json.JSONDecodeError) as e:
+            raise SepmjError(f"cannot read {p}: {e}") from None
+        if raw.get("format_version") != FORMAT_VERSION:
+            raise SepmjError(f"{p}: unsupported sweep format {raw.get('format_version')}")
+        raw["axes"] = tuple(Axis(a["key"], tuple(a["values"])) for a in raw["axes"])
+        raw["overrides"] = tuple(raw["overrides"])
+        return cls(**raw)
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+# ---------------------------------------------------------------------------
+# The grid
+
+
+def parse_grid(items: Sequence[str]) -> tuple[Axis, ...]:
+    """Parse --grid KEY=V1,V2,... items into axes.
+
+    Raises:
+        SepmjError: no grid, an unknown or non-numeric key (with a did-you-mean),
+            a repeated key, or a value list that is empty, non-numeric,
+            non-finite or repeats a value.
+    """
+    if not items:
+        raise SepmjError("a sweep needs at least one --grid KEY=V1,V2,...")
+    numeric = scn.scalar_paths()
+    axes: list[Axis] = []
+    for item in items:
+        key, eq, text = item.partition("=")
+        key = key.strip()
+        if not eq or not key:
+            raise SepmjError(f"--grid {item}: expected KEY=V1,V2,... e.g. spring.stiffness_n_m=1,2")
+        if key not in numeric:
+            near = difflib.get_close_matches(key, numeric, n=1)
+            hint = f" (did you mean {near[0]}?)" if near else ""
+            raise SepmjError(f"--grid {item}: '{key}' is not a numeric scenario key{hint}")
+        if any(a.key == key for a in axes):
+            raise SepmjError(f"--grid {item}: '{key}' is given twice")
+        words = [w.strip() for w in text.split(",")]
+        if not text.strip() or any(not w for w in words):
+            raise SepmjError(f"--grid {item}: needs a comma-separated list of values")
+        try:
+            values = tuple(float(w) for w in words)
+        except ValueError:
+            raise SepmjError(f"--grid {item}: values must be numbers") from None
+        if not all(math.isfinite(v) for v in values):
+            raise SepmjError(f"--grid {item}: values must be finite")
+        if len(set(values)) != len(values):
+            raise SepmjError(f"--grid {item}: a value is repeated")
+        axes.append(Axis(key, values))
+    return tuple(axes)
+
+
+def point_dir(out: Path, k: int) -> Path:
+    return out / POINTS / f"{k:03d}"
+
+
+def point_scenario(out: Path, cfg: SweepConfig, k: int) -> scn.Scenario:
+    """The scenario of grid point k, from the sweep's copy."""
+    return scn.load(out / SCENARIO_COPY, cfg.point_overrides(cfg.points()[k]))
+
+
+def check_new(
+    out: Path,
+    scenario_path: str | None,
+    cfg: SweepConfig,
+) -> scn.Scenario:
+    """Validate a new sweep before anything is written: every point's scenario loads.
+
+    Returns:
+        the scenario with the common overrides (no grid values).
+    """
+    if cfg.method not in METHODS:
+        raise SepmjError(f"--method must be one of {', '.join(METHODS)}")
+    if (out / CONFIG).exists():
+        raise SepmjError(f"{out} already holds a sweep: use --resume {out}, or another --out")
+    base = scn.load(scenario_path, cfg.overrides)
+    if not base.dispersions:
+        raise SepmjError("the scenario has no [[dispersions]]: nothing to disperse")
+    if cfg.method == "mc" and (cfg.runs < 1 or cfg.chunk_size < 1):
+        raise SepmjError("--runs and --chunk-size must be >= 1")
+    fixed = {d.path for d in base.dispersions if d.nominal is not None}
+    for a in cfg.axes:
+        if a.key in fixed:
+            raise SepmjError(
+                f"--grid {a.key}: that key is dispersed with an explicit nominal, which "
+                "overrides the grid value in every run; remove the nominal to sweep it"
+            )
+    for values in cfg.points():
+        ov = cfg.point_overrides(values)
+        try:
+            scn.load(scenario_path, ov)
+        except SepmjError as e:
+            where = ", ".join(f"{a.key}={v:g}" for a, v in zip(cfg.axes, values, strict=True))
+            raise SepmjError(f"grid point {where}: {e}") from None
+    return base
+
+
+def prepare(out: Path, scenario_path: str | None, cfg: SweepConfig) -> SweepConfig:
+    """Validate, then create the sweep directory (and each MC point's campaign)."""
+    base = check_new(out, scenario_path, cfg)
+    ov = list(cfg.overrides)
+    if Path(base.mjcf).is_absolute():  # pin a model found next to the original file
+        ov.append(f'mjcf="{base.mjcf}"')
+    cfg = SweepConfig(cfg.method, cfg.axes, tuple(ov), cfg.runs, cfg.seed, cfg.chunk_size)
+    src = scn.packaged_scenario_path() if scenario_path is None else Path(scenario_path)
+    try:
+        (out / POINTS).mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(src, out / SCENARIO_COPY)
+        cfg.save(out)
+    except OSError as e:
+        raise SepmjError(f"cannot write sweep directory {out}: {e.strerror}") from None
+    if cfg.method == "mc":
+        from sepmj import campaign
+
+        for k, values in enumerate(cfg.points()):
+            campaign.prepare(
+                point_dir(out, k),
+                str(out / SCENARIO_COPY),
+                cfg.point_overrides(values),
+                "mc",
+                cfg.runs,
+                cfg.seed,
+                cfg.chunk_size,
+            )
+    return cfg
+
+
+# ---------------------------------------------------------------------------
+# Running
+
+
+def run(
+    out: Path,
+    *,
+    client=None,
+    threads: int = 0,
+    progress: bool = True,
+) -> list[dict]:
+    """Run (or resume) every point of the sweep in `out`.
+
+    Args:
+        out: a directory made by `prepare`.
+        client: a `distributed.Client`: FOSM points run as one task each, Monte
+            Carlo chunks of all points are spread over the cluster together.
+        threads: in-process parallelism, as `sepmj fosm` / `sepmj mc --threads`.
+        progress: draw progress on stderr.
+
+    Returns:
+        each point's stats.json content, or {"error": reason} for a FOSM point
+        that diverged, in grid order.
+    """
+    cfg = SweepConfig.load(out)
+    if cfg.method == "fosm":
+        _run_fosm_points(out, cfg, client, threads, progress)
+    else:
+        from sepmj import campaign
+
+        dirs = [point_dir(out, k) for k in range(len(cfg.points()))]
+        dirs = [d for d in dirs if not (d / campaign.STATS).exists()]
+        if client is not None:
+            from sepmj import cluster
+
+            cluster.run_campaigns(client, dirs, progress=progress)
+        else:
+            for d in dirs:
+                campaign.run_mc(d, threads=threads, progress=progress)
+    return [_point_stats(point_dir(out, k)) for k in range(len(cfg.points()))]
+
+
+def _point_stats(d: Path) -> dict:
+    for name in ("stats.json", "failed.json"):
+        if (d / name).exists():
+            return json.loads((d / name).read_text())
+    raise SepmjError(f"sweep point {d} has no result (use --resume)")
+
+
+def _save_fosm_point(d: Path, st: dict | None, error: str | None) -> None:
+    d.mkdir(parents=True, exist_ok=True)
+    if st is not None:
+        _atomic_write_text(d / "stats.json", json.dumps(st, indent=2) + "\n")
+    else:
+        _atomic_write_text(d / "failed.json", json.dumps({"error": error}, indent=2) + "\n")
+
+
+def _run_fosm_points(out: Path, cfg: SweepConfig, client, threads: int, progress: bool) -> None:
+    from sepmj import campaign
+
+    n = len(cfg.points())
+    todo = [
+        k
+        for k in range(n)
+        if not any((point_dir(out, k) / f).exists() for f in ("stats.json", "failed.json"))
+    ]
+    bar = campaign.Progress(n, n - len(todo), enabled=progress, label="sweep")
+    try:
+        if client is None:
+            for k in todo:
+                try:
+                    st, err = (
+                        campaign.run_fosm(point_scenario(out, cfg, k), None, nthread=threads),
+                        None,
+                    )
+                except SepmjError as e:  # a diverged FOSM point is a result of the study
+                    st, err = None, str(e)
+                _save_fosm_point(point_dir(out, k), st, err)
+                bar.add(1)
+        else:
+            _run_fosm_points_on_cluster(out, cfg, client, todo, bar)
+    finally:
+        bar.close()
+
+
+def _run_fosm_points_on_cluster(out: Path, cfg: SweepConfig, client, todo, bar) -> None:
+    import uuid
+
+    from distributed import as_completed
+
+    from sepmj import cluster
+
+    run_id = uuid.uuid4().hex[:12]
+    futures = {
+        client.submit(
+            cluster.fosm_task,
+            point_scenario(out, cfg, k),
+            key=f"sepmj-fosm-{run_id}-{k:03d}",
+            retries=cluster.RETRIES,
+        ): k
+        for k in todo
+    }
+    try:
+        for f in as_completed(list(futures)):
+            k = futures[f]
+            try:
+                st, err = f.result(), None
+            except SepmjError as e:
+                st, err = None, str(e)
+            _save_fosm_point(point_dir(out, k), st, err)
+            f.release()
+            bar.add(1)
+    except BaseException:
+        client.cancel(list(futures))
+        raise
+
+
+# ---------------------------------------------------------------------------
+# The table
+
+
+def _interval(p: dict) -> list[float] | None:
+    return list(p["ci95"]) if "ci95" in p else None
+
+
+def point_row(cfg: SweepConfig, k: int, st: dict, target: float | None) -> dict:
+    """One row of the sweep table (sweep.json "points" entry)."""
+    values = cfg.points()[k]
+    row: dict = {
+        "point": k,
+        "values": {a.key: v for a, v in zip(cfg.axes, values, strict=True)},
+        "dir": str(Path(POINTS) / f"{k:03d}"),
+    }
+    if "error" in st:
+        return row | {"ok": False, "error": st["error"], "meets_target": None}
+    d_rel, p_unsafe = {}, {}
+    for t, o in st["outputs"]["d_rel_m"].items():
+        d_rel[t] = {key: o[key] for key in ("minus3sigma", "mean", "plus3sigma", "std")}
+    for t, p in st["p_unsafe"].items():
+        p_unsafe[t] = {"p": p["p"], "ci95": _interval(p)}
+        if "failed_counted_as_event" in p:
+            p_unsafe[t]["ci95_failed_as_unsafe"] = p["failed_counted_as_event"]["ci95"]
+    pr = st["p_recontact"]
+    p_recontact = {"p": pr["p"], "ci95": _interval(pr)}
+    if "failed_counted_as_event" in pr:
+        p_recontact["ci95_failed_as_unsafe"] = pr["failed_counted_as_event"]["ci95"]
+    row |= {
+        "ok": True,
+        "runs": st["runs"],
+        "failed_samples": st["failed"],
+        "d_rel_m": d_rel,
+        "p_unsafe": p_unsafe,
+        "p_recontact": p_recontact,
+    }
+    row["meets_target"] = None if target is None else meets(row, target)
+    return row
+
+
+def _bound(p: dict) -> float | None:
+    """The value a requirement is checked against: the 95% upper bound with
+    failures counted as unsafe (Monte Carlo), else the estimate (FOSM)."""
+    if "ci95_failed_as_unsafe" in p:
+        return p["ci95_failed_as_unsafe"][1]
+    return p["p"]
+
+
+def meets(row: dict, target: float) -> bool:
+    """Whether a point meets P <= target for P(d_rel < safe) at every critical
+    time and for P(recontact) (see TARGET_CRITERION)."""
+    ps = [*row["p_unsafe"].values(), row["p_recontact"]]
+    return all(_bound(p) is not None and _bound(p) <= target for p in ps)
+
+
+TARGET_CRITERION = (
+    "P(d_rel < safe distance) at every critical time and P(recontact) are each <= target; "
+    "Monte Carlo checks the Clopper-Pearson 95% upper bound with failed samples counted "
+    "as unsafe (the requirement is shown at 95% confidence), FOSM its normal estimate"
+)
+
+
+def summarize(out: Path, stats: list[dict], target: float | None) -> dict:
+    """sweep.json content: the grid, one row per point and the target's verdict."""
+    cfg = SweepConfig.load(out)
+    rows = [point_row(cfg, k, st, target) for k, st in enumerate(stats)]
+    good = next((st for st in stats if "error" not in st), None)
+    return {
+        "method": cfg.method,
+        "scenario": good["scenario"] if good else None,
+        "grid": [asdict(a) for a in cfg.axes],
+        "overrides": list(cfg.overrides),
+        "runs_per_point": cfg.runs,
+        "seed": cfg.seed,
+        "analysis_times_s": good["analysis_times_s"] if good else None,
+        "p_basis": (
+            "normal law of the FOSM mean and sigma"
+            if cfg.method == "fosm"
+            else "sample proportion among good samples, Clopper-Pearson 95% interval"
+        ),
+        "target": None
+        if target is None
+        else {
+            "p": target,
+            "criterion": TARGET_CRITERION,
+            "meeting": [r["point"] for r in rows if r["meets_target"]],
+        },
+        "points": rows,
+    }
+
+
+def _fmt(x) -> str:
+    if x is None:
+        return ""
+    if isinstance(x, bool):
+        return str(int(x))
+    return repr(x) if isinstance(x, float) else str(x)  # shortest exact form
+
+
+def csv_text(result: dict) -> str:
+    """sweep.csv: one line per grid point (floats in their shortest exact form)."""
+    keys = [a["key"] for a in result["grid"]]
+    times = [f"{t:g}" for t in result["analysis_times_s"] or []]
+    head = ["point", *keys]
+    for t in times:
+        head += [f"d_rel_{s}@{t}" for s in ("minus3sigma", "mean", "plus3sigma")]
+        head += [f"p_unsafe@{t}", f"p_unsafe_lo95@{t}", f"p_unsafe_hi95@{t}"]
+    head += ["p_recontact", "p_recontact_lo95", "p_recontact_hi95", "failed_samples"]
+    head += ["meets_target", "error"]
+    lines = [",".join(head)]
+    for r in result["points"]:
+        row = [_fmt(r["point"]), *(_fmt(r["values"][k]) for k in keys)]
+        for t in times:
+            if not r["ok"]:
+                row += [""] * 6
+                continue
+            d, p = r["d_rel_m"][t], r["p_unsafe"][t]
+            row += [_fmt(d[s]) for s in ("minus3sigma", "mean", "plus3sigma")]
+            ci = p["ci95"] or [None, None]
+            row += [_fmt(p["p"]), _fmt(ci[0]), _fmt(ci[1])]
+        if r["ok"]:
+            pr = r["p_recontact"]
+            ci = pr["ci95"] or [None, None]
+            row += [_fmt(pr["p"]), _fmt(ci[0]), _fmt(ci[1]), _fmt(r["failed_samples"])]
+        else:
+            row += [""] * 4
+        row.append(_fmt(r["meets_target"]))
+        row.append('"' + r.get("error", "").replace('"', "'") + '"' if not r["ok"] else "")
+        lines.append(",".join(row))
+    return "\n".join(lines) + "\n"
+
+
+def write_outputs(out: Path, result: dict) -> list[Path]:
+    """Write sweep.json, sweep.csv and p_unsafe.png, each atomically."""
+    from sepmj import sweepplots  # figures only consume results
+
+    _atomic_write_text(out / RESULT_JSON, json.dumps(result, indent=2) + "\n")
+    _atomic_write_text(out / RESULT_CSV, csv_text(result))
+    tmp = out / f".{Path(FIGURE).stem}.tmp.png"
+    sweepplots.p_unsafe(tmp, result)
+    os.replace(tmp, out / FIGURE)
+    return [out / RESULT_JSON, out / RESULT_CSV, out / FIGURE]

@@ -1,0 +1,64 @@
+"""Figure of a design sweep (a consumer of results only): P(unsafe) over the grid."""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+
+from sepmj.uqplots import _save  # also selects the Agg backend
+
+import matplotlib.pyplot as plt  # noqa: E402  isort: skip
+
+
+def p_unsafe(path: Path, result: dict) -> Path:
+    """P(d_rel < safe distance) against the grid key with the most values (the
+    first such), one panel per critical time and one line per combination of
+    the other keys; Monte Carlo points
+    carry their 95% interval, and a target is drawn as a dashed line.
+
+    Args:
+        path: the PNG to write.
+        result: sweep.json content (`sweep.summarize`).
+    """
+    grid = result["grid"]
+    times = [f"{t:g}" for t in result["analysis_times_s"] or []]
+    rows = result["points"]
+    ix = max(range(len(grid)), key=lambda i: (len(grid[i]["values"]), -i))
+    x_key = grid[ix]["key"]
+    others = grid[:ix] + grid[ix + 1 :]
+    combos = list(itertools.product(*(a["values"] for a in others))) or [()]
+    fig, axes = plt.subplots(1, max(len(times), 1), figsize=(5.2 * max(len(times), 1), 4.0))
+    axes = np.atleast_1d(axes)
+    target = (result.get("target") or {}).get("p")
+    for ax, t in zip(axes, times, strict=False):
+        for combo in combos:
+            sel = [
+                r
+                for r in rows
+                if all(r["values"][a["key"]] == v for a, v in zip(others, combo, strict=True))
+            ]
+            xs, ps, lo, hi = [], [], [], []
+            for r in sel:
+                p = r["p_unsafe"][t] if r["ok"] else None
+                xs.append(r["values"][x_key])
+                ps.append(np.nan if p is None or p["p"] is None else p["p"])
+                ci = (p or {}).get("ci95") or [np.nan, np.nan]
+                lo.append(ci[0])
+                hi.append(ci[1])
+            xs, ps, lo, hi = map(np.asarray, (xs, ps, lo, hi))
+            label = ", ".join(f"{a['key']}={v:g}" for a, v in zip(others, combo, strict=True))
+            line = ax.plot(xs, ps, "o-", label=label or None)[0]
+            if np.isfinite(lo).any():
+                err = np.vstack([np.maximum(ps - lo, 0.0), np.maximum(hi - ps, 0.0)])
+                ax.errorbar(xs, ps, yerr=err, fmt="none", ecolor=line.get_color(), capsize=3)
+        if target is not None:
+            ax.axhline(target, color="r", ls="--", lw=1, label=f"target {target:g}")
+        ax.set_xlabel(x_key)
+        ax.set_ylabel("P(d_rel < safe distance)")
+        ax.set_title(f"+{t} s after separation ({result['method'].upper()})")
+        ax.grid(alpha=0.3)
+        if others or target is not None:
+            ax.legend(fontsize=7)
+    return _save(fig, path)
