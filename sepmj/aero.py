@@ -42,7 +42,7 @@ class AeroTable:
         )
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _bracket(grid: np.ndarray, x: float) -> tuple[int, float]:
     """Lower index and weight of x in grid (increasing), clamped to its ends."""
     n = grid.shape[0]
@@ -56,7 +56,7 @@ def _bracket(grid: np.ndarray, x: float) -> tuple[int, float]:
     return i, (x - grid[i]) / (grid[i + 1] - grid[i])
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _interp(tab_mach, tab_alpha, planes, damping, mach, alpha, out):
     """Bilinear C_A, C_N, C_m and linear C_mq, C_lp, C_l0 at one (mach, alpha).
 
@@ -110,7 +110,68 @@ class AeroResult:
     ca: np.ndarray
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def stage_loads_at(
+    mach_grid,
+    alpha_grid,
+    planes,
+    damping,
+    r,
+    vx,
+    vy,
+    vz,
+    p,
+    q,
+    rr,
+    rho,
+    sound,
+    area,
+    length,
+    ca_scale,
+    c,
+    force,
+    moment,
+):
+    """The loads of one stage in one world (the one kernel); formulas in `aero_loads`.
+
+    Args:
+        mach_grid, alpha_grid, planes, damping: the stage's `AeroTable` arrays.
+        r: (3, 3) body-to-world rotation; vx, vy, vz: m/s, air-relative velocity,
+            world frame; p, q, rr: rad/s, body rates in body axes.
+        rho, sound, area, length, ca_scale: kg/m^3, m/s, m^2, m, C_A multiplier.
+        c: (6,) scratch; force, moment: (3,) outputs, N and N m, world frame.
+
+    Returns:
+        (Mach, dynamic pressure Pa, total incidence rad, axial force N, C_A).
+    """
+    # body-axis airspeed: R^T v
+    u = r[0, 0] * vx + r[1, 0] * vy + r[2, 0] * vz
+    v = r[0, 1] * vx + r[1, 1] * vy + r[2, 1] * vz
+    w = r[0, 2] * vx + r[1, 2] * vy + r[2, 2] * vz
+    speed = np.sqrt(u * u + v * v + w * w)
+    cross = np.sqrt(v * v + w * w)
+    a = np.arctan2(cross, u)
+    ecy = v / cross if cross > 0 else 0.0
+    ecz = w / cross if cross > 0 else 0.0
+    m_ = speed / sound
+    qq = 0.5 * rho * speed * speed
+    _interp(mach_grid, alpha_grid, planes, damping, m_, a, c)
+    c_a = c[0] * ca_scale
+    qs = qq * area
+    qsd = qs * length
+    half = length / (2.0 * speed) if speed > 0 else 0.0
+    # body-frame force -qS (C_A x + C_N e_c); moment qSD (C_m (e_c x x) + damping)
+    fb0, fb1, fb2 = -qs * c_a, -qs * c[1] * ecy, -qs * c[1] * ecz
+    mb0 = qsd * (half * c[4] * p + c[5])
+    mb1 = qsd * (c[2] * ecz + half * c[3] * q)
+    mb2 = qsd * (-c[2] * ecy + half * c[3] * rr)
+    for i in range(3):
+        force[i] = r[i, 0] * fb0 + r[i, 1] * fb1 + r[i, 2] * fb2
+        moment[i] = r[i, 0] * mb0 + r[i, 1] * mb1 + r[i, 2] * mb2
+    return m_, qq, a, qs * c_a, c_a
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _loads_kernel(
     mach_grid,
     alpha_grid,
@@ -132,35 +193,30 @@ def _loads_kernel(
     axial,
     ca,
 ):
-    """The loads of one stage in N worlds; see `aero_loads` for the formulas."""
+    """The loads of one stage in N worlds."""
     c = np.empty(6)
     for n in range(rot.shape[0]):
-        r = rot[n]
-        # body-axis airspeed: R^T v
-        u = r[0, 0] * v_air[n, 0] + r[1, 0] * v_air[n, 1] + r[2, 0] * v_air[n, 2]
-        v = r[0, 1] * v_air[n, 0] + r[1, 1] * v_air[n, 1] + r[2, 1] * v_air[n, 2]
-        w = r[0, 2] * v_air[n, 0] + r[1, 2] * v_air[n, 1] + r[2, 2] * v_air[n, 2]
-        speed = np.sqrt(u * u + v * v + w * w)
-        cross = np.hypot(v, w)
-        a = np.arctan2(cross, u)
-        ecy = v / cross if cross > 0 else 0.0
-        ecz = w / cross if cross > 0 else 0.0
-        m_ = speed / sound[n]
-        qq = 0.5 * rho[n] * speed * speed
-        _interp(mach_grid, alpha_grid, planes, damping, m_, a, c)
-        c_a = c[0] * ca_scale[n]
-        qs = qq * area[n]
-        qsd = qs * length[n]
-        half = length[n] / (2.0 * speed) if speed > 0 else 0.0
-        # body-frame force -qS (C_A x + C_N e_c); moment qSD (C_m (e_c x x) + damping)
-        fb0, fb1, fb2 = -qs * c_a, -qs * c[1] * ecy, -qs * c[1] * ecz
-        mb0 = qsd * (half * c[4] * omega[n, 0] + c[5])
-        mb1 = qsd * (c[2] * ecz + half * c[3] * omega[n, 1])
-        mb2 = qsd * (-c[2] * ecy + half * c[3] * omega[n, 2])
-        for i in range(3):
-            force[n, i] = r[i, 0] * fb0 + r[i, 1] * fb1 + r[i, 2] * fb2
-            moment[n, i] = r[i, 0] * mb0 + r[i, 1] * mb1 + r[i, 2] * mb2
-        mach[n], q[n], alpha[n], axial[n], ca[n] = m_, qq, a, qs * c_a, c_a
+        mach[n], q[n], alpha[n], axial[n], ca[n] = stage_loads_at(
+            mach_grid,
+            alpha_grid,
+            planes,
+            damping,
+            rot[n],
+            v_air[n, 0],
+            v_air[n, 1],
+            v_air[n, 2],
+            omega[n, 0],
+            omega[n, 1],
+            omega[n, 2],
+            rho[n],
+            sound[n],
+            area[n],
+            length[n],
+            ca_scale[n],
+            c,
+            force[n],
+            moment[n],
+        )
 
 
 def aero_loads(

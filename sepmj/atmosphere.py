@@ -27,9 +27,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
-__all__ = ["ALT_MAX_M", "ALT_MIN_M", "Atmosphere", "isa_constant", "us76"]
+__all__ = ["ALT_MAX_M", "ALT_MIN_M", "Atmosphere", "gas_state", "isa_constant", "state_at", "us76"]
 
 ALT_MIN_M = -5000.0
 """Lowest geometric altitude of the model, m; lower inputs are clamped to it."""
@@ -112,26 +113,60 @@ class Atmosphere:
     dynamic_viscosity_pa_s: np.ndarray
 
 
-def _finish(block: np.ndarray, shape: tuple[int, ...]) -> Atmosphere:
-    """Fill density, sound speed and viscosity from temperature and pressure.
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def state_at(z_m: float) -> tuple[float, float, float, float, float]:
+    """US76 at one geometric altitude: the kernel every path uses.
 
     Args:
-        block: (5, N) float64; rows 0 and 1 hold T (K) and P (Pa), rows 2..4
-            are overwritten with rho (kg/m^3), a (m/s) and mu (Pa s).
-        shape: output shape, with prod(shape) == N.
+        z_m: m, geometric altitude; clamped to [ALT_MIN_M, ALT_MAX_M]; NaN gives NaN.
 
     Returns:
-        Atmosphere whose fields are views of the rows of `block`, reshaped to `shape`.
+        (T_M K, P Pa, rho kg/m^3, a m/s, mu Pa s).
     """
+    if z_m != z_m:
+        nan = np.nan
+        return nan, nan, nan, nan, nan
+    z = min(max(z_m, ALT_MIN_M), ALT_MAX_M)
+    h = z / (1.0 + z * (1.0 / R0))  # geopotential altitude H = r0 Z / (r0 + Z), m'
+    i = 0
+    while i < 6 and h >= _H_BASE[i + 1]:
+        i += 1
+    t = _LAPSE[i] * h + _T_ICPT[i]  # T_M = T_b + L (H - H_b), K
+    p = np.exp(_LOGP_ICPT[i] - (np.log(t) * _C_GRAD[i] + h * _C_ISO[i]))
+    rho, a, mu = gas_state(t, p)
+    return t, p, rho, a, mu
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def gas_state(t_k: float, p_pa: float) -> tuple[float, float, float]:
+    """Density (kg/m^3), speed of sound (m/s) and viscosity (Pa s) from T and P."""
+    rho = p_pa / (t_k * _R_AIR)
+    a = np.sqrt(t_k) * _SOUND_COEF
+    mu = np.sqrt(t_k) / (t_k + SUTHERLAND_S) * t_k * SUTHERLAND_BETA
+    return rho, a, mu
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _us76_fill(z: np.ndarray, block: np.ndarray) -> None:
+    for k in range(z.shape[0]):
+        t, p, rho, a, mu = state_at(z[k])
+        block[0, k], block[1, k], block[2, k], block[3, k], block[4, k] = t, p, rho, a, mu
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _constant_fill(z: np.ndarray, t_k: float, rho: float, block: np.ndarray) -> None:
+    p = rho * _R_AIR * t_k
+    _, a, mu = gas_state(t_k, p)
+    for k in range(z.shape[0]):
+        if z[k] != z[k]:
+            for r in range(5):
+                block[r, k] = np.nan
+        else:
+            block[0, k], block[1, k], block[2, k], block[3, k], block[4, k] = t_k, p, rho, a, mu
+
+
+def _result(block: np.ndarray, shape: tuple[int, ...]) -> Atmosphere:
     t, p, rho, a, mu = block
-    np.multiply(t, _R_AIR, out=rho)
-    np.divide(p, rho, out=rho)  # rho = P / (R T)
-    np.sqrt(t, out=a)
-    np.add(t, SUTHERLAND_S, out=mu)
-    np.divide(a, mu, out=mu)
-    mu *= t
-    mu *= SUTHERLAND_BETA  # mu = beta T^1.5 / (T + S)
-    a *= _SOUND_COEF  # a = sqrt(gamma R T)
     return Atmosphere(
         temperature_k=t.reshape(shape),
         pressure_pa=p.reshape(shape),
@@ -144,42 +179,21 @@ def _finish(block: np.ndarray, shape: tuple[int, ...]) -> Atmosphere:
 def us76(alt_m: np.ndarray | float) -> Atmosphere:
     """U.S. Standard Atmosphere 1976 at geometric altitudes.
 
+    Compiled (numba) over the points, with `state_at` as the one kernel: the
+    engine's fused force pass calls the same function.
+
     Args:
         alt_m: (...) m, geometric altitude. Values outside [ALT_MIN_M, ALT_MAX_M]
             are clamped to the range; NaN gives NaN.
 
     Returns:
-        Atmosphere whose fields are float64 arrays of shape (...). They are
-        views into one shared (5, N) block (one allocation instead of five).
+        Atmosphere whose fields are float64 arrays of shape (...), views into
+        one shared (5, N) block.
     """
     z = np.asarray(alt_m, dtype=np.float64)
-    shape = z.shape
-    # All arithmetic runs in place in the rows of the output block, with the
-    # density and sound-speed rows as scratch until the end: at N ~ 1e4,
-    # allocating and first-touching temporaries costs as much as the arithmetic.
     block = np.empty((5, z.size))
-    t, p, h, buf, _ = block
-    np.clip(z.reshape(-1), ALT_MIN_M, ALT_MAX_M, out=h)
-    np.multiply(h, 1.0 / R0, out=buf)
-    buf += 1.0
-    h /= buf  # geopotential altitude H = Z / (1 + Z / r0) = r0 Z / (r0 + Z), m'
-    # Layer index 0..6 as the count of layer bases at or below H (NaN compares
-    # false, so it takes layer 0 and stays NaN). Six comparisons into an int8
-    # array beat np.searchsorted here by ~3x and avoid an (N,) intp temporary.
-    i = (h >= _H_BASE[1]).view(np.int8)
-    for h_base in _H_BASE[2:]:
-        i += (h >= h_base).view(np.int8)
-    # i is always in 0..6, so mode="clip" never clips; it only skips buffering.
-    np.take(_LAPSE, i, out=t, mode="clip")
-    t *= h
-    t += np.take(_T_ICPT, i, out=buf, mode="clip")  # T_M = T_b + L (H - H_b), K
-    np.log(t, out=p)
-    p *= np.take(_C_GRAD, i, out=buf, mode="clip")
-    h *= np.take(_C_ISO, i, out=buf, mode="clip")
-    p += h
-    np.subtract(np.take(_LOGP_ICPT, i, out=buf, mode="clip"), p, out=p)
-    np.exp(p, out=p)  # P, Pa
-    return _finish(block, shape)
+    _us76_fill(np.ascontiguousarray(z.reshape(-1)), block)
+    return _result(block, z.shape)
 
 
 def isa_constant(
@@ -209,7 +223,7 @@ def isa_constant(
         raise ValueError(f"temperature_k must be positive and finite, got {temperature_k}")
     z = np.asarray(alt_m, dtype=np.float64)
     block = np.empty((5, z.size))
-    block[0] = float(temperature_k)
-    block[1] = float(density_kg_m3) * _R_AIR * float(temperature_k)
-    block[:, np.isnan(z.reshape(-1))] = np.nan
-    return _finish(block, z.shape)
+    _constant_fill(
+        np.ascontiguousarray(z.reshape(-1)), float(temperature_k), float(density_kg_m3), block
+    )
+    return _result(block, z.shape)

@@ -8,9 +8,9 @@ dynamics (|w| = 7.3e-5 rad/s against body rates of order 0.1 rad/s and more).
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
-from sepmj import vec
 from sepmj.gravity import R_EARTH_M
 
 OMEGA_EARTH_RAD_S = 7.292115e-5
@@ -34,6 +34,32 @@ def earth_rate(latitude_deg: float, azimuth_deg: float) -> np.ndarray:
     return np.array([north * np.cos(az), north * np.sin(az), OMEGA_EARTH_RAD_S * np.sin(lat)])
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def accel_at(x, y, z, vx, vy, vz, w):
+    """Coriolis plus centrifugal acceleration at one point, m/s^2 (the one kernel).
+
+    Args:
+        x, y, z: m, launch-site frame; vx, vy, vz: m/s relative to it;
+        w: (3,) rad/s, Earth's rotation in the same frame.
+    """
+    w0, w1, w2 = w[0], w[1], w[2]
+    zc = z + R_EARTH_M
+    # w x v and w x r_c
+    cv0, cv1, cv2 = w1 * vz - w2 * vy, w2 * vx - w0 * vz, w0 * vy - w1 * vx
+    cr0, cr1, cr2 = w1 * zc - w2 * y, w2 * x - w0 * zc, w0 * y - w1 * x
+    # w x (w x r_c)
+    cc0, cc1, cc2 = w1 * cr2 - w2 * cr1, w2 * cr0 - w0 * cr2, w0 * cr1 - w1 * cr0
+    return -2.0 * cv0 - cc0, -2.0 * cv1 - cc1, -2.0 * cv2 - cc2
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _fill(pos, vel, w, out):
+    for k in range(pos.shape[0]):
+        out[k, 0], out[k, 1], out[k, 2] = accel_at(
+            pos[k, 0], pos[k, 1], pos[k, 2], vel[k, 0], vel[k, 1], vel[k, 2], w
+        )
+
+
 def apparent_accel(pos_m: np.ndarray, vel_m_s: np.ndarray, omega_rad_s: np.ndarray) -> np.ndarray:
     """Coriolis plus centrifugal acceleration.
 
@@ -45,7 +71,10 @@ def apparent_accel(pos_m: np.ndarray, vel_m_s: np.ndarray, omega_rad_s: np.ndarr
     Returns:
         (..., 3) m/s^2.
     """
-    rc = np.array(pos_m, dtype=float, copy=True)
-    rc[..., 2] += R_EARTH_M
-    w = np.broadcast_to(omega_rad_s, np.shape(vel_m_s))
-    return -2.0 * vec.cross(w, vel_m_s) - vec.cross(w, vec.cross(w, rc))
+    pos, vel = np.broadcast_arrays(np.asarray(pos_m, float), np.asarray(vel_m_s, float))
+    shape = pos.shape
+    p = np.ascontiguousarray(pos.reshape(-1, 3))
+    v = np.ascontiguousarray(vel.reshape(-1, 3))
+    out = np.empty_like(p)
+    _fill(p, v, np.ascontiguousarray(omega_rad_s, dtype=float), out)
+    return out.reshape(shape)

@@ -3,12 +3,14 @@
 One engine serves every run count: a nominal run is a batch of one, FOSM a batch
 of 2n+1, Monte Carlo a batch of N. Each step:
 
-1. the force models (pure numpy functions of the bound state) give every world's
-   aerodynamic, thrust, gravity, Earth-rotation and parachute loads;
-2. `sepmj.forces.Loads` moves each load to its body's CoM and writes
-   `xfrc_applied`;
-3. the timeline (`sepmj.timeline`) fires events: clamp release, bag ejection,
-   line stretch, disreef;
+1. `sepmj.kinematics` gives positions, force sites and tendon lengths in closed
+   form from qpos;
+2. events fire: clamp release, bag ejection, line stretch (disreef is on the
+   parachute's clock);
+3. `sepmj.stepforces` evaluates every world's aerodynamic, thrust, gravity,
+   Earth-rotation, parachute and riser-damping loads in one compiled pass, with
+   the force modules' own kernels, and writes them to `xfrc_applied` at each
+   body's CoM;
 4. `mujoco.batch.Batch.step` advances all live worlds in C on a thread pool.
 
 Per-world numbers reach the simulation two ways: model fields (masses,
@@ -27,13 +29,13 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from sepmj import atmosphere, earth, gravity, kinematics, parachute, thrust, vec, wind
-from sepmj.aero import AeroTable, aero_loads
+from sepmj import atmosphere, earth, kinematics, stepforces, vec, wind
+from sepmj.aero import AeroTable
 from sepmj.errors import SepmjError
-from sepmj.forces import Loads
 from sepmj.model import Vehicle, build, split_payload
 from sepmj.scenario import Scenario, get_path, replace_path, scalar_paths
 from sepmj.sims import BatchSim, LoopSim
+from sepmj.stepforces import OUT
 
 # Paths whose per-world values go into the compiled model (read back afterwards).
 MODEL_PATHS = (
@@ -205,12 +207,27 @@ class Engine:
         self.aero_b = AeroTable.from_scenario(sc.aero.booster)
         self.aero_p = AeroTable.from_scenario(sc.aero.payload)
         env = sc.environment
-        self.omega_e = earth.earth_rate(env.latitude_deg, env.azimuth_deg)
         w = env.wind_profile
         self.wind_tab = (
             np.asarray(w.altitude_m),
             np.asarray(w.speed_m_s),
             np.asarray(w.direction_from_deg),
+        )
+        self.environment = stepforces.Environment(
+            switches=np.array(
+                [
+                    env.atmosphere,
+                    env.atmosphere_model == "us76",
+                    env.wind,
+                    env.gravity,
+                    env.earth_rotation,
+                ],
+                dtype=np.int64,
+            ),
+            const_t_k=float(env.constant_temperature_k),
+            const_rho_kg_m3=float(env.constant_density_kg_m3),
+            omega_rad_s=earth.earth_rate(env.latitude_deg, env.azimuth_deg),
+            wind_tab=np.ascontiguousarray(wind.wind_table(*self.wind_tab, env.azimuth_deg)),
         )
 
     # ------------------------------------------------------------------ setup
@@ -350,6 +367,71 @@ class Engine:
                 qvel[:, d : d + 3] = vel
                 qvel[:, d + 3 : d + 6] = om_b
 
+    def force_inputs(self, model_values: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """The force pass's per-world parameters and model ids.
+
+        Args:
+            model_values: path -> (N,) values read back from the compiled models.
+
+        Returns:
+            params (N, len(stepforces.PARAM_COLUMNS)) and idx (len(IDX_NAMES),) int64.
+        """
+        p, v, n = self.p, self.vehicle, self.n
+        k_riser = model_values["parachute.riser_stiffness_n_m"]
+        m_c = model_values["parachute.mass_kg"]
+        t_disreef = p.clamp.release_time_s + (
+            p.parachute.full_start_launch_s - p.parachute.launch_clock_at_release_s
+        )
+        prm = stepforces.pack_params(
+            {
+                "mass_booster_kg": model_values["booster.mass_kg"],
+                "mass_payload_struct_kg": model_values["payload.mass_kg"] - m_c,
+                "mass_chute_kg": m_c,
+                "area_booster_m2": p.aero.booster.ref_area_m2,
+                "length_booster_m": p.aero.booster.ref_length_m,
+                "ca_scale_booster": p.aero.booster.ca_scale,
+                "ca_factor_clamped_booster": p.clamp.booster_ca_factor_clamped,
+                "area_payload_m2": p.aero.payload.ref_area_m2,
+                "length_payload_m": p.aero.payload.ref_length_m,
+                "ca_scale_payload": p.aero.payload.ca_scale,
+                "thrust_level_n": p.thrust.level_n,
+                "thrust_tail_off_start_s": p.thrust.tail_off_start_s,
+                "thrust_tail_off_tau_s": p.thrust.tail_off_time_constant_s,
+                "thrust_cutoff_s": p.thrust.cutoff_time_s,
+                "bag_cd_s_m2": p.parachute.bag_cd_s_m2,
+                "reefed_cd_s_m2": p.parachute.reefed_cd_s_m2,
+                "full_cd_s_m2": p.parachute.full_cd_s_m2,
+                "reefed_fill_time_s": p.parachute.reefed_fill_time_s,
+                "full_fill_time_s": p.parachute.full_fill_time_s,
+                "fill_exponent": p.parachute.fill_exponent,
+                "cd_s_scale": p.parachute.cd_s_scale,
+                "disreef_time_s": t_disreef,
+                "riser_damping_n_s_m": 2.0
+                * p.parachute.riser_damping_ratio
+                * np.sqrt(k_riser * m_c),
+                "riser_stiffness_n_m": k_riser,
+                "riser_length_m": model_values["parachute.riser_length_m"],
+            },
+            n,
+        )
+        idx = np.array(
+            [v.body[x] for x in ("booster", "payload", "chute")]
+            + [v.qvel_adr[x] for x in ("booster", "payload", "chute")]
+            + [
+                v.site[x]
+                for x in (
+                    "booster_aero_ref",
+                    "payload_aero_ref",
+                    "booster_nozzle",
+                    "payload_riser_attach",
+                    "chute_apex",
+                )
+            ]
+            + [v.tendon["riser"]],
+            dtype=np.int64,
+        )
+        return prm, idx
+
     # ------------------------------------------------------------------ run
 
     # diverging worlds overflow before they are caught and marked failed
@@ -390,7 +472,10 @@ class Engine:
         eq[:, v.eq["clamp"]] = 1.0
         eq[:, v.eq["stowage"]] = 1.0
         sens = sim.sensordata
-        body_ipos = sim.field_values("body_ipos")
+        body_ipos = np.ascontiguousarray(
+            np.broadcast_to(sim.field_values("body_ipos"), (n, m.nbody, 3)), dtype=float
+        )
+        kin_buf = kinematics.empty(self._layout, n)
         kin = kinematics.kinematics(self._layout, qpos, body_ipos)
         ten_len = kin.ten_length
         warn = sim.warning
@@ -404,9 +489,6 @@ class Engine:
         t_release = p.clamp.release_time_s
         t_eject = t_release + (
             p.parachute.reefed_start_launch_s - p.parachute.launch_clock_at_release_s
-        )
-        t_disreef = t_release + (
-            p.parachute.full_start_launch_s - p.parachute.launch_clock_at_release_s
         )
         t_end = t_rel0 + sc.analysis.end_after_release_s
         nsteps = int(math.ceil(t_end / dt - 1e-9))
@@ -428,11 +510,8 @@ class Engine:
         k_spring = model_values["spring.stiffness_n_m"]
         k_riser = model_values["parachute.riser_stiffness_n_m"]
         L_riser = model_values["parachute.riser_length_m"]
-        m_b = model_values["booster.mass_kg"]
         m_c = model_values["parachute.mass_kg"]
         m_s = model_values["payload.mass_kg"] - m_c
-        c_riser = 2.0 * p.parachute.riser_damping_ratio * np.sqrt(k_riser * m_c)
-        env = sc.environment
 
         released = np.zeros(n, bool)
         ejected = np.zeros(n, bool)
@@ -453,15 +532,17 @@ class Engine:
         fail_reason = [""] * n
         fail_time = np.full(n, np.nan)
         warn_prev = warn[:, :, 0].sum(axis=1).copy()
-        loads = Loads(n, m.nbody)
+        prm, idx = self.force_inputs(model_values)
+        envk = self.environment
+        diag = np.zeros((n, len(stepforces.OUT_COLUMNS)))
         prev_rel = None
 
         done_stroke = np.zeros(n, bool)
         grid_k = np.rint((grid_t + t_rel0) / dt).astype(np.int64)
         for k in range(nsteps + 1):
             t = k * dt
-            kin = kinematics.kinematics(self._layout, qpos, body_ipos)
-            xpos, xipos, xmat = kin.xpos, kin.xipos, kin.xmat
+            kin = kinematics.kinematics(self._layout, qpos, body_ipos, kin_buf)
+            xpos, xmat = kin.xpos, kin.xmat
             site, ten_len = kin.site_xpos, kin.ten_length
             # The clearance sensor (a convex distance per geom pair, the dearest
             # part of a step) runs only where it can matter: while clamped or in
@@ -502,111 +583,16 @@ class Engine:
                 t_ls = np.where(stretch_now, t - dt + np.clip(frac, 0.0, 1.0) * dt, t_ls)
             prev_riser = riser_len.copy()
 
-            # ---------------------------------------------------- state
-            rot_b = xmat[:, ib].reshape(n, 3, 3)
-            rot_p = xmat[:, ip].reshape(n, 3, 3)
+            # ---------------------------------------------------- loads
             # Leapfrog reading of MuJoCo's semi-implicit Euler: the stored qvel
             # is the half-step velocity v(t - dt/2), so the velocity at t is
             # qvel + a dt/2, with a the last step's acceleration. Forces use it,
-            # which makes positions second-order accurate (see _half_kick).
+            # which makes positions second-order accurate (see the half kick).
             qv = qvel + half_dt * acc_prev
-            om_b = qv[:, qv_b + 3 : qv_b + 6]
-            om_p = qv[:, qv_p + 3 : qv_p + 6]
-            com_b, com_p, pos_c = xipos[:, ib], xipos[:, ip], xipos[:, ic]
-            vel_b = qv[:, qv_b : qv_b + 3] + vec.cross(vec.matvec(rot_b, om_b), com_b - xpos[:, ib])
-            om_p_w = vec.matvec(rot_p, om_p)
-            vel_p = qv[:, qv_p : qv_p + 3] + vec.cross(om_p_w, com_p - xpos[:, ip])
-            vel_c = qv[:, qv_c : qv_c + 3]
-            coms = np.concatenate([com_b, com_p, pos_c])
-            vels = np.concatenate([vel_b, vel_p, vel_c])
-            rc = coms.copy()
-            rc[:, 2] += gravity.R_EARTH_M
-            alt = vec.norm(rc) - gravity.R_EARTH_M
-            atm = self._atm(alt)
-            rho = atm.density_kg_m3 if env.atmosphere else np.zeros(3 * n)
-            sound = atm.speed_of_sound_m_s
-            if env.wind:
-                vair = vels - wind.wind_velocity(alt, *self.wind_tab, env.azimuth_deg)
-            else:
-                vair = vels
-            masses = np.concatenate([m_b, m_s, m_c])
-            acc = np.zeros((3 * n, 3))
-            if env.gravity:
-                acc += gravity.gravity_accel(coms)
-            if env.earth_rotation:
-                acc += earth.apparent_accel(coms, vels, self.omega_e)
-            f_body = masses[:, None] * acc
-
-            ca_fac_b = np.where(released, 1.0, p.clamp.booster_ca_factor_clamped)
-            ab = aero_loads(
-                self.aero_b,
-                rot_b,
-                vair[:n],
-                om_b,
-                rho[:n],
-                sound[:n],
-                p.aero.booster.ref_area_m2,
-                p.aero.booster.ref_length_m,
-                p.aero.booster.ca_scale * ca_fac_b,
-            )
-            ap = aero_loads(
-                self.aero_p,
-                rot_p,
-                vair[n : 2 * n],
-                om_p,
-                rho[n : 2 * n],
-                sound[n : 2 * n],
-                p.aero.payload.ref_area_m2,
-                p.aero.payload.ref_length_m,
-                p.aero.payload.ca_scale,
-            )
-            th = thrust.residual_thrust(
-                t,
-                p.thrust.level_n,
-                p.thrust.tail_off_start_s,
-                p.thrust.tail_off_time_constant_s,
-                p.thrust.cutoff_time_s,
-            )
-            cds, phase = parachute.drag_area(
-                t,
-                ejected,
-                t_ls,
-                t_disreef,
-                p.parachute.bag_cd_s_m2,
-                p.parachute.reefed_cd_s_m2,
-                p.parachute.full_cd_s_m2,
-                p.parachute.reefed_fill_time_s,
-                p.parachute.full_fill_time_s,
-                p.parachute.fill_exponent,
-                p.parachute.cd_s_scale,
-            )
-            vair_c = vair[2 * n :]
-            sp_c = vec.norm(vair_c)
-            q_c = 0.5 * rho[2 * n :] * sp_c**2
-            f_chute = -(q_c * cds / np.where(sp_c > 0, sp_c, 1.0))[:, None] * vair_c
-            # riser damping, dead-banded like the riser spring (tendon damping is
-            # not), on the riser's rate at t from the mid-step velocities
-            taut = riser_len > L_riser
-            attach = site[:, sid["payload_riser_attach"]]
-            u = site[:, sid["chute_apex"]] - attach
-            u /= np.maximum(vec.norm(u), 1e-12)[:, None]
-            v_attach = vel_p + vec.cross(om_p_w, attach - com_p)
-            rate = vec.dot(u, vel_c - v_attach)
-            f_damp = np.where(
-                taut, np.maximum(c_riser * rate, -k_riser * (riser_len - L_riser)), 0.0
-            )
-            f_riser_d = f_damp[:, None] * u
-
-            loads.clear()
-            loads.add_at_com(ib, f_body[:n])
-            loads.add_at_com(ip, f_body[n : 2 * n])
-            loads.add_at_com(ic, f_body[2 * n :])
-            loads.add(ib, ab.force_n, site[:, sid["booster_aero_ref"]], com_b, ab.moment_nm)
-            loads.add(ip, ap.force_n, site[:, sid["payload_aero_ref"]], com_p, ap.moment_nm)
-            loads.add(ib, th[:, None] * rot_b[:, :, 0], site[:, sid["booster_nozzle"]], com_b)
-            loads.add_at_com(ic, f_chute - f_riser_d)
-            loads.add(ip, f_riser_d, site[:, sid["payload_riser_attach"]], com_p)
-            xfrc[:] = loads.xfrc
+            stepforces.loads(
+                t, qv, kin, released, ejected, t_ls, prm, idx, envk,
+                self.aero_b, self.aero_p, xfrc, diag,
+            )  # fmt: skip
             if k == 0:
                 # The half kick: start the stored velocity at v(0) - a(0) dt/2,
                 # a(0) from mj_forward with the loads just written, so that
@@ -639,8 +625,8 @@ class Engine:
                 done_stroke, np.minimum(min_clear_after, clear), min_clear_after
             )
             at_sep = k == k_release
-            mach_sep = np.where(at_sep, ap.mach, mach_sep)
-            axial_sep = np.where(at_sep, ap.axial_n, axial_sep)
+            mach_sep = np.where(at_sep, diag[:, OUT["mach_payload"]], mach_sep)
+            axial_sep = np.where(at_sep, diag[:, OUT["axial_payload_n"]], axial_sep)
             for j, ta in enumerate(times):
                 s = ta / dt
                 k0 = int(math.floor(s + 1e-9))
@@ -657,6 +643,9 @@ class Engine:
             prev_rel = rel
             if tr is not None and (k % trace_every == 0 or k == nsteps):
                 spring_f = np.where(sl < L_free, k_spring * (L_free - sl), 0.0)
+                riser_len = ten_len[:, trz]
+                taut = riser_len > L_riser
+                f_damp = diag[:, OUT["riser_damping_force_n"]]
                 riser_t = np.where(taut, k_riser * (riser_len - L_riser) + f_damp, 0.0)
                 tr.add(
                     t - t_rel0,
@@ -666,26 +655,26 @@ class Engine:
                     payload_quat=kin.xquat[:, ip],
                     chute_pos=xpos[:, ic],
                     riser_attach=site[:, sid["payload_riser_attach"]],
-                    booster_vel=vel_b,
-                    payload_vel=vel_p,
-                    chute_vel=vel_c,
+                    booster_vel=diag[:, OUT["vel_booster_x"] : OUT["vel_booster_z"] + 1],
+                    payload_vel=diag[:, OUT["vel_payload_x"] : OUT["vel_payload_z"] + 1],
+                    chute_vel=diag[:, OUT["vel_chute_x"] : OUT["vel_chute_z"] + 1],
                     d_rel=d,
                     rel_pos=rel,
                     clearance=clear,
-                    mach_booster=ab.mach,
-                    mach_payload=ap.mach,
-                    q_booster=ab.q_pa,
-                    q_payload=ap.q_pa,
-                    alpha_booster=ab.alpha_t_rad,
-                    alpha_payload=ap.alpha_t_rad,
+                    mach_booster=diag[:, OUT["mach_booster"]],
+                    mach_payload=diag[:, OUT["mach_payload"]],
+                    q_booster=diag[:, OUT["q_booster_pa"]],
+                    q_payload=diag[:, OUT["q_payload_pa"]],
+                    alpha_booster=diag[:, OUT["alpha_booster_rad"]],
+                    alpha_payload=diag[:, OUT["alpha_payload_rad"]],
                     spring_force=spring_f,
                     riser_tension=riser_t,
-                    drag_booster=ab.axial_n,
-                    drag_payload=ap.axial_n,
-                    thrust=np.broadcast_to(th, (n,)),
-                    chute_drag=np.linalg.norm(f_chute, axis=1),
-                    chute_cd_s=cds,
-                    phase=phase,
+                    drag_booster=diag[:, OUT["axial_booster_n"]],
+                    drag_payload=diag[:, OUT["axial_payload_n"]],
+                    thrust=diag[:, OUT["thrust_n"]],
+                    chute_drag=diag[:, OUT["chute_drag_n"]],
+                    chute_cd_s=diag[:, OUT["chute_cd_s_m2"]],
+                    phase=diag[:, OUT["phase"]].astype(np.int64),
                     released=released,
                     ejected=ejected,
                 )
@@ -701,7 +690,13 @@ class Engine:
             acc_prev = (qvel - qvel_before) / dt
             for i, msg in errors.items():
                 failed[i], fail_reason[i], fail_time[i] = True, f"{FAIL_ERROR}: {msg}", t
-            bad = ~failed & ~(np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1))
+            # one cheap scalar screen per step; the per-world test only when it trips
+            # (a non-finite entry makes the sum non-finite; an overflowing sum of
+            # finite entries only costs the exact test)
+            if np.isfinite(qpos.sum() + qvel.sum()):
+                bad = np.zeros(n, bool)
+            else:
+                bad = ~failed & ~(np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1))
             wsum = warn[:, :, 0].sum(axis=1)
             warned = ~failed & (wsum > warn_prev)
             for i in np.nonzero(bad | warned)[0]:

@@ -11,19 +11,32 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def add_point(xf, body, fx, fy, fz, px, py, pz, com):
+    """A force F = (fx, fy, fz) at point p on one world's body (the one kernel).
+
+    Args:
+        xf: (nbody, 6) one world's xfrc_applied, accumulated into.
+        body: body id.
+        fx, fy, fz: N, world frame; px, py, pz: m, world frame.
+        com: (3,) m, the body's CoM (xipos); the moment (p - com) x F is added.
+    """
+    rx, ry, rz = px - com[0], py - com[1], pz - com[2]
+    xf[body, 0] += fx
+    xf[body, 1] += fy
+    xf[body, 2] += fz
+    xf[body, 3] += ry * fz - rz * fy
+    xf[body, 4] += rz * fx - rx * fz
+    xf[body, 5] += rx * fy - ry * fx
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _add(xfrc, body, force, point, com, moment, has_moment):
     for n in range(xfrc.shape[0]):
-        rx = point[n, 0] - com[n, 0]
-        ry = point[n, 1] - com[n, 1]
-        rz = point[n, 2] - com[n, 2]
-        fx, fy, fz = force[n, 0], force[n, 1], force[n, 2]
-        xfrc[n, body, 0] += fx
-        xfrc[n, body, 1] += fy
-        xfrc[n, body, 2] += fz
-        xfrc[n, body, 3] += ry * fz - rz * fy
-        xfrc[n, body, 4] += rz * fx - rx * fz
-        xfrc[n, body, 5] += rx * fy - ry * fx
+        add_point(
+            xfrc[n], body, force[n, 0], force[n, 1], force[n, 2],
+            point[n, 0], point[n, 1], point[n, 2], com[n],
+        )  # fmt: skip
         if has_moment:
             xfrc[n, body, 3] += moment[n, 0]
             xfrc[n, body, 4] += moment[n, 1]

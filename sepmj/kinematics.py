@@ -100,7 +100,7 @@ class Kinematics:
     ten_length: np.ndarray
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def _kernel(
     qpos,
     ipos,
@@ -169,24 +169,39 @@ def _kernel(
             ten[w, seg_tendon[g]] += np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
-def kinematics(lay: Layout, qpos: np.ndarray, body_ipos: np.ndarray) -> Kinematics:
+def empty(lay: Layout, n: int) -> Kinematics:
+    """Buffers for n worlds, with the world body's (and world sites') fixed values."""
+    xmat = np.zeros((n, lay.nbody, 9))
+    xmat[:, :, 0] = xmat[:, :, 4] = xmat[:, :, 8] = 1.0
+    xquat = np.zeros((n, lay.nbody, 4))
+    xquat[:, :, 0] = 1.0
+    return Kinematics(
+        xpos=np.zeros((n, lay.nbody, 3)),
+        xmat=xmat,
+        xquat=xquat,
+        xipos=np.zeros((n, lay.nbody, 3)),
+        site_xpos=np.full((n, len(lay.site_body), 3), np.nan),
+        ten_length=np.zeros((n, len(lay.tendon_sites))),
+    )
+
+
+def kinematics(
+    lay: Layout, qpos: np.ndarray, body_ipos: np.ndarray, out: Kinematics | None = None
+) -> Kinematics:
     """Closed-form position kinematics (compiled over the N worlds).
 
     Args:
         lay: the model's layout.
         qpos: (N, nq).
         body_ipos: (N, nbody, 3) or (nbody, 3) body CoM offsets, local frames.
+        out: buffers from `empty(lay, N)` to fill in place (the engine reuses
+            one set every step), or None for new arrays.
     """
     n = len(qpos)
-    xpos = np.zeros((n, lay.nbody, 3))
-    xmat = np.zeros((n, lay.nbody, 9))
-    xmat[:, :, 0] = xmat[:, :, 4] = xmat[:, :, 8] = 1.0
-    xquat = np.zeros((n, lay.nbody, 4))
-    xquat[:, :, 0] = 1.0
-    xipos = np.zeros((n, lay.nbody, 3))
-    site = np.full((n, len(lay.site_body), 3), np.nan)
-    ten = np.zeros((n, len(lay.tendon_sites)))
-    ipos = np.ascontiguousarray(np.broadcast_to(body_ipos, (n, lay.nbody, 3)), dtype=float)
+    k = empty(lay, n) if out is None else out
+    ipos = body_ipos
+    if ipos.shape != (n, lay.nbody, 3) or not ipos.flags.c_contiguous or ipos.dtype != float:
+        ipos = np.ascontiguousarray(np.broadcast_to(body_ipos, (n, lay.nbody, 3)), dtype=float)
     free, slide, site_body, seg, seg_tendon = lay.arrays()
     _kernel(
         np.ascontiguousarray(qpos, dtype=float),
@@ -198,11 +213,11 @@ def kinematics(lay: Layout, qpos: np.ndarray, body_ipos: np.ndarray) -> Kinemati
         lay.site_pos,
         seg,
         seg_tendon,
-        xpos,
-        xmat,
-        xquat,
-        xipos,
-        site,
-        ten,
+        k.xpos,
+        k.xmat,
+        k.xquat,
+        k.xipos,
+        k.site_xpos,
+        k.ten_length,
     )
-    return Kinematics(xpos, xmat, xquat, xipos, site, ten)
+    return k

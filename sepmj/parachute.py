@@ -9,11 +9,61 @@ Parachute Recovery Systems Design Manual, 1992, ch. 5).
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 # Phase codes, shared with the timeline and the recordings.
 STOWED, BAG, REEFED, FULL = 0, 1, 2, 3
 PHASE_NAMES = ("stowed", "bag", "reefed", "full")
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def drag_area_at(
+    t_s,
+    ejected,
+    t_line_stretch_s,
+    t_disreef_s,
+    bag_cd_s_m2,
+    reefed_cd_s_m2,
+    full_cd_s_m2,
+    reefed_fill_time_s,
+    full_fill_time_s,
+    fill_exponent,
+    cd_s_scale,
+):
+    """S*C_D (m^2) and phase code of one world at time t (the one kernel)."""
+    if not ejected:
+        return 0.0, STOWED
+    if not t_s >= t_line_stretch_s:
+        return bag_cd_s_m2 * cd_s_scale, BAG
+    reef = reefed_cd_s_m2 * min((t_s - t_line_stretch_s) / reefed_fill_time_s, 1.0) ** fill_exponent
+    t_full = max(t_disreef_s, t_line_stretch_s + reefed_fill_time_s)
+    if t_s >= t_full:
+        frac = min((t_s - t_full) / full_fill_time_s, 1.0) ** fill_exponent
+        canopy = reefed_cd_s_m2 + (full_cd_s_m2 - reefed_cd_s_m2) * frac
+        phase = FULL
+    else:
+        canopy = reef
+        phase = REEFED
+    return max(canopy, bag_cd_s_m2) * cd_s_scale, phase
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _fill(t_s, ejected, t_ls, t_dr, bag, reefed, full, rfill, ffill, expo, scale, cds, phase):
+    for k in range(cds.shape[0]):
+        cds[k], phase[k] = drag_area_at(
+            t_s,
+            ejected[k],
+            t_ls[k],
+            t_dr[k],
+            bag[k],
+            reefed[k],
+            full[k],
+            rfill[k],
+            ffill[k],
+            expo[k],
+            scale[k],
+        )
 
 
 def drag_area(
@@ -42,17 +92,29 @@ def drag_area(
         cd_s_m2 (N,) m^2 and phase (N,) int.
     """
     n = np.shape(ejected)[0]
-    stretched = ejected & (t_s >= t_line_stretch_s)
-    dt_r = np.where(stretched, t_s - t_line_stretch_s, 0.0)
-    reef = reefed_cd_s_m2 * np.minimum(dt_r / reefed_fill_time_s, 1.0) ** fill_exponent
-    t_full = np.maximum(t_disreef_s, t_line_stretch_s + reefed_fill_time_s)
-    opening = stretched & (t_s >= t_full)
-    dt_f = np.where(opening, t_s - t_full, 0.0)
-    frac = np.minimum(dt_f / full_fill_time_s, 1.0) ** fill_exponent
-    canopy = np.where(opening, reefed_cd_s_m2 + (full_cd_s_m2 - reefed_cd_s_m2) * frac, reef)
-    cds = np.where(stretched, np.maximum(canopy, bag_cd_s_m2), np.where(ejected, bag_cd_s_m2, 0.0))
-    phase = np.full(n, STOWED)
-    phase = np.where(ejected, BAG, phase)
-    phase = np.where(stretched, REEFED, phase)
-    phase = np.where(opening, FULL, phase)
-    return cds * cd_s_scale, phase
+
+    def col(x):
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float), (n,)))
+
+    cds, phase = np.empty(n), np.empty(n, np.int64)
+    _fill(
+        float(t_s),
+        np.ascontiguousarray(ejected, dtype=np.bool_),
+        *(
+            col(x)
+            for x in (
+                t_line_stretch_s,
+                t_disreef_s,
+                bag_cd_s_m2,
+                reefed_cd_s_m2,
+                full_cd_s_m2,
+                reefed_fill_time_s,
+                full_fill_time_s,
+                fill_exponent,
+                cd_s_scale,
+            )
+        ),
+        cds,
+        phase,
+    )
+    return cds, phase

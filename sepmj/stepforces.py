@@ -1,0 +1,358 @@
+"""The engine's force pass: every load of every world in one compiled loop.
+
+Per world, from the closed-form kinematics and the mid-step velocities it
+evaluates, in this order and with the force modules' own kernels:
+
+* the CoM velocities of the three bodies;
+* the atmosphere (`atmosphere.state_at` or the constant one) and the wind
+  (`wind.velocity_at`) at each body's altitude above the spherical Earth;
+* gravity (`gravity.accel_at`) and the Earth-rotation apparent accelerations
+  (`earth.accel_at`) on each body's mass;
+* both stages' aerodynamic loads (`aero.stage_loads_at`);
+* the residual thrust at the nozzle (`thrust.thrust_at`);
+* the parachute's drag (`parachute.drag_area_at`) and the riser's damping,
+  dead-banded like the riser spring;
+
+and writes them, moved to each body's CoM as `mj_applyFT` does, into an
+(N, nbody, 6) `xfrc_applied`. At a few thousand worlds the same formulas as
+separate numpy passes cost a third of MuJoCo's step; fused, a few percent.
+
+The numbers each world needs are packed once per run by `pack_params` into an
+(N, len(PARAM_COLUMNS)) array; diagnostics come back in an (N, len(OUT_COLUMNS))
+array, both with named columns.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from sepmj import aero, atmosphere, earth, gravity, parachute, thrust, wind
+from sepmj.forces import add_point as _add
+from sepmj.gravity import R_EARTH_M
+
+PARAM_COLUMNS = (
+    "mass_booster_kg",
+    "mass_payload_struct_kg",
+    "mass_chute_kg",
+    "area_booster_m2",
+    "length_booster_m",
+    "ca_scale_booster",
+    "ca_factor_clamped_booster",
+    "area_payload_m2",
+    "length_payload_m",
+    "ca_scale_payload",
+    "thrust_level_n",
+    "thrust_tail_off_start_s",
+    "thrust_tail_off_tau_s",
+    "thrust_cutoff_s",
+    "bag_cd_s_m2",
+    "reefed_cd_s_m2",
+    "full_cd_s_m2",
+    "reefed_fill_time_s",
+    "full_fill_time_s",
+    "fill_exponent",
+    "cd_s_scale",
+    "disreef_time_s",
+    "riser_damping_n_s_m",
+    "riser_stiffness_n_m",
+    "riser_length_m",
+)
+OUT_COLUMNS = (
+    "vel_booster_x",
+    "vel_booster_y",
+    "vel_booster_z",
+    "vel_payload_x",
+    "vel_payload_y",
+    "vel_payload_z",
+    "vel_chute_x",
+    "vel_chute_y",
+    "vel_chute_z",
+    "mach_booster",
+    "mach_payload",
+    "q_booster_pa",
+    "q_payload_pa",
+    "alpha_booster_rad",
+    "alpha_payload_rad",
+    "axial_booster_n",
+    "axial_payload_n",
+    "thrust_n",
+    "chute_drag_n",
+    "chute_cd_s_m2",
+    "phase",
+    "riser_damping_force_n",
+)
+PARAM = {name: i for i, name in enumerate(PARAM_COLUMNS)}
+OUT = {name: i for i, name in enumerate(OUT_COLUMNS)}
+
+# Index layout of the int array `idx` the kernel takes.
+IDX_NAMES = (
+    "body_booster",
+    "body_payload",
+    "body_chute",
+    "dof_booster",
+    "dof_payload",
+    "dof_chute",
+    "site_booster_aero_ref",
+    "site_payload_aero_ref",
+    "site_booster_nozzle",
+    "site_payload_riser_attach",
+    "site_chute_apex",
+    "tendon_riser",
+)
+# Switches of the environment, the int array `env`.
+ENV_NAMES = ("atmosphere", "us76", "wind", "gravity", "earth_rotation")
+
+
+@dataclass(frozen=True)
+class Environment:
+    """What of the environment the force pass needs.
+
+    Attributes:
+        switches: (5,) int64, ENV_NAMES on (1) or off (0).
+        const_t_k, const_rho_kg_m3: the constant atmosphere's T and rho (used
+            when switch "us76" is 0).
+        omega_rad_s: (3,) Earth's rotation in the launch frame.
+        wind_tab: (3, K) the wind profile as `wind.wind_table` gives it.
+    """
+
+    switches: np.ndarray
+    const_t_k: float
+    const_rho_kg_m3: float
+    omega_rad_s: np.ndarray
+    wind_tab: np.ndarray
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _com_velocity(qv, d, ow, com, origin, out):
+    """CoM velocity of a free body: qv[d:d+3] + omega_world x (com - origin)."""
+    r0, r1, r2 = com[0] - origin[0], com[1] - origin[1], com[2] - origin[2]
+    out[0] = qv[d] + (ow[1] * r2 - ow[2] * r1)
+    out[1] = qv[d + 1] + (ow[2] * r0 - ow[0] * r2)
+    out[2] = qv[d + 2] + (ow[0] * r1 - ow[1] * r0)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _kernel(
+    t_s,
+    qv,
+    xpos,
+    xmat,
+    xipos,
+    site,
+    ten,
+    released,
+    ejected,
+    t_ls,
+    prm,
+    idx,
+    env,
+    const_t,
+    const_rho,
+    omega,
+    wind_tab,
+    tb,
+    tp,
+    xfrc,
+    out,
+):
+    ib, ip, ic = idx[0], idx[1], idx[2]
+    db, dp, dc = idx[3], idx[4], idx[5]
+    s_ab, s_ap, s_noz, s_att, s_apex, t_riser = idx[6], idx[7], idx[8], idx[9], idx[10], idx[11]
+    c = np.empty(6)
+    fa = np.empty(3)
+    ma = np.empty(3)
+    com = np.empty((3, 3))
+    vel = np.empty((3, 3))
+    vair = np.empty((3, 3))
+    rho = np.empty(3)
+    snd = np.empty(3)
+    owb = np.empty(3)
+    owp = np.empty(3)
+    bodies = (ib, ip, ic)
+    for w in range(qv.shape[0]):
+        pw = prm[w]
+        rb = xmat[w, ib].reshape(3, 3)
+        rp = xmat[w, ip].reshape(3, 3)
+        # CoM velocities: v_origin + (R omega_body) x (com - origin)
+        omb = qv[w, db + 3 : db + 6]
+        omp = qv[w, dp + 3 : dp + 6]
+        for k in range(3):
+            owb[k] = rb[k, 0] * omb[0] + rb[k, 1] * omb[1] + rb[k, 2] * omb[2]
+            owp[k] = rp[k, 0] * omp[0] + rp[k, 1] * omp[1] + rp[k, 2] * omp[2]
+            com[0, k] = xipos[w, ib, k]
+            com[1, k] = xipos[w, ip, k]
+            com[2, k] = xipos[w, ic, k]
+        _com_velocity(qv[w], db, owb, com[0], xpos[w, ib], vel[0])
+        _com_velocity(qv[w], dp, owp, com[1], xpos[w, ip], vel[1])
+        for k in range(3):
+            vel[2, k] = qv[w, dc + k]
+        # environment of each body
+        xf = xfrc[w]
+        xf[:] = 0.0
+        masses = (pw[0], pw[1], pw[2])
+        for j in range(3):
+            x, y, z = com[j, 0], com[j, 1], com[j, 2]
+            zc = z + R_EARTH_M
+            alt = np.sqrt(x * x + y * y + zc * zc) - R_EARTH_M
+            if env[1]:
+                _, _, rh, a, _ = atmosphere.state_at(alt)
+            else:
+                rh = const_rho
+                _, a, _ = atmosphere.gas_state(const_t, const_rho * atmosphere._R_AIR * const_t)
+            rho[j] = rh if env[0] else 0.0
+            snd[j] = a
+            wx, wy = wind.velocity_at(alt, wind_tab) if env[2] else (0.0, 0.0)
+            vair[j, 0] = vel[j, 0] - wx
+            vair[j, 1] = vel[j, 1] - wy
+            vair[j, 2] = vel[j, 2]
+            ax = ay = az = 0.0
+            if env[3]:
+                gx, gy, gz = gravity.accel_at(x, y, z)
+                ax, ay, az = ax + gx, ay + gy, az + gz
+            if env[4]:
+                ex, ey, ez = earth.accel_at(x, y, z, vel[j, 0], vel[j, 1], vel[j, 2], omega)
+                ax, ay, az = ax + ex, ay + ey, az + ez
+            m = masses[j]
+            b = bodies[j]
+            xf[b, 0] += m * ax
+            xf[b, 1] += m * ay
+            xf[b, 2] += m * az
+        # aerodynamics, at each stage's moment reference point
+        ca_b = pw[5] * (1.0 if released[w] else pw[6])
+        mach_b, q_b, al_b, ax_b, _ = aero.stage_loads_at(
+            tb[0], tb[1], tb[2], tb[3], rb, vair[0, 0], vair[0, 1], vair[0, 2],
+            omb[0], omb[1], omb[2], rho[0], snd[0], pw[3], pw[4], ca_b, c, fa, ma,
+        )  # fmt: skip
+        sp = site[w, s_ab]
+        _add(xf, ib, fa[0], fa[1], fa[2], sp[0], sp[1], sp[2], com[0])
+        for k in range(3):
+            xf[ib, 3 + k] += ma[k]
+        mach_p, q_p, al_p, ax_p, _ = aero.stage_loads_at(
+            tp[0], tp[1], tp[2], tp[3], rp, vair[1, 0], vair[1, 1], vair[1, 2],
+            omp[0], omp[1], omp[2], rho[1], snd[1], pw[7], pw[8], pw[9], c, fa, ma,
+        )  # fmt: skip
+        sp = site[w, s_ap]
+        _add(xf, ip, fa[0], fa[1], fa[2], sp[0], sp[1], sp[2], com[1])
+        for k in range(3):
+            xf[ip, 3 + k] += ma[k]
+        # residual thrust along the booster axis, at the nozzle
+        th = thrust.thrust_at(t_s, pw[10], pw[11], pw[12], pw[13])
+        sp = site[w, s_noz]
+        _add(xf, ib, th * rb[0, 0], th * rb[1, 0], th * rb[2, 0], sp[0], sp[1], sp[2], com[0])
+        # parachute drag, through the canopy's point mass
+        cds, phase = parachute.drag_area_at(
+            t_s, ejected[w], t_ls[w], pw[21], pw[14], pw[15], pw[16], pw[17], pw[18], pw[19],
+            pw[20],
+        )  # fmt: skip
+        v0, v1, v2 = vair[2, 0], vair[2, 1], vair[2, 2]
+        spd = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        s_ = 0.5 * rho[2] * spd * spd * cds / (spd if spd > 0 else 1.0)
+        fc0, fc1, fc2 = -s_ * v0, -s_ * v1, -s_ * v2
+        # riser damping on the riser's rate, dead-banded like the riser spring
+        # (MuJoCo's tendon damping is not)
+        length = ten[w, t_riser]
+        at = site[w, s_att]
+        u0 = site[w, s_apex, 0] - at[0]
+        u1 = site[w, s_apex, 1] - at[1]
+        u2 = site[w, s_apex, 2] - at[2]
+        un = max(np.sqrt(u0 * u0 + u1 * u1 + u2 * u2), 1e-12)
+        u0, u1, u2 = u0 / un, u1 / un, u2 / un
+        a0, a1, a2 = at[0] - com[1, 0], at[1] - com[1, 1], at[2] - com[1, 2]
+        va0 = vel[1, 0] + (owp[1] * a2 - owp[2] * a1)
+        va1 = vel[1, 1] + (owp[2] * a0 - owp[0] * a2)
+        va2 = vel[1, 2] + (owp[0] * a1 - owp[1] * a0)
+        rate = u0 * (vel[2, 0] - va0) + u1 * (vel[2, 1] - va1) + u2 * (vel[2, 2] - va2)
+        if length > pw[24]:
+            fd = max(pw[22] * rate, -pw[23] * (length - pw[24]))
+        else:
+            fd = 0.0
+        xf[ic, 0] += fc0 - fd * u0
+        xf[ic, 1] += fc1 - fd * u1
+        xf[ic, 2] += fc2 - fd * u2
+        _add(xf, ip, fd * u0, fd * u1, fd * u2, at[0], at[1], at[2], com[1])
+        # diagnostics
+        o = out[w]
+        for k in range(3):
+            o[k] = vel[0, k]
+            o[3 + k] = vel[1, k]
+            o[6 + k] = vel[2, k]
+        o[9], o[10], o[11], o[12] = mach_b, mach_p, q_b, q_p
+        o[13], o[14], o[15], o[16] = al_b, al_p, ax_b, ax_p
+        o[17] = th
+        o[18] = np.sqrt(fc0 * fc0 + fc1 * fc1 + fc2 * fc2)
+        o[19], o[20], o[21] = cds, phase, fd
+
+
+def pack_params(columns: dict[str, np.ndarray], n: int) -> np.ndarray:
+    """The (N, len(PARAM_COLUMNS)) parameter array from named (N,) or scalar values."""
+    missing = set(PARAM_COLUMNS) - set(columns)
+    extra = set(columns) - set(PARAM_COLUMNS)
+    if missing or extra:
+        raise ValueError(f"parameter columns: missing {sorted(missing)}, unknown {sorted(extra)}")
+    out = np.empty((n, len(PARAM_COLUMNS)))
+    for name, i in PARAM.items():
+        out[:, i] = columns[name]
+    return out
+
+
+def loads(
+    t_s: float,
+    qv: np.ndarray,
+    kin,
+    released: np.ndarray,
+    ejected: np.ndarray,
+    t_line_stretch_s: np.ndarray,
+    params: np.ndarray,
+    idx: np.ndarray,
+    environment: Environment,
+    table_booster: aero.AeroTable,
+    table_payload: aero.AeroTable,
+    xfrc: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Every world's loads into xfrc, diagnostics into out.
+
+    Args:
+        t_s: simulation time, s.
+        qv: (N, nv) velocities at t (m/s, rad/s; angular in body axes).
+        kin: `kinematics.Kinematics` at t.
+        released, ejected: (N,) bool, clamp released, bag ejected.
+        t_line_stretch_s: (N,) s, inf before line stretch.
+        params: (N, len(PARAM_COLUMNS)) from `pack_params`.
+        idx: (len(IDX_NAMES),) int64 body, dof, site and tendon ids.
+        environment: the environment's switches and tables.
+        table_booster, table_payload: the stages' aerodynamic tables.
+        xfrc: (N, nbody, 6) output, N and N m at each body's CoM, world frame.
+        out: (N, len(OUT_COLUMNS)) output diagnostics.
+    """
+    e = environment
+
+    def tab(t: aero.AeroTable):
+        return (t.mach, t.alpha_rad, t.planes, t.damping)
+
+    _kernel(
+        float(t_s),
+        np.ascontiguousarray(qv),
+        kin.xpos,
+        kin.xmat,
+        kin.xipos,
+        kin.site_xpos,
+        kin.ten_length,
+        np.ascontiguousarray(released, dtype=np.bool_),
+        np.ascontiguousarray(ejected, dtype=np.bool_),
+        np.ascontiguousarray(t_line_stretch_s, dtype=float),
+        params,
+        idx,
+        e.switches,
+        e.const_t_k,
+        e.const_rho_kg_m3,
+        e.omega_rad_s,
+        e.wind_tab,
+        tab(table_booster),
+        tab(table_payload),
+        xfrc,
+        out,
+    )

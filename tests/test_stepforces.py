@@ -1,0 +1,227 @@
+"""The engine's fused force pass against its parts, and the wind profile.
+
+`sepmj.stepforces` evaluates every load of every world in one compiled loop.
+Here the same loads are assembled the long way, from each force module's public
+batched function and the `forces.Loads` adapter (itself checked against
+`mj_applyFT` in test_physics.py), on states that exercise every branch: clamped
+and released, stowed, bag, reefed and full canopy, slack and taut riser, wind
+and Earth rotation on, tumbling bodies.
+
+Tolerance FUSED_REL_TOL = 1e-12 relative to each load's scale: the two paths
+evaluate the same formulas through the same scalar kernels, but sum the loads
+of one body in a different order, which changes the last bits only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from sepmj import (
+    aero,
+    atmosphere,
+    earth,
+    engine,
+    gravity,
+    kinematics,
+    parachute,
+    stepforces,
+    thrust,
+    vec,
+    wind,
+)
+from sepmj.forces import Loads
+from sepmj.sims import BatchSim
+from tests.conftest import variant
+
+FUSED_REL_TOL = 1e-12
+N = 8
+
+WINDY = [
+    "environment.wind_profile.altitude_m=[0.0, 5000.0, 12000.0]",
+    "environment.wind_profile.speed_m_s=[5.0, 40.0, 25.0]",
+    "environment.wind_profile.direction_from_deg=[270.0, 300.0, 200.0]",
+]
+
+
+def _state(sc):
+    """An engine, its batch and a perturbed, tumbling state of N worlds."""
+    rng = np.random.default_rng(7)
+    ov = {
+        "payload.mass_kg": sc.payload.mass_kg * rng.uniform(0.9, 1.1, N),
+        "parachute.riser_stiffness_n_m": sc.parachute.riser_stiffness_n_m
+        * rng.uniform(0.8, 1.2, N),
+        "aero.booster.ca_scale": rng.uniform(0.85, 1.15, N),
+        "parachute.cd_s_scale": rng.uniform(0.7, 1.3, N),
+    }
+    eng = engine.Engine(sc, N, ov, nthread=1)
+    sim = BatchSim(eng.vehicle.model, N, 1)
+    mv = eng._apply_model_values(sim)
+    eng._initial_state(sim.qpos, sim.qvel)
+    v = eng.vehicle
+    qpos = np.array(sim.qpos)
+    for name in ("booster", "payload"):
+        a = v.qpos_adr[name]
+        q = Rotation.from_quat(qpos[:, a + 3 : a + 7], scalar_first=True)
+        tilt = Rotation.from_rotvec(rng.normal(0.0, 0.3, (N, 3)))
+        qpos[:, a + 3 : a + 7] = (tilt * q).as_quat(scalar_first=True)
+    # the parachute anywhere from stowed to well past line stretch, behind the payload
+    a = v.qpos_adr["chute"]
+    qpos[:, a : a + 3] += rng.normal(0.0, 1.0, (N, 3)) + np.linspace(0.0, -30.0, N)[:, None]
+    qvel = np.array(sim.qvel) + rng.normal(0.0, 5.0, sim.qvel.shape)
+    for name in ("booster", "payload"):
+        d = v.qvel_adr[name]
+        qvel[:, d + 3 : d + 6] = rng.normal(0.0, 2.0, (N, 3))
+    body_ipos = np.ascontiguousarray(
+        np.broadcast_to(sim.field_values("body_ipos"), (N, v.model.nbody, 3))
+    )
+    kin = kinematics.kinematics(eng._layout, qpos, body_ipos)
+    return eng, mv, kin, qvel
+
+
+def _by_parts(eng, mv, kin, qv, t, released, ejected, t_ls):
+    """The loads assembled from the public batched functions and `Loads`."""
+    sc, p, v = eng.scenario, eng.p, eng.vehicle
+    env = sc.environment
+    ib, ip, ic = (v.body[k] for k in ("booster", "payload", "chute"))
+    qb, qp, qc = (v.qvel_adr[k] for k in ("booster", "payload", "chute"))
+    site = kin.site_xpos
+    rot_b = kin.xmat[:, ib].reshape(N, 3, 3)
+    rot_p = kin.xmat[:, ip].reshape(N, 3, 3)
+    om_b, om_p = qv[:, qb + 3 : qb + 6], qv[:, qp + 3 : qp + 6]
+    com_b, com_p, com_c = kin.xipos[:, ib], kin.xipos[:, ip], kin.xipos[:, ic]
+    om_p_w = vec.matvec(rot_p, om_p)
+    vel_b = qv[:, qb : qb + 3] + vec.cross(vec.matvec(rot_b, om_b), com_b - kin.xpos[:, ib])
+    vel_p = qv[:, qp : qp + 3] + vec.cross(om_p_w, com_p - kin.xpos[:, ip])
+    vel_c = qv[:, qc : qc + 3]
+    coms = np.concatenate([com_b, com_p, com_c])
+    vels = np.concatenate([vel_b, vel_p, vel_c])
+    rc = coms.copy()
+    rc[:, 2] += gravity.R_EARTH_M
+    alt = vec.norm(rc) - gravity.R_EARTH_M
+    atm = atmosphere.us76(alt)
+    w = eng.wind_tab
+    vair = vels - wind.wind_velocity(alt, *w, env.azimuth_deg)
+    m_c = mv["parachute.mass_kg"]
+    masses = np.concatenate([mv["booster.mass_kg"], mv["payload.mass_kg"] - m_c, m_c])
+    acc = gravity.gravity_accel(coms) + earth.apparent_accel(
+        coms, vels, earth.earth_rate(env.latitude_deg, env.azimuth_deg)
+    )
+    f_body = masses[:, None] * acc
+    ca_b = p.aero.booster.ca_scale * np.where(released, 1.0, p.clamp.booster_ca_factor_clamped)
+    rho, snd = atm.density_kg_m3, atm.speed_of_sound_m_s
+    ab = aero.aero_loads(
+        eng.aero_b, rot_b, vair[:N], om_b, rho[:N], snd[:N],
+        p.aero.booster.ref_area_m2, p.aero.booster.ref_length_m, ca_b,
+    )  # fmt: skip
+    ap = aero.aero_loads(
+        eng.aero_p, rot_p, vair[N : 2 * N], om_p, rho[N : 2 * N], snd[N : 2 * N],
+        p.aero.payload.ref_area_m2, p.aero.payload.ref_length_m, p.aero.payload.ca_scale,
+    )  # fmt: skip
+    th = thrust.residual_thrust(
+        t, p.thrust.level_n, p.thrust.tail_off_start_s, p.thrust.tail_off_time_constant_s,
+        p.thrust.cutoff_time_s,
+    )  # fmt: skip
+    t_disreef = p.clamp.release_time_s + (
+        p.parachute.full_start_launch_s - p.parachute.launch_clock_at_release_s
+    )
+    pc = p.parachute
+    cds, phase = parachute.drag_area(
+        t, ejected, t_ls, t_disreef, pc.bag_cd_s_m2, pc.reefed_cd_s_m2, pc.full_cd_s_m2,
+        pc.reefed_fill_time_s, pc.full_fill_time_s, pc.fill_exponent, pc.cd_s_scale,
+    )  # fmt: skip
+    vc = vair[2 * N :]
+    sp = vec.norm(vc)
+    f_chute = -(0.5 * rho[2 * N :] * sp**2 * cds / sp)[:, None] * vc
+    k_r, L_r = mv["parachute.riser_stiffness_n_m"], mv["parachute.riser_length_m"]
+    c_r = 2.0 * pc.riser_damping_ratio * np.sqrt(k_r * m_c)
+    length = kin.ten_length[:, v.tendon["riser"]]
+    attach = site[:, v.site["payload_riser_attach"]]
+    u = site[:, v.site["chute_apex"]] - attach
+    u /= vec.norm(u)[:, None]
+    rate = vec.dot(u, vel_c - (vel_p + vec.cross(om_p_w, attach - com_p)))
+    f_d = np.where(length > L_r, np.maximum(c_r * rate, -k_r * (length - L_r)), 0.0)
+    loads = Loads(N, v.model.nbody)
+    loads.add_at_com(ib, f_body[:N])
+    loads.add_at_com(ip, f_body[N : 2 * N])
+    loads.add_at_com(ic, f_body[2 * N :])
+    loads.add(ib, ab.force_n, site[:, v.site["booster_aero_ref"]], com_b, ab.moment_nm)
+    loads.add(ip, ap.force_n, site[:, v.site["payload_aero_ref"]], com_p, ap.moment_nm)
+    loads.add(ib, th[:, None] * rot_b[:, :, 0], site[:, v.site["booster_nozzle"]], com_b)
+    loads.add_at_com(ic, f_chute - f_d[:, None] * u)
+    loads.add(ip, f_d[:, None] * u, attach, com_p)
+    return loads.xfrc, dict(
+        mach_booster=ab.mach, mach_payload=ap.mach, axial_payload_n=ap.axial_n,
+        thrust_n=th, chute_cd_s_m2=cds, phase=phase, riser_damping_force_n=f_d,
+        chute_drag_n=vec.norm(f_chute),
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("t_s", [0.05, 0.9, 1.6, 2.6])
+def test_fused_pass_equals_its_parts(t_s: float) -> None:
+    sc = variant(*WINDY)
+    eng, mv, kin, qvel = _state(sc)
+    prm, idx = eng.force_inputs(mv)
+    released = np.arange(N) % 4 != 0
+    ejected = np.arange(N) % 3 != 0
+    # line stretch: never, just now, long ago (reefed, then past disreef)
+    t_ls = np.where(np.arange(N) % 2 == 0, np.inf, t_s - np.linspace(0.0, 1.5, N))
+    xfrc = np.zeros((N, eng.vehicle.model.nbody, 6))
+    diag = np.zeros((N, len(stepforces.OUT_COLUMNS)))
+    stepforces.loads(
+        t_s, qvel, kin, released, ejected, t_ls, prm, idx, eng.environment,
+        eng.aero_b, eng.aero_p, xfrc, diag,
+    )  # fmt: skip
+    want, cols = _by_parts(eng, mv, kin, qvel, t_s, released, ejected, t_ls)
+    scale = np.abs(want).max(axis=0, keepdims=True) + 1e-300
+    np.testing.assert_array_less(np.abs(xfrc - want) / scale, FUSED_REL_TOL)
+    for name, value in cols.items():
+        np.testing.assert_allclose(
+            diag[:, stepforces.OUT[name]], value, rtol=FUSED_REL_TOL, atol=0, err_msg=name
+        )
+    phases = set(cols["phase"].tolist())
+    if t_s > 1.0:  # the states really cover the branches
+        assert {parachute.STOWED, parachute.BAG} <= phases and len(phases) >= 3
+
+
+def test_environment_switches_zero_their_loads() -> None:
+    """Vacuum, no gravity, no rotation, no thrust: nothing but the riser acts."""
+    sc = variant("environment.atmosphere=false", "environment.gravity=false",
+                 "environment.earth_rotation=false", "thrust.level_n=0.0")  # fmt: skip
+    eng, mv, kin, qvel = _state(sc)
+    prm, idx = eng.force_inputs(mv)
+    xfrc = np.zeros((N, eng.vehicle.model.nbody, 6))
+    diag = np.zeros((N, len(stepforces.OUT_COLUMNS)))
+    ones = np.ones(N, bool)
+    stepforces.loads(
+        1.0, qvel, kin, ones, ones, np.zeros(N), prm, idx, eng.environment,
+        eng.aero_b, eng.aero_p, xfrc, diag,
+    )  # fmt: skip
+    ib = eng.vehicle.body["booster"]
+    assert np.all(xfrc[:, ib] == 0.0)
+    assert np.all(diag[:, stepforces.OUT["chute_drag_n"]] == 0.0)
+
+
+def test_pack_params_names_its_columns() -> None:
+    with pytest.raises(ValueError, match="missing"):
+        stepforces.pack_params({"mass_booster_kg": 1.0}, 2)
+
+
+def test_wind_profile_interpolates_components() -> None:
+    """Against np.interp of the components, and held outside the table."""
+    alt_tab = np.array([0.0, 5000.0, 12000.0])
+    speed = np.array([5.0, 40.0, 25.0])
+    frm = np.array([270.0, 300.0, 200.0])
+    az = 30.0
+    alt = np.array([-100.0, 0.0, 2500.0, 5000.0, 9000.0, 12000.0, 20000.0])
+    got = wind.wind_velocity(alt, alt_tab, speed, frm, az)
+    ang = np.radians(az) - np.radians(frm + 180.0)
+    want_x = np.interp(alt, alt_tab, speed * np.cos(ang))
+    want_y = np.interp(alt, alt_tab, speed * np.sin(ang))
+    np.testing.assert_allclose(got[:, 0], want_x, rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(got[:, 1], want_y, rtol=1e-14, atol=1e-14)
+    assert np.all(got[:, 2] == 0.0)
+    # x north, so y points west: a wind from the west (270) blows along -y
+    w = wind.wind_velocity(np.array([0.0]), alt_tab, speed, frm, 0.0)[0]
+    np.testing.assert_allclose(w, [0.0, -5.0, 0.0], atol=1e-12)
