@@ -26,6 +26,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import mujoco
+import numba
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -152,6 +153,23 @@ class RunResult:
     model_values: dict
     sensor_world_steps: int = 0
     trace: Trace | None = None
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _after_step(qpos, qvel, qvel_before, dt, acc):
+    """acc = (qvel - qvel_before) / dt, in place; True if qpos and qvel are all finite.
+
+    qpos, qvel: (N, nq), (N, nv), the batch's (strided) views.
+    """
+    finite = True
+    for w in range(qvel.shape[0]):
+        for i in range(qvel.shape[1]):
+            v = qvel[w, i]
+            acc[w, i] = (v - qvel_before[w, i]) / dt
+            finite = finite and np.isfinite(v)
+        for i in range(qpos.shape[1]):
+            finite = finite and np.isfinite(qpos[w, i])
+    return finite
 
 
 def _col(x: np.ndarray) -> np.ndarray:
@@ -481,7 +499,8 @@ class Engine:
         warn = sim.warning
         r_sum = self._bounding_radii()
         half_dt = 0.5 * dt
-        acc_prev = np.zeros_like(qvel)
+        acc_prev = np.zeros(qvel.shape)
+        qvel_before = np.zeros(qvel.shape)
         sensor_on = np.ones(n, bool)
         sensor_world_steps = 0
 
@@ -600,7 +619,7 @@ class Engine:
                 sim.forward(acc=True)
                 a0 = np.where(np.isfinite(sim.qacc), sim.qacc, 0.0)
                 qvel -= half_dt * a0
-                acc_prev = a0
+                acc_prev[:] = a0
 
             # ---------------------------------------------------- outputs
             rel = xpos[:, ip] - xpos[:, ib]
@@ -685,15 +704,13 @@ class Engine:
             live = np.nonzero(~failed)[0]
             if live.size == 0:
                 break
-            qvel_before = qvel.copy()
+            qvel_before[:] = qvel
             errors = sim.step(None if live.size == n else live)
-            acc_prev = (qvel - qvel_before) / dt
+            finite = _after_step(qpos, qvel, qvel_before, dt, acc_prev)
             for i, msg in errors.items():
                 failed[i], fail_reason[i], fail_time[i] = True, f"{FAIL_ERROR}: {msg}", t
-            # one cheap scalar screen per step; the per-world test only when it trips
-            # (a non-finite entry makes the sum non-finite; an overflowing sum of
-            # finite entries only costs the exact test)
-            if np.isfinite(qpos.sum() + qvel.sum()):
+            # one compiled screen per step; the per-world test only when it trips
+            if finite:
                 bad = np.zeros(n, bool)
             else:
                 bad = ~failed & ~(np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1))
