@@ -66,7 +66,7 @@ def _worker_sepmj_version() -> str:
 
 
 def _check_workers(client, address: str, timeout_s: float) -> None:
-    """At least one worker, each with the client's sepmj version."""
+    """At least one worker; the scheduler and every worker on the client's sepmj version."""
     import sepmj
 
     try:
@@ -77,6 +77,18 @@ def _check_workers(client, address: str, timeout_s: float) -> None:
             "start some with `dask worker ADDRESS --nthreads 1`, or raise --connect-timeout"
         ) from None
     mine = sepmj.__version__
+    try:  # the scheduler unpickles the tasks, so it needs sepmj too
+        theirs = client.run_on_scheduler(_worker_sepmj_version)
+    except Exception as e:
+        raise SepmjError(
+            f"the Dask scheduler at {address} cannot run sepmj ({type(e).__name__}: {e}); "
+            f"it needs sepmj {mine} installed, as every worker does"
+        ) from None
+    if theirs != mine:
+        raise SepmjError(
+            f"the Dask scheduler at {address} runs sepmj {theirs}; it needs sepmj {mine}, "
+            "as every worker does"
+        )
     try:
         versions = client.run(_worker_sepmj_version)
     except Exception as e:  # e.g. ModuleNotFoundError from a worker without sepmj
@@ -265,8 +277,8 @@ def run_campaigns(
                 arrays = f.result()
             except KilledWorker as e:
                 raise SepmjError(
-                    f"chunk [{a}, {b}) of {p.out} was lost with its worker "
-                    f"{ALLOWED_FAILURES + 1} times ({e}); finished chunks are kept: "
+                    f"chunk [{a}, {b}) of {p.out} was lost with its worker more often than "
+                    f"the scheduler allows ({e}); finished chunks are kept: "
                     f"sepmj mc --resume {p.out}"
                 ) from None
             except CancelledError:
