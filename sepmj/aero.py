@@ -42,7 +42,7 @@ class AeroTable:
         )
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _bracket(grid: np.ndarray, x: float) -> tuple[int, float]:
     """Lower index and weight of x in grid (increasing), clamped to its ends."""
     n = grid.shape[0]
@@ -56,7 +56,7 @@ def _bracket(grid: np.ndarray, x: float) -> tuple[int, float]:
     return i, (x - grid[i]) / (grid[i + 1] - grid[i])
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _interp(tab_mach, tab_alpha, planes, damping, mach, alpha, out):
     """Bilinear C_A, C_N, C_m and linear C_mq, C_lp, C_l0 at one (mach, alpha).
 
@@ -110,7 +110,7 @@ class AeroResult:
     ca: np.ndarray
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def stage_loads_at(
     mach_grid,
     alpha_grid,

@@ -113,7 +113,7 @@ class Atmosphere:
     dynamic_viscosity_pa_s: np.ndarray
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def state_at(z_m: float) -> tuple[float, float, float, float, float]:
     """US76 at one geometric altitude: the kernel every path uses.
 
@@ -137,7 +137,7 @@ def state_at(z_m: float) -> tuple[float, float, float, float, float]:
     return t, p, rho, a, mu
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def gas_state(t_k: float, p_pa: float) -> tuple[float, float, float]:
     """Density (kg/m^3), speed of sound (m/s) and viscosity (Pa s) from T and P."""
     rho = p_pa / (t_k * _R_AIR)

@@ -34,7 +34,7 @@ def earth_rate(latitude_deg: float, azimuth_deg: float) -> np.ndarray:
     return np.array([north * np.cos(az), north * np.sin(az), OMEGA_EARTH_RAD_S * np.sin(lat)])
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def accel_at(x, y, z, vx, vy, vz, w):
     """Coriolis plus centrifugal acceleration at one point, m/s^2 (the one kernel).
 

@@ -11,7 +11,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def add_point(xf, body, fx, fy, fz, px, py, pz, com):
     """A force F = (fx, fy, fz) at point p on one world's body (the one kernel).
 

@@ -16,7 +16,7 @@ R_EARTH_M = 6356766.0
 GM_M3_S2 = G0_M_S2 * R_EARTH_M**2
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def accel_at(x_m: float, y_m: float, z_m: float) -> tuple[float, float, float]:
     """Gravitational acceleration at one launch-frame point, m/s^2 (the one kernel)."""
     zc = z_m + R_EARTH_M

@@ -17,7 +17,7 @@ STOWED, BAG, REEFED, FULL = 0, 1, 2, 3
 PHASE_NAMES = ("stowed", "bag", "reefed", "full")
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def drag_area_at(
     t_s,
     ejected,

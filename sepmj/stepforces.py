@@ -125,7 +125,7 @@ class Environment:
     wind_tab: np.ndarray
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _com_velocity(qv, d, ow, com, origin, out):
     """CoM velocity of a free body: qv[d:d+3] + omega_world x (com - origin)."""
     r0, r1, r2 = com[0] - origin[0], com[1] - origin[1], com[2] - origin[2]

@@ -6,7 +6,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def thrust_at(t_s, level_n, tail_off_start_s, tail_off_time_constant_s, cutoff_time_s):
     """Thrust of one world at simulation time t, N (the one kernel).
 

@@ -29,7 +29,7 @@ def wind_table(
     return np.stack([np.asarray(altitude_m, dtype=float), sp * np.cos(ang), sp * np.sin(ang)])
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def velocity_at(alt_m: float, tab: np.ndarray) -> tuple[float, float]:
     """(w_x, w_y) m/s at one altitude: linear in altitude, held outside the table."""
     a = tab[0]
