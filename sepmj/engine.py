@@ -62,7 +62,12 @@ STRUCTURAL_PATHS = ("booster.x_cg_m", "payload.x_cg_m")
 # the spring stroke is about the 0.1 m spring stroke, far below the cutoff.
 CLEARANCE_CUTOFF_M = 2.0
 
-FAIL_NONFINITE = "non-finite state"
+# MuJoCo's own bound on a sane state (mjMAXVAL): beyond it mj_step warns
+# (BADQPOS, BADQVEL, BADQACC). The engine applies the same bound itself, so a
+# diverging world fails at the same step, for the same reason, on the batch and
+# on the one-MjData loop, whichever warnings each path's MuJoCo reports.
+MAX_STATE = 1e10
+FAIL_NONFINITE = f"diverged state (non-finite, or |qpos|, |qvel| or |qacc| > {MAX_STATE:g})"
 FAIL_WARNING = "MuJoCo warning"
 FAIL_ERROR = "MuJoCo error"
 
@@ -156,20 +161,40 @@ class RunResult:
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _after_step(qpos, qvel, qvel_before, dt, acc):
-    """acc = (qvel - qvel_before) / dt, in place; True if qpos and qvel are all finite.
+def _after_step(qpos, qvel, qvel_before, dt, acc, warning, warn_count, failed, warned):
+    """The per-step screen after a step, in one pass over the batch.
 
-    qpos, qvel: (N, nq), (N, nv), the batch's (strided) views.
+    acc = (qvel - qvel_before) / dt, in place (the step's qacc, semi-implicit
+    Euler). The state is sane when every qpos, qvel and acc entry is finite
+    and within MAX_STATE in magnitude. warn_count (N,) becomes each
+    world's total of MuJoCo warnings, and warned (N,) bool marks the live
+    worlds whose total grew.
+
+    Args:
+        qpos, qvel: (N, nq), (N, nv), the batch's (strided) views.
+        warning: (N, mjNWARNING, 2) the batch's warning counters.
+        failed: (N,) bool, worlds already failed (not screened for warnings).
+
+    Returns:
+        (every world's state sane, any world warned).
     """
     finite = True
+    new_warning = False
     for w in range(qvel.shape[0]):
         for i in range(qvel.shape[1]):
             v = qvel[w, i]
-            acc[w, i] = (v - qvel_before[w, i]) / dt
-            finite = finite and np.isfinite(v)
+            a = (v - qvel_before[w, i]) / dt
+            acc[w, i] = a
+            finite = finite and abs(v) <= MAX_STATE and abs(a) <= MAX_STATE  # NaN: False
         for i in range(qpos.shape[1]):
-            finite = finite and np.isfinite(qpos[w, i])
-    return finite
+            finite = finite and abs(qpos[w, i]) <= MAX_STATE
+        total = 0
+        for j in range(warning.shape[1]):
+            total += warning[w, j, 0]
+        warned[w] = total > warn_count[w] and not failed[w]
+        new_warning = new_warning or warned[w]
+        warn_count[w] = total
+    return finite, new_warning
 
 
 def _col(x: np.ndarray) -> np.ndarray:
@@ -550,7 +575,8 @@ class Engine:
         failed = np.zeros(n, bool)
         fail_reason = [""] * n
         fail_time = np.full(n, np.nan)
-        warn_prev = warn[:, :, 0].sum(axis=1).copy()
+        warn_prev = warn[:, :, 0].sum(axis=1).astype(np.int64)
+        warned = np.zeros(n, bool)
         prm, idx = self.force_inputs(model_values)
         envk = self.environment
         diag = np.zeros((n, len(stepforces.OUT_COLUMNS)))
@@ -644,8 +670,9 @@ class Engine:
                 done_stroke, np.minimum(min_clear_after, clear), min_clear_after
             )
             at_sep = k == k_release
-            mach_sep = np.where(at_sep, diag[:, OUT["mach_payload"]], mach_sep)
-            axial_sep = np.where(at_sep, diag[:, OUT["axial_payload_n"]], axial_sep)
+            if at_sep.any():
+                mach_sep = np.where(at_sep, diag[:, OUT["mach_payload"]], mach_sep)
+                axial_sep = np.where(at_sep, diag[:, OUT["axial_payload_n"]], axial_sep)
             for j, ta in enumerate(times):
                 s = ta / dt
                 k0 = int(math.floor(s + 1e-9))
@@ -706,27 +733,31 @@ class Engine:
                 break
             qvel_before[:] = qvel
             errors = sim.step(None if live.size == n else live)
-            finite = _after_step(qpos, qvel, qvel_before, dt, acc_prev)
+            finite, new_warning = _after_step(
+                qpos, qvel, qvel_before, dt, acc_prev, warn, warn_prev, failed, warned
+            )
             for i, msg in errors.items():
                 failed[i], fail_reason[i], fail_time[i] = True, f"{FAIL_ERROR}: {msg}", t
-            # one compiled screen per step; the per-world test only when it trips
-            if finite:
-                bad = np.zeros(n, bool)
-            else:
-                bad = ~failed & ~(np.isfinite(qpos).all(axis=1) & np.isfinite(qvel).all(axis=1))
-            wsum = warn[:, :, 0].sum(axis=1)
-            warned = ~failed & (wsum > warn_prev)
-            for i in np.nonzero(bad | warned)[0]:
-                failed[i] = True
-                fail_time[i] = t + dt
-                if bad[i]:
-                    fail_reason[i] = FAIL_NONFINITE
-                else:
-                    kinds = [
-                        mujoco.mjtWarning(j).name for j in range(warn.shape[1]) if warn[i, j, 0] > 0
-                    ]
-                    fail_reason[i] = f"{FAIL_WARNING}: {', '.join(kinds)}"
-            warn_prev = wsum.copy()
+                warned[i] = False  # the error is the reason
+            if not finite or new_warning:  # the compiled screen tripped: find the worlds
+                sane = (
+                    (np.abs(qpos) <= MAX_STATE).all(axis=1)
+                    & (np.abs(qvel) <= MAX_STATE).all(axis=1)
+                    & (np.abs(acc_prev) <= MAX_STATE).all(axis=1)
+                )
+                bad = ~failed & ~sane
+                for i in np.nonzero(bad | warned)[0]:
+                    failed[i] = True
+                    fail_time[i] = t + dt
+                    if bad[i]:
+                        fail_reason[i] = FAIL_NONFINITE
+                    else:
+                        kinds = [
+                            mujoco.mjtWarning(j).name
+                            for j in range(warn.shape[1])
+                            if warn[i, j, 0] > 0
+                        ]
+                        fail_reason[i] = f"{FAIL_WARNING}: {', '.join(kinds)}"
             if step_callback is not None:
                 step_callback(k + 1, nsteps)
 

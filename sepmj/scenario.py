@@ -262,7 +262,7 @@ class Uncertainty:
 
     mc_runs: int = 20000
     seed: int = 20261213
-    chunk_size: int = 2000
+    chunk_size: int = 1000
 
 
 @dataclass(frozen=True, kw_only=True)
