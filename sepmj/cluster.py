@@ -143,8 +143,13 @@ def open_client(
     from distributed import Client, LocalCluster
 
     cluster = None
-    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
-        if workers is not None:
+    if workers is not None:
+        local_config = {
+            "distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
+            # the statistical profiler feeds only the dashboard, which is off
+            "distributed.worker.profile.enabled": False,
+        }
+        with dask.config.set(local_config):  # the nannies pass it on to their workers
             cluster = LocalCluster(
                 n_workers=workers,
                 threads_per_worker=1,
@@ -159,18 +164,18 @@ def open_client(
                     "dashboard_address": "127.0.0.1:0",
                 },
             )
-            client = Client(cluster, timeout=connect_timeout_s)
-            address = cluster.scheduler_address
-        else:
-            try:
-                client = Client(scheduler, timeout=connect_timeout_s)
-            except (OSError, TimeoutError) as e:
-                raise SepmjError(
-                    f"cannot reach the Dask scheduler at {scheduler} within "
-                    f"{connect_timeout_s:g} s ({e}); check the address and that "
-                    "`dask scheduler` is running there (nothing was written)"
-                ) from None
-            address = scheduler
+        client = Client(cluster, timeout=connect_timeout_s)
+        address = cluster.scheduler_address
+    else:
+        try:
+            client = Client(scheduler, timeout=connect_timeout_s)
+        except (OSError, TimeoutError) as e:
+            raise SepmjError(
+                f"cannot reach the Dask scheduler at {scheduler} within "
+                f"{connect_timeout_s:g} s ({e}); check the address and that "
+                "`dask scheduler` is running there (nothing was written)"
+            ) from None
+        address = scheduler
     try:
         _check_workers(client, address, connect_timeout_s)
         yield client
