@@ -69,6 +69,21 @@ CLEARANCE_CUTOFF_M = 2.0
 MAX_STATE = 1e10
 FAIL_NONFINITE = f"diverged state (non-finite, or |qpos|, |qvel| or |qacc| > {MAX_STATE:g})"
 FAIL_WARNING = "MuJoCo warning"
+
+# Trace series copied from the force pass's diagnostics: trace name -> column.
+TRACE_FROM_FORCE_PASS = {
+    "mach_booster": "mach_booster",
+    "mach_payload": "mach_payload",
+    "q_booster": "q_booster_pa",
+    "q_payload": "q_payload_pa",
+    "alpha_booster": "alpha_booster_rad",
+    "alpha_payload": "alpha_payload_rad",
+    "drag_booster": "axial_booster_n",
+    "drag_payload": "axial_payload_n",
+    "thrust": "thrust_n",
+    "chute_drag": "chute_drag_n",
+    "chute_cd_s": "chute_cd_s_m2",
+}
 FAIL_ERROR = "MuJoCo error"
 
 
@@ -701,25 +716,16 @@ class Engine:
                     payload_quat=kin.xquat[:, ip],
                     chute_pos=xpos[:, ic],
                     riser_attach=site[:, sid["payload_riser_attach"]],
-                    booster_vel=diag[:, OUT["vel_booster_x"] : OUT["vel_booster_z"] + 1],
-                    payload_vel=diag[:, OUT["vel_payload_x"] : OUT["vel_payload_z"] + 1],
-                    chute_vel=diag[:, OUT["vel_chute_x"] : OUT["vel_chute_z"] + 1],
+                    **{
+                        f"{b}_vel": diag[:, OUT[f"vel_{b}_x"] : OUT[f"vel_{b}_z"] + 1]
+                        for b in ("booster", "payload", "chute")
+                    },
+                    **{name: diag[:, OUT[col]] for name, col in TRACE_FROM_FORCE_PASS.items()},
                     d_rel=d,
                     rel_pos=rel,
                     clearance=clear,
-                    mach_booster=diag[:, OUT["mach_booster"]],
-                    mach_payload=diag[:, OUT["mach_payload"]],
-                    q_booster=diag[:, OUT["q_booster_pa"]],
-                    q_payload=diag[:, OUT["q_payload_pa"]],
-                    alpha_booster=diag[:, OUT["alpha_booster_rad"]],
-                    alpha_payload=diag[:, OUT["alpha_payload_rad"]],
                     spring_force=spring_f,
                     riser_tension=riser_t,
-                    drag_booster=diag[:, OUT["axial_booster_n"]],
-                    drag_payload=diag[:, OUT["axial_payload_n"]],
-                    thrust=diag[:, OUT["thrust_n"]],
-                    chute_drag=diag[:, OUT["chute_drag_n"]],
-                    chute_cd_s=diag[:, OUT["chute_cd_s_m2"]],
                     phase=diag[:, OUT["phase"]].astype(np.int64),
                     released=released,
                     ejected=ejected,
