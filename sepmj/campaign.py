@@ -34,6 +34,7 @@ from sepmj import scenario as scn
 from sepmj import stats, uncertainty
 from sepmj.engine import Engine, RunResult
 from sepmj.errors import SepmjError
+from sepmj.files import atomic_savez, atomic_write_text, read_config, write_config
 from sepmj.scenario import Scenario
 
 CONFIG = "campaign.json"
@@ -57,33 +58,13 @@ class CampaignConfig:
     format_version: int = FORMAT_VERSION
 
     def save(self, out: Path) -> None:
-        _atomic_write_text(out / CONFIG, json.dumps(asdict(self), indent=2) + "\n")
+        write_config(out / CONFIG, asdict(self))
 
     @classmethod
     def load(cls, out: Path) -> CampaignConfig:
-        p = out / CONFIG
-        try:
-            raw = json.loads(p.read_text())
-        except FileNotFoundError:
-            raise SepmjError(f"{out} is not a campaign directory (no {CONFIG})") from None
-        except (OSError, json.JSONDecodeError) as e:
-            raise SepmjError(f"cannot read {p}: {e}") from None
-        if raw.get("format_version") != FORMAT_VERSION:
-            raise SepmjError(f"{p}: unsupported campaign format {raw.get('format_version')}")
+        raw = read_config(out, CONFIG, "campaign", FORMAT_VERSION)
         raw["overrides"] = tuple(raw["overrides"])
         return cls(**raw)
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
-def _atomic_savez(path: Path, **arrays: np.ndarray) -> None:
-    tmp = path.with_name(f".{path.stem}.tmp.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)
 
 
 def campaign_scenario(out: Path, cfg: CampaignConfig) -> Scenario:
@@ -257,7 +238,7 @@ def save_chunk(out: Path, start: int, stop_: int, arrays: dict[str, np.ndarray])
     if idx.shape != (stop_ - start,) or not np.array_equal(idx, np.arange(start, stop_)):
         raise SepmjError(f"chunk [{start}, {stop_}) came back with the wrong samples")
     path = _chunk_path(out, start, stop_)
-    _atomic_savez(path, **arrays)
+    atomic_savez(path, **arrays)
     return path
 
 
@@ -426,10 +407,10 @@ def load_samples(out: Path) -> dict[str, np.ndarray]:
 def finish_mc(out: Path, cfg: CampaignConfig, sc: Scenario, params) -> dict:
     """Assemble the samples table, statistics and figures of a complete campaign."""
     table = load_samples(out)
-    _atomic_savez(out / SAMPLES_NPZ, **table, input_paths=np.array([q.path for q in params]))
+    atomic_savez(out / SAMPLES_NPZ, **table, input_paths=np.array([q.path for q in params]))
     write_csv(out / SAMPLES_CSV, table, params, sc)
     st = mc_stats(table, params, sc, cfg)
-    _atomic_write_text(out / STATS, json.dumps(st, indent=2) + "\n")
+    atomic_write_text(out / STATS, json.dumps(st, indent=2) + "\n")
     from sepmj import uqplots  # figures only consume results
 
     uqplots.mc_figures(out, table, params, sc, st)

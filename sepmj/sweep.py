@@ -38,6 +38,7 @@ from pathlib import Path
 
 from sepmj import scenario as scn
 from sepmj.errors import SepmjError
+from sepmj.files import atomic_write_text, read_config, write_config
 
 CONFIG = "sweep_config.json"
 SCENARIO_COPY = "scenario.toml"
@@ -88,28 +89,14 @@ class SweepConfig:
         ]
 
     def save(self, out: Path) -> None:
-        _atomic_write_text(out / CONFIG, json.dumps(asdict(self), indent=2) + "\n")
+        write_config(out / CONFIG, asdict(self))
 
     @classmethod
     def load(cls, out: Path) -> SweepConfig:
-        p = out / CONFIG
-        try:
-            raw = json.loads(p.read_text())
-        except FileNotFoundError:
-            raise SepmjError(f"{out} is not a sweep directory (no {CONFIG})") from None
-        except (OSError, json.JSONDecodeError) as e:
-            raise SepmjError(f"cannot read {p}: {e}") from None
-        if raw.get("format_version") != FORMAT_VERSION:
-            raise SepmjError(f"{p}: unsupported sweep format {raw.get('format_version')}")
+        raw = read_config(out, CONFIG, "sweep", FORMAT_VERSION)
         raw["axes"] = tuple(Axis(a["key"], tuple(a["values"])) for a in raw["axes"])
         raw["overrides"] = tuple(raw["overrides"])
         return cls(**raw)
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 # ---------------------------------------------------------------------------
@@ -281,9 +268,9 @@ def _point_stats(d: Path) -> dict:
 def _save_fosm_point(d: Path, st: dict | None, error: str | None) -> None:
     d.mkdir(parents=True, exist_ok=True)
     if st is not None:
-        _atomic_write_text(d / "stats.json", json.dumps(st, indent=2) + "\n")
+        atomic_write_text(d / "stats.json", json.dumps(st, indent=2) + "\n")
     else:
-        _atomic_write_text(d / "failed.json", json.dumps({"error": error}, indent=2) + "\n")
+        atomic_write_text(d / "failed.json", json.dumps({"error": error}, indent=2) + "\n")
 
 
 def _run_fosm_points(out: Path, cfg: SweepConfig, client, threads: int, progress: bool) -> None:
@@ -483,8 +470,8 @@ def write_outputs(out: Path, result: dict) -> list[Path]:
     """Write sweep.json, sweep.csv and p_unsafe.png, each atomically."""
     from sepmj import sweepplots  # figures only consume results
 
-    _atomic_write_text(out / RESULT_JSON, json.dumps(result, indent=2) + "\n")
-    _atomic_write_text(out / RESULT_CSV, csv_text(result))
+    atomic_write_text(out / RESULT_JSON, json.dumps(result, indent=2) + "\n")
+    atomic_write_text(out / RESULT_CSV, csv_text(result))
     tmp = out / f".{Path(FIGURE).stem}.tmp.png"
     sweepplots.p_unsafe(tmp, result)
     os.replace(tmp, out / FIGURE)

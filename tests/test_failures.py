@@ -1,4 +1,4 @@
-"""Diverging worlds: caught at the same step, for the same reason, on both paths.
+"""Failures: diverging worlds, and interrupted checkpoint writes.
 
 MuJoCo's batch and its one-MjData loop do not report the same warnings for a
 world whose accelerations blow up (the loop's mj_step warns BADQACC; the batch
@@ -9,7 +9,10 @@ the failure path-independent; the healthy worlds beside it stay bit-identical.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
+import pytest
 
 from sepmj import engine
 from tests.conftest import variant
@@ -34,3 +37,21 @@ def test_divergence_is_caught_identically_on_batch_and_loop() -> None:
     np.testing.assert_array_equal(batch.d_rel_m[good], loop.d_rel_m[good])
     np.testing.assert_array_equal(batch.min_clearance_m[good], loop.min_clearance_m[good])
     assert np.isnan(batch.d_rel_m[1]).all()
+
+
+def test_interrupted_atomic_write_leaves_no_file(tmp_path, monkeypatch) -> None:
+    """Ctrl-C inside a checkpoint write: no partial chunk, no stray temp file."""
+    from sepmj import files
+
+    def interrupted(path, **arrays):
+        Path(path).write_bytes(b"PK\x03\x04 half a zip")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(files.np, "savez", interrupted)
+    target = tmp_path / "00000000-00000004.npz"
+    with pytest.raises(KeyboardInterrupt):
+        files.atomic_savez(target, index=np.arange(4))
+    assert list(tmp_path.iterdir()) == []
+    monkeypatch.undo()
+    files.atomic_savez(target, index=np.arange(4))
+    assert [p.name for p in tmp_path.iterdir()] == [target.name]
