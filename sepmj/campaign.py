@@ -551,8 +551,8 @@ def normal_below(x: float, mean: float, std: float) -> dict:
     return {"p": float(norm.cdf(z)), "z": float(z)}
 
 
-def run_fosm(sc: Scenario, out: Path, *, nthread: int = 0) -> dict:
-    """FOSM (Eq. 7.1) of the scenario: one batch of 2P + 1 worlds; writes stats.json."""
+def run_fosm(sc: Scenario, *, nthread: int = 0) -> dict:
+    """FOSM (Eq. 7.1) of the scenario: one batch of 2P + 1 worlds; the stats.json content."""
     params = uncertainty.resolve(sc)
     if not params:
         raise SepmjError("the scenario has no [[dispersions]]: nothing to disperse")

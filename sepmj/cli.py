@@ -188,7 +188,7 @@ def cmd_fosm(args: argparse.Namespace) -> int:
     sc = scenario.load(args.scenario, args.set)
     out = Path(args.out)
     _check_writable(out)
-    st = campaign.run_fosm(sc, out, nthread=args.threads)
+    st = campaign.run_fosm(sc, nthread=args.threads)
     with _Staging(out) as tmp:
         (tmp / "stats.json").write_text(json.dumps(st, indent=2) + "\n")
         uqplots.fosm_figures(tmp, st, sc.analysis.safe_distance_m)

@@ -220,7 +220,7 @@ def fosm_task(sc: Scenario) -> dict:
     _worker_setup()
     from sepmj import campaign
 
-    return campaign.run_fosm(sc, None, nthread=1)
+    return campaign.run_fosm(sc, nthread=1)
 
 
 def run_campaigns(

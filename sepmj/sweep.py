@@ -288,7 +288,7 @@ def _run_fosm_points(out: Path, cfg: SweepConfig, client, threads: int, progress
             for k in todo:
                 try:
                     st, err = (
-                        campaign.run_fosm(point_scenario(out, cfg, k), None, nthread=threads),
+                        campaign.run_fosm(point_scenario(out, cfg, k), nthread=threads),
                         None,
                     )
                 except SepmjError as e:  # a diverged FOSM point is a result of the study
