@@ -95,11 +95,8 @@ def prepare(
     """Validate inputs, then create the campaign directory. Nothing is written on error."""
     sc = scn.load(scenario_path, overrides)
     check_new(out, sc, runs, chunk_size)
-    src = scn.packaged_scenario_path() if scenario_path is None else Path(scenario_path)
-    ov = list(overrides)
-    if Path(sc.mjcf).is_absolute():  # pin a model found next to the original file
-        ov.append(f'mjcf="{sc.mjcf}"')
-    cfg = CampaignConfig(method, runs, seed, chunk_size, tuple(ov))
+    src, ov = scn.copy_inputs(scenario_path, sc, overrides)
+    cfg = CampaignConfig(method, runs, seed, chunk_size, ov)
     try:
         (out / CHUNKS).mkdir(parents=True, exist_ok=True)
         shutil.copyfile(src, out / SCENARIO_COPY)

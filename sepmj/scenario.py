@@ -307,6 +307,28 @@ def packaged_scenario_path(name: str = "paper") -> Path:
     return Path(str(resources.files("sepmj") / "scenarios" / f"{name}.toml"))
 
 
+def copy_inputs(
+    path: str | Path | None, sc: Scenario, overrides: typing.Sequence[str]
+) -> tuple[Path, tuple[str, ...]]:
+    """What a campaign or sweep directory keeps to rebuild sc from its own copy.
+
+    Args:
+        path: the scenario file given (None: the packaged paper case).
+        sc: that file loaded with `overrides`.
+        overrides: the --set overrides applied.
+
+    Returns:
+        (the file to copy, the overrides to record). A model found next to the
+        original file is pinned by its absolute path, since the copy lives
+        elsewhere.
+    """
+    src = packaged_scenario_path() if path is None else Path(path)
+    ov = list(overrides)
+    if Path(sc.mjcf).is_absolute():
+        ov.append(f'mjcf="{sc.mjcf}"')
+    return src, tuple(ov)
+
+
 def load(path: str | Path | None = None, overrides: typing.Sequence[str] = ()) -> Scenario:
     """Load, override and validate a scenario.
 

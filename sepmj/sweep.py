@@ -189,11 +189,8 @@ def check_new(
 def prepare(out: Path, scenario_path: str | None, cfg: SweepConfig) -> SweepConfig:
     """Validate, then create the sweep directory (and each MC point's campaign)."""
     base = check_new(out, scenario_path, cfg)
-    ov = list(cfg.overrides)
-    if Path(base.mjcf).is_absolute():  # pin a model found next to the original file
-        ov.append(f'mjcf="{base.mjcf}"')
-    cfg = SweepConfig(cfg.method, cfg.axes, tuple(ov), cfg.runs, cfg.seed, cfg.chunk_size)
-    src = scn.packaged_scenario_path() if scenario_path is None else Path(scenario_path)
+    src, ov = scn.copy_inputs(scenario_path, base, cfg.overrides)
+    cfg = SweepConfig(cfg.method, cfg.axes, ov, cfg.runs, cfg.seed, cfg.chunk_size)
     try:
         (out / POINTS).mkdir(parents=True, exist_ok=True)
         shutil.copyfile(src, out / SCENARIO_COPY)

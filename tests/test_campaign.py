@@ -5,6 +5,7 @@ is a command (README "Performance"), not a test."""
 from __future__ import annotations
 
 import json
+import shutil
 import signal
 import subprocess
 import sys
@@ -13,8 +14,9 @@ import time
 import numpy as np
 import pytest
 
-from sepmj import campaign, engine, uncertainty
+from sepmj import campaign, engine, scenario, uncertainty
 from sepmj.cli import main
+from sepmj.paths import mjcf_dir
 from sepmj.sims import BatchSim
 from tests.conftest import variant
 
@@ -246,3 +248,19 @@ def test_record_cli_writes_campaign_recording(tmp_path, capsys):
     assert rrd.exists() and rrd.stat().st_size > 0
     assert not list(out.glob(".*partial*"))
     assert main(["record", str(tmp_path / "nope")]) == 2
+
+
+def test_a_model_next_to_the_scenario_is_pinned_in_the_campaign_copy(tmp_path):
+    """The campaign keeps a copy of the scenario elsewhere: a model found next to
+    the original file must still be the one the copy (and replay) uses."""
+    src = tmp_path / "case"
+    src.mkdir()
+    shutil.copyfile(mjcf_dir() / "scene.xml", src / "my_scene.xml")
+    shutil.copyfile(mjcf_dir() / "vehicle.xml", src / "vehicle.xml")
+    text = scenario.packaged_scenario_path().read_text()
+    (src / "case.toml").write_text(text.replace('mjcf = "scene.xml"', 'mjcf = "my_scene.xml"'))
+    out = tmp_path / "mc"
+    sc, cfg = campaign.prepare(out, str(src / "case.toml"), [], "mc", 4, 1, 2)
+    assert sc.mjcf == str(src / "my_scene.xml")
+    assert cfg.overrides == (f'mjcf="{src / "my_scene.xml"}"',)
+    assert campaign.campaign_scenario(out, cfg).mjcf == sc.mjcf
