@@ -12,15 +12,15 @@ import importlib
 __version__ = "0.1.0"
 
 _API = {
-    "Engine": "sepmj.engine",
-    "RunResult": "sepmj.engine",
-    "simulate": "sepmj.engine",
-    "ScenarioError": "sepmj.errors",
-    "SepmjError": "sepmj.errors",
-    "Vehicle": "sepmj.model",
-    "build": "sepmj.model",
-    "Scenario": "sepmj.scenario",
-    "load": "sepmj.scenario",
+    "Engine": "sepmj.sim.engine",
+    "RunResult": "sepmj.sim.engine",
+    "simulate": "sepmj.sim.engine",
+    "ScenarioError": "sepmj.core.errors",
+    "SepmjError": "sepmj.core.errors",
+    "Vehicle": "sepmj.sim.model",
+    "build": "sepmj.sim.model",
+    "Scenario": "sepmj.core.scenario",
+    "load": "sepmj.core.scenario",
 }
 
 __all__ = sorted(_API)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from sepmj import scenario
+from sepmj.core import scenario
 
 VACUUM = [
     "environment.atmosphere=false",

@@ -1,4 +1,4 @@
-"""Tests for sepmj.atmosphere against the U.S. Standard Atmosphere 1976.
+"""Tests for sepmj.physics.atmosphere against the U.S. Standard Atmosphere 1976.
 
 Reference: COESA, *U.S. Standard Atmosphere, 1976*, NOAA-S/T 76-1562 /
 NASA-TM-X-74335 (NTRS 19770009539). Table I (temperature, pressure, density)
@@ -19,7 +19,7 @@ from decimal import Decimal
 import numpy as np
 import pytest
 
-from sepmj.atmosphere import ALT_MAX_M, ALT_MIN_M, Atmosphere, isa_constant, us76
+from sepmj.physics.atmosphere import ALT_MAX_M, ALT_MIN_M, Atmosphere, isa_constant, us76
 
 # Tolerances -----------------------------------------------------------------
 TABLE_ULP_TOL = 1.0  # units in the table's last printed digit: rounding (0.5) plus the

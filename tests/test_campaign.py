@@ -14,10 +14,12 @@ import time
 import numpy as np
 import pytest
 
-from sepmj import campaign, engine, scenario, uncertainty
 from sepmj.cli import main
-from sepmj.paths import mjcf_dir
-from sepmj.sims import BatchSim
+from sepmj.core import scenario
+from sepmj.core.paths import mjcf_dir
+from sepmj.sim import engine
+from sepmj.sim.sims import BatchSim
+from sepmj.uq import campaign, uncertainty
 from tests.conftest import variant
 
 SHORT = ["analysis.end_after_release_s=0.6", "analysis.times_after_release_s=[0.3, 0.6]"]

@@ -1,4 +1,4 @@
-"""Tests for sepmj.campaign_record: a small campaign's .rrd verifies and holds its results."""
+"""Tests for sepmj.views.campaign_record: a small campaign's .rrd verifies and holds its results."""
 
 from __future__ import annotations
 
@@ -10,8 +10,9 @@ import pytest
 import rerun as rr
 import rerun.blueprint as rrb
 
-from sepmj import campaign, campaign_record
-from sepmj.errors import SepmjError
+from sepmj.core.errors import SepmjError
+from sepmj.uq import campaign
+from sepmj.views import campaign_record
 from tests.rrd_helpers import assert_verifies, series
 from tests.rrd_helpers import chunks as read_chunks
 

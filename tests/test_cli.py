@@ -8,8 +8,8 @@ import sys
 
 import pytest
 
-from sepmj import scenario
 from sepmj.cli import build_parser, main
+from sepmj.core import scenario
 from tests.rrd_helpers import assert_verifies
 
 PAPER_TEXT = scenario.packaged_scenario_path().read_text()
@@ -194,6 +194,6 @@ def test_stray_scene_xml_in_cwd_is_ignored(tmp_path, monkeypatch):
     sc = scenario.load(
         None, ["analysis.end_after_release_s=0.1", "analysis.times_after_release_s=[0.1]"]
     )
-    from sepmj.model import build
+    from sepmj.sim.model import build
 
     assert build(sc).model.nv == 15

@@ -14,8 +14,9 @@ import time
 import numpy as np
 import pytest
 
-from sepmj import campaign, cluster
 from sepmj.cli import main
+from sepmj.exec import cluster
+from sepmj.uq import campaign
 from tests.test_campaign import SHORT, assert_tables_identical, make
 
 RUNS, CHUNK, SEED = 48, 6, 11  # 8 chunks: more than the 2 workers hold at once

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sepmj import engine
+from sepmj.sim import engine
 from tests.conftest import variant
 
 SHORT = ["analysis.end_after_release_s=0.6", "analysis.times_after_release_s=[0.3, 0.6]"]
@@ -41,7 +41,7 @@ def test_divergence_is_caught_identically_on_batch_and_loop() -> None:
 
 def test_interrupted_atomic_write_leaves_no_file(tmp_path, monkeypatch) -> None:
     """Ctrl-C inside a checkpoint write: no partial chunk, no stray temp file."""
-    from sepmj import files
+    from sepmj.core import files
 
     def interrupted(path, **arrays):
         Path(path).write_bytes(b"PK\x03\x04 half a zip")

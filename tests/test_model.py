@@ -7,9 +7,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from sepmj import engine
-from sepmj.model import build, split_payload
-from sepmj.paths import mjcf_dir
+from sepmj.core.paths import mjcf_dir
+from sepmj.sim import engine
+from sepmj.sim.model import build, split_payload
 
 
 @pytest.mark.parametrize("xml", sorted(p.name for p in mjcf_dir().glob("*.xml")))
@@ -91,8 +91,8 @@ def test_geometry_follows_scenario_cg():
 
 
 def test_closed_form_kinematics_match_mujoco(paper):
-    """sepmj.kinematics (used between steps) against MuJoCo's own position stage."""
-    from sepmj import kinematics
+    """sepmj.sim.kinematics (used between steps) against MuJoCo's own position stage."""
+    from sepmj.sim import kinematics
 
     v = build(paper)
     m = v.model

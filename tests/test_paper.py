@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sepmj import engine
+from sepmj.sim import engine
 
 MACH_REL_TOL = 0.02  # the issue: within 2%
 AXIAL_REL_TOL = 0.02  # the issue: within 2%

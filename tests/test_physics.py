@@ -8,9 +8,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from sepmj import earth, engine, gravity
-from sepmj.forces import Loads
-from sepmj.model import build
+from sepmj.physics import earth, gravity
+from sepmj.physics.forces import Loads
+from sepmj.sim import engine
+from sepmj.sim.model import build
 from tests.conftest import VACUUM, variant
 
 # Semi-implicit Euler, read as leapfrog (forces at qvel + a dt/2), is exact for
@@ -106,7 +107,7 @@ def test_drag_deceleration_at_constant_density():
     # flat tables: C_A independent of Mach and incidence
     import dataclasses
 
-    from sepmj import scenario as S
+    from sepmj.core import scenario as S
 
     a = sc.aero
     flat = lambda tab, c: tuple(tuple(c for _ in r) for r in tab)  # noqa: E731

@@ -1,4 +1,4 @@
-"""Tests for sepmj.record: the .rrd file verifies, reads back, and holds the trace."""
+"""Tests for sepmj.views.record: the .rrd file verifies, reads back, and holds the trace."""
 
 from __future__ import annotations
 
@@ -10,7 +10,9 @@ import pytest
 import rerun as rr
 import rerun.blueprint as rrb
 
-from sepmj import engine, record, scenario
+from sepmj.core import scenario
+from sepmj.sim import engine
+from sepmj.views import record
 from tests.rrd_helpers import assert_verifies, series
 from tests.rrd_helpers import chunks as read_chunks
 

@@ -90,9 +90,10 @@ def test_keyframes_one_per_event_and_not_blank(rendered):
 PROJECT = textwrap.dedent(
     """
     import json, sys
-    from sepmj.render import select_gl_backend, RenderSpec, SeparationRenderer, event_times
+    from sepmj.views.render import select_gl_backend, RenderSpec, SeparationRenderer, event_times
     select_gl_backend()
-    from sepmj import engine, scenario
+    from sepmj.sim import engine
+    from sepmj.core import scenario
     sc = scenario.load(None, sys.argv[1:])
     eng = engine.Engine(sc, 1)
     res = eng.run(trace=True)
@@ -187,7 +188,7 @@ def test_nominal_recording_holds_the_rendered_key_frames(tmp_path):
 
 
 def test_render_a_campaign_sample_and_the_worst(tmp_path):
-    from sepmj import campaign
+    from sepmj.uq import campaign
 
     out = tmp_path / "mc"
     campaign.prepare(

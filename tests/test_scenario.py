@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from sepmj import scenario
-from sepmj.errors import ScenarioError
+from sepmj.core import scenario
+from sepmj.core.errors import ScenarioError
 
 PAPER_TEXT = scenario.packaged_scenario_path().read_text()
 

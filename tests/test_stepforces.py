@@ -1,6 +1,6 @@
 """The engine's fused force pass against its parts, and the wind profile.
 
-`sepmj.stepforces` evaluates every load of every world in one compiled loop.
+`sepmj.sim.stepforces` evaluates every load of every world in one compiled loop.
 Here the same loads are assembled the long way, from each force module's public
 batched function and the `forces.Loads` adapter (itself checked against
 `mj_applyFT` in test_physics.py), on states that exercise every branch: clamped
@@ -18,21 +18,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from sepmj import (
-    aero,
-    atmosphere,
-    earth,
-    engine,
-    gravity,
-    kinematics,
-    parachute,
-    stepforces,
-    thrust,
-    vec,
-    wind,
-)
-from sepmj.forces import Loads
-from sepmj.sims import BatchSim
+from sepmj.physics import aero, atmosphere, earth, gravity, parachute, thrust, vec, wind
+from sepmj.physics.forces import Loads
+from sepmj.sim import engine, kinematics, stepforces
+from sepmj.sim.sims import BatchSim
 from tests.conftest import variant
 
 FUSED_REL_TOL = 1e-12

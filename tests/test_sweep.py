@@ -9,9 +9,9 @@ import socket
 
 import pytest
 
-from sepmj import campaign, sweep
 from sepmj.cli import main
-from sepmj.errors import SepmjError
+from sepmj.core.errors import SepmjError
+from sepmj.uq import campaign, sweep
 from tests.test_campaign import SHORT
 
 SETS = [a for s in SHORT for a in ("--set", s)]

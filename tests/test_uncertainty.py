@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy import stats as st
 
-from sepmj import stats, uncertainty
-from sepmj.uncertainty import Param
+from sepmj.uq import stats, uncertainty
+from sepmj.uq.uncertainty import Param
 
 EXACT_TOL = 1e-10  # central differences are exact for polynomials up to degree 2
 
@@ -85,8 +85,8 @@ def test_mc_sampling_moments_within_confidence_intervals():
 
 
 def test_mc_uniform_and_truncated_laws():
-    from sepmj.scenario import Dispersion
-    from sepmj.uncertainty import _resolve_one
+    from sepmj.core.scenario import Dispersion
+    from sepmj.uq.uncertainty import _resolve_one
     from tests.conftest import variant
 
     sc = variant()

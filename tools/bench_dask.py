@@ -4,7 +4,7 @@ Both run the same campaign (paper case or SCENARIO, same runs, seed and chunk
 size) with the same number of single-threaded worker processes:
 
 1. in-process: `campaign.run_mc(threads=W)`, the spawn process pool;
-2. cluster: `sepmj.cluster.open_client(workers=W)` (a LocalCluster on
+2. cluster: `sepmj.exec.cluster.open_client(workers=W)` (a LocalCluster on
    127.0.0.1, as `sepmj mc --workers W`), then `campaign.run_mc(client=...)`.
    Cluster start-up (scheduler, nannies, workers) is timed apart, and the
    overhead is given both with and without it. The in-process wall includes
@@ -41,8 +41,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from sepmj import campaign, cluster, scenario  # noqa: E402
 from sepmj.cli import _quiet_mujoco  # noqa: E402
+from sepmj.core import scenario  # noqa: E402
+from sepmj.exec import cluster  # noqa: E402
+from sepmj.uq import campaign  # noqa: E402
 
 
 def _machine_busy_s() -> float | None:

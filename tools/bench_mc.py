@@ -1,6 +1,6 @@
 """Monte Carlo throughput against the raw MuJoCo floor, measured in one run.
 
-1. The campaign: `sepmj.campaign` on the paper case (or SCENARIO), N samples,
+1. The campaign: `sepmj.uq.campaign` on the paper case (or SCENARIO), N samples,
    its chunk size and worker threads, timed end to end (sampling, forces,
    events, stepping, checkpoints, table, statistics and figures).
 2. The floor: `mujoco.batch.Batch.step` of the same compiled model, same
@@ -33,8 +33,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from sepmj import campaign, engine, scenario, uncertainty  # noqa: E402
-from sepmj.sims import BatchSim  # noqa: E402
+from sepmj.core import scenario  # noqa: E402
+from sepmj.sim import engine  # noqa: E402
+from sepmj.sim.sims import BatchSim  # noqa: E402
+from sepmj.uq import campaign, uncertainty  # noqa: E402
 
 
 def floor(sc, runs: int, chunk: int, sensor_world_steps: int, nthread: int) -> float:

@@ -18,7 +18,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from sepmj import engine, scenario  # noqa: E402
+from sepmj.core import scenario  # noqa: E402
+from sepmj.sim import engine  # noqa: E402
 
 CONVERGED_REL = 1e-3  # the project's criterion: halving dt changes d_rel < 0.1%
 

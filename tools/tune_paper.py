@@ -34,7 +34,8 @@ from scipy.optimize import least_squares
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from sepmj import engine, scenario  # noqa: E402
+from sepmj.core import scenario  # noqa: E402
+from sepmj.sim import engine  # noqa: E402
 
 PAPER_TOML = ROOT / "sepmj" / "scenarios" / "paper.toml"
 

@@ -90,7 +90,7 @@ class BatchSim:
     def step(self, ids: np.ndarray | None) -> dict[int, str]:
         """One mj_step of the worlds `ids` (None: all); errors by world.
 
-        Derived fields are NOT recomputed at the new state (sepmj.kinematics
+        Derived fields are NOT recomputed at the new state (sepmj.sim.kinematics
         gives what the engine needs, `sense` the sensors).
         """
         try:

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy import stats as st  # noqa: E402
 
-from sepmj import stats  # noqa: E402
+from sepmj.uq import stats  # noqa: E402
 
 
 def _save(fig, path: Path) -> Path:

@@ -37,10 +37,10 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from sepmj import parachute
-from sepmj.engine import RunResult
-from sepmj.model import Vehicle
-from sepmj.scenario import Scenario
+from sepmj.core.scenario import Scenario
+from sepmj.physics import parachute
+from sepmj.sim.engine import RunResult
+from sepmj.sim.model import Vehicle
 
 TIMELINE = "sim_time"
 STAGES = ("booster", "payload")
@@ -309,7 +309,7 @@ def write_recording(
         world: which world of the batch to record.
         application_id: the Rerun application id (the viewer keys blueprints on it).
         frames: rendered key frames, (time after release s, (H, W, 3) uint8) each,
-            logged as images under `video/keyframe` (see `sepmj.render`).
+            logged as images under `video/keyframe` (see `sepmj.views.render`).
 
     Returns:
         The path written, once the file is complete (flushed and closed).

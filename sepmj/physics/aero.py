@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from sepmj.scenario import Aero
+from sepmj.core.scenario import Aero
 
 
 @dataclass(frozen=True)

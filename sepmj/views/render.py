@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sepmj.errors import SepmjError
+from sepmj.core.errors import SepmjError
 
 GL_PACKAGES = {
     "egl": "EGL: Debian packages libegl1 and libegl-mesa0 (Mesa's EGL, GPU or software)",
@@ -113,7 +113,7 @@ class SeparationRenderer:
     """Draws frames of one traced world.
 
     Args:
-        vehicle: the run's compiled vehicle (sepmj.model.Vehicle).
+        vehicle: the run's compiled vehicle (sepmj.sim.model.Vehicle).
         tr: the run's trace arrays (`Trace.arrays()`).
         spec: size, rate, window and camera.
     """

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sepmj.uqplots import _save  # also selects the Agg backend
+from sepmj.views.uqplots import _save  # also selects the Agg backend
 
 import matplotlib.pyplot as plt  # noqa: E402  isort: skip
 

@@ -10,7 +10,7 @@ is the seed paper's case (`sepmj/scenarios/paper.toml`). Loading is strict:
 * `--set section.key=value` overrides go through the same checks.
 
 Every scalar float leaf can later be replaced by an `(N,)` array for a batch of N
-worlds (see `sepmj.engine`); the physics code is written so that floats and
+worlds (see `sepmj.sim.engine`); the physics code is written so that floats and
 arrays broadcast alike.
 """
 
@@ -26,7 +26,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from sepmj.errors import ScenarioError
+from sepmj.core.errors import ScenarioError
 
 Table1 = tuple[float, ...]
 Table2 = tuple[tuple[float, ...], ...]

@@ -3,11 +3,11 @@
 One engine serves every run count: a nominal run is a batch of one, FOSM a batch
 of 2n+1, Monte Carlo a batch of N. Each step:
 
-1. `sepmj.kinematics` gives positions, force sites and tendon lengths in closed
+1. `sepmj.sim.kinematics` gives positions, force sites and tendon lengths in closed
    form from qpos;
 2. events fire: clamp release, bag ejection, line stretch (disreef is on the
    parachute's clock);
-3. `sepmj.stepforces` evaluates every world's aerodynamic, thrust, gravity,
+3. `sepmj.sim.stepforces` evaluates every world's aerodynamic, thrust, gravity,
    Earth-rotation, parachute and riser-damping loads in one compiled pass, with
    the force modules' own kernels, and writes them to `xfrc_applied` at each
    body's CoM;
@@ -30,13 +30,14 @@ import numba
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from sepmj import atmosphere, earth, kinematics, stepforces, vec, wind
-from sepmj.aero import AeroTable
-from sepmj.errors import SepmjError
-from sepmj.model import Vehicle, build, split_payload
-from sepmj.scenario import Scenario, get_path, replace_path, scalar_paths
-from sepmj.sims import BatchSim, LoopSim
-from sepmj.stepforces import OUT
+from sepmj.core.errors import SepmjError
+from sepmj.core.scenario import Scenario, get_path, replace_path, scalar_paths
+from sepmj.physics import atmosphere, earth, vec, wind
+from sepmj.physics.aero import AeroTable
+from sepmj.sim import kinematics, stepforces
+from sepmj.sim.model import Vehicle, build, split_payload
+from sepmj.sim.sims import BatchSim, LoopSim
+from sepmj.sim.stepforces import OUT
 
 # Paths whose per-world values go into the compiled model (read back afterwards).
 MODEL_PATHS = (

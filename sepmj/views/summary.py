@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 
-from sepmj.engine import RunResult
-from sepmj.scenario import Scenario
+from sepmj.core.scenario import Scenario
+from sepmj.sim.engine import RunResult
 
 
 def _f(x: float) -> float | None:

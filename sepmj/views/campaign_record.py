@@ -2,12 +2,12 @@
 
 `write_campaign_recording` turns a complete Monte Carlo campaign directory
 (`samples.npz`, `stats.json`, `campaign.json`, `scenario.toml`; see
-`sepmj.campaign`) into one `.rrd` file that the Rerun Viewer opens with
+`sepmj.uq.campaign`) into one `.rrd` file that the Rerun Viewer opens with
 `campaign_blueprint()`'s layout. Everything goes through an explicit
 `rr.RecordingStream`; the global recording is never touched.
 
 Layout of the recording (timeline "sim_time", a duration: s after clamp
-release, as in `sepmj.record`):
+release, as in `sepmj.views.record`):
 
 - `plots/envelope/mean`, `plots/envelope/plus3sigma`, `plots/envelope/minus3sigma`:
   Scalars, E[d_rel] and E +- 3 sigma on the campaign's 50 ms grid (stats.json
@@ -23,7 +23,7 @@ release, as in `sepmj.record`):
   AnyValues `sample_index`, the campaign sample index of each instance, in
   instance order (ascending).
 - `worst/...`: the worst-clearance sample (stats.json `worst_clearance_sample`)
-  re-run alone with trace and written by `sepmj.record.write_recording`, exactly
+  re-run alone with trace and written by `sepmj.views.record.write_recording`, exactly
   the single-run recording, every entity moved under `worst/`:
   `worst/world/booster`, `worst/world/payload` (with `geom/...`, `collision/...`),
   `worst/world/chute`, `worst/world/riser`, `worst/world/trajectory/...`,
@@ -49,10 +49,10 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from sepmj import campaign, uncertainty
-from sepmj.engine import Engine
-from sepmj.errors import SepmjError
-from sepmj.record import STAGES, TIMELINE, _durations, write_recording
+from sepmj.core.errors import SepmjError
+from sepmj.sim.engine import Engine
+from sepmj.uq import campaign, uncertainty
+from sepmj.views.record import STAGES, TIMELINE, _durations, write_recording
 
 ENVELOPE = "plots/envelope"
 MEAN_PATH = f"{ENVELOPE}/mean"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from sepmj.errors import SepmjError
+from sepmj.core.errors import SepmjError
 
 # The paper's own numbers (E - 3 sigma, E, E + 3 sigma).
 PAPER_TABLE3 = {

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sepmj.errors import SepmjError
+from sepmj.core.errors import SepmjError
 
 
 def _replace_from(tmp: Path, path: Path, write) -> None:

@@ -36,9 +36,9 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from sepmj import scenario as scn
-from sepmj.errors import SepmjError
-from sepmj.files import atomic_write_text, read_config, write_config
+from sepmj.core import scenario as scn
+from sepmj.core.errors import SepmjError
+from sepmj.core.files import atomic_write_text, read_config, write_config
 
 CONFIG = "sweep_config.json"
 SCENARIO_COPY = "scenario.toml"
@@ -198,7 +198,7 @@ def prepare(out: Path, scenario_path: str | None, cfg: SweepConfig) -> SweepConf
     except OSError as e:
         raise SepmjError(f"cannot write sweep directory {out}: {e.strerror}") from None
     if cfg.method == "mc":
-        from sepmj import campaign
+        from sepmj.uq import campaign
 
         for k, values in enumerate(cfg.points()):
             campaign.prepare(
@@ -241,12 +241,12 @@ def run(
     if cfg.method == "fosm":
         _run_fosm_points(out, cfg, client, threads, progress)
     else:
-        from sepmj import campaign
+        from sepmj.uq import campaign
 
         dirs = [point_dir(out, k) for k in range(len(cfg.points()))]
         dirs = [d for d in dirs if not (d / campaign.STATS).exists()]
         if client is not None:
-            from sepmj import cluster
+            from sepmj.exec import cluster
 
             cluster.run_campaigns(client, dirs, progress=progress)
         else:
@@ -271,7 +271,7 @@ def _save_fosm_point(d: Path, st: dict | None, error: str | None) -> None:
 
 
 def _run_fosm_points(out: Path, cfg: SweepConfig, client, threads: int, progress: bool) -> None:
-    from sepmj import campaign
+    from sepmj.uq import campaign
 
     n = len(cfg.points())
     todo = [
@@ -303,7 +303,7 @@ def _run_fosm_points_on_cluster(out: Path, cfg: SweepConfig, client, todo, bar) 
 
     from distributed import as_completed
 
-    from sepmj import cluster
+    from sepmj.exec import cluster
 
     run_id = uuid.uuid4().hex[:12]
     futures = {
@@ -465,7 +465,7 @@ def csv_text(result: dict) -> str:
 
 def write_outputs(out: Path, result: dict) -> list[Path]:
     """Write sweep.json, sweep.csv and p_unsafe.png, each atomically."""
-    from sepmj import sweepplots  # figures only consume results
+    from sepmj.views import sweepplots  # figures only consume results
 
     atomic_write_text(out / RESULT_JSON, json.dumps(result, indent=2) + "\n")
     atomic_write_text(out / RESULT_CSV, csv_text(result))

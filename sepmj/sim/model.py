@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from sepmj.errors import SepmjError
-from sepmj.paths import mjcf_path
-from sepmj.scenario import Scenario
+from sepmj.core.errors import SepmjError
+from sepmj.core.paths import mjcf_path
+from sepmj.core.scenario import Scenario
 
 INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,

@@ -5,7 +5,7 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-from sepmj.errors import SepmjError
+from sepmj.core.errors import SepmjError
 
 
 def mjcf_dir() -> Path:
@@ -13,7 +13,7 @@ def mjcf_dir() -> Path:
     packaged = Path(str(resources.files("sepmj"))) / "mjcf"
     if packaged.is_dir():
         return packaged
-    repo = Path(__file__).resolve().parent.parent / "mjcf"
+    repo = Path(__file__).resolve().parents[2] / "mjcf"
     if repo.is_dir():
         return repo
     raise SepmjError("cannot find the MJCF directory (mjcf/); is sepmj installed correctly?")

@@ -1,6 +1,6 @@
 """Monte Carlo and FOSM campaigns on the batch engine.
 
-Both methods share the scenario's dispersion vector (`sepmj.uncertainty`) and
+Both methods share the scenario's dispersion vector (`sepmj.uq.uncertainty`) and
 the one batch engine:
 
 * FOSM is one batch of the 2P + 1 central-difference points;
@@ -30,12 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
-from sepmj import scenario as scn
-from sepmj import stats, uncertainty
-from sepmj.engine import Engine, RunResult
-from sepmj.errors import SepmjError
-from sepmj.files import atomic_savez, atomic_write_text, read_config, write_config
-from sepmj.scenario import Scenario
+from sepmj.core import scenario as scn
+from sepmj.core.errors import SepmjError
+from sepmj.core.files import atomic_savez, atomic_write_text, read_config, write_config
+from sepmj.core.scenario import Scenario
+from sepmj.sim.engine import Engine, RunResult
+from sepmj.uq import stats, uncertainty
 
 CONFIG = "campaign.json"
 SCENARIO_COPY = "scenario.toml"
@@ -338,7 +338,7 @@ def run_mc(
         progress: draw the progress bar.
         max_chunks: stop after this many new chunks (for tests of resume).
         client: a `distributed.Client`: run the chunks on its Dask cluster
-            instead (`sepmj.cluster`; threads is then unused). Same results.
+            instead (`sepmj.exec.cluster`; threads is then unused). Same results.
 
     Returns:
         True when every sample is done (then the table and stats are written).
@@ -347,7 +347,7 @@ def run_mc(
         KeyboardInterrupt: after finished chunks are safely on disk.
     """
     if client is not None:
-        from sepmj import cluster
+        from sepmj.exec import cluster
 
         return cluster.run_campaigns(client, [out], progress=progress, max_chunks=max_chunks)[0]
     import multiprocessing as mp
@@ -408,7 +408,7 @@ def finish_mc(out: Path, cfg: CampaignConfig, sc: Scenario, params) -> dict:
     write_csv(out / SAMPLES_CSV, table, params, sc)
     st = mc_stats(table, params, sc, cfg)
     atomic_write_text(out / STATS, json.dumps(st, indent=2) + "\n")
-    from sepmj import uqplots  # figures only consume results
+    from sepmj.views import uqplots  # figures only consume results
 
     uqplots.mc_figures(out, table, params, sc, st)
     return st

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from sepmj.gravity import R_EARTH_M
+from sepmj.physics.gravity import R_EARTH_M
 
 OMEGA_EARTH_RAD_S = 7.292115e-5
 

@@ -29,9 +29,9 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from sepmj import aero, atmosphere, earth, gravity, parachute, thrust, wind
-from sepmj.forces import add_point as _add
-from sepmj.gravity import R_EARTH_M
+from sepmj.physics import aero, atmosphere, earth, gravity, parachute, thrust, wind
+from sepmj.physics.forces import add_point as _add
+from sepmj.physics.gravity import R_EARTH_M
 
 PARAM_COLUMNS = (
     "mass_booster_kg",

@@ -26,12 +26,12 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from sepmj.errors import SepmjError
+from sepmj.core.errors import SepmjError
 
 if TYPE_CHECKING:  # the engine (and MuJoCo) load only when a task runs
     import numpy as np
 
-    from sepmj.scenario import Scenario
+    from sepmj.core.scenario import Scenario
 
 # Bounded wait for the scheduler to answer (and for its first worker): a
 # wrong address must fail well within the 30 s a user will wait for an error.
@@ -208,7 +208,7 @@ def mc_chunk_task(sc: Scenario, seed: int, start: int, stop: int) -> dict[str, n
         the chunk's columns (`campaign.compute_chunk`), for the client to save.
     """
     _worker_setup()
-    from sepmj import campaign, uncertainty
+    from sepmj.uq import campaign, uncertainty
 
     params = uncertainty.resolve(sc)
     corr = uncertainty.correlation_matrix(sc)
@@ -218,7 +218,7 @@ def mc_chunk_task(sc: Scenario, seed: int, start: int, stop: int) -> dict[str, n
 def fosm_task(sc: Scenario) -> dict:
     """Worker task: FOSM of scenario sc (one batch of 2P + 1 worlds); stats.json content."""
     _worker_setup()
-    from sepmj import campaign
+    from sepmj.uq import campaign
 
     return campaign.run_fosm(sc, nthread=1)
 
@@ -255,7 +255,7 @@ def run_campaigns(
 
     from distributed import KilledWorker, as_completed
 
-    from sepmj import campaign
+    from sepmj.uq import campaign
 
     plans = [campaign.plan(out, max_chunks) for out in outs]
     total = sum(p.cfg.runs * p.nsteps for p in plans)

@@ -15,9 +15,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from sepmj.cluster import DEFAULT_CONNECT_TIMEOUT_S
-from sepmj.errors import SepmjError
-from sepmj.sweep import METHODS
+from sepmj.core.errors import SepmjError
+from sepmj.exec.cluster import DEFAULT_CONNECT_TIMEOUT_S
+from sepmj.uq.sweep import METHODS
 
 DEFAULT_OUT = "sepmj-out"
 
@@ -64,7 +64,7 @@ def _replay(args: argparse.Namespace):
     """Scenario, overrides and stored outputs of one Monte Carlo sample."""
     import numpy as np
 
-    from sepmj import campaign, uncertainty
+    from sepmj.uq import campaign, uncertainty
 
     src = Path(args.from_dir)
     cfg = campaign.CampaignConfig.load(src)
@@ -92,7 +92,8 @@ def _replay(args: argparse.Namespace):
 def cmd_simulate(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from sepmj import engine, plots, record, summary
+    from sepmj.sim import engine
+    from sepmj.views import plots, record, summary
 
     sc, ov, k, stored = _run_inputs(args)
     out = Path(args.out)
@@ -118,7 +119,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
         frames = None
         if args.frames:
-            from sepmj import render
+            from sepmj.views import render
 
             rr_ = render.SeparationRenderer(eng.vehicle, tr, render.RenderSpec(640, 360))
             try:
@@ -144,7 +145,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_init(args: argparse.Namespace) -> int:
-    from sepmj import scenario
+    from sepmj.core import scenario
 
     dest = Path(args.path)
     if dest.is_dir():
@@ -183,7 +184,9 @@ def _print_stats(st: dict) -> None:
 
 
 def cmd_fosm(args: argparse.Namespace) -> int:
-    from sepmj import campaign, scenario, uqplots
+    from sepmj.core import scenario
+    from sepmj.uq import campaign
+    from sepmj.views import uqplots
 
     sc = scenario.load(args.scenario, args.set)
     out = Path(args.out)
@@ -200,7 +203,7 @@ def cmd_fosm(args: argparse.Namespace) -> int:
 
 def _cluster(args: argparse.Namespace):
     """The Dask client of --scheduler / --workers (a context manager; None without them)."""
-    from sepmj import cluster
+    from sepmj.exec import cluster
 
     return cluster.open_client(
         scheduler=args.scheduler, workers=args.workers, connect_timeout_s=args.connect_timeout
@@ -208,7 +211,8 @@ def _cluster(args: argparse.Namespace):
 
 
 def cmd_mc(args: argparse.Namespace) -> int:
-    from sepmj import campaign, scenario
+    from sepmj.core import scenario
+    from sepmj.uq import campaign
 
     if args.resume:
         if args.scenario or args.set or args.out != DEFAULT_MC_OUT:
@@ -241,7 +245,7 @@ def cmd_mc(args: argparse.Namespace) -> int:
         )
         return 130
     if args.rrd:
-        from sepmj.campaign_record import write_campaign_recording
+        from sepmj.views.campaign_record import write_campaign_recording
 
         write_campaign_recording(out / "campaign.rrd", out)
     if not args.quiet:
@@ -254,7 +258,7 @@ def cmd_mc(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from sepmj import sweep
+    from sepmj.uq import sweep
 
     if args.target is not None and not 0 < args.target < 1:
         raise SepmjError("--target must be a probability in (0, 1)")
@@ -271,7 +275,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         sweep.SweepConfig.load(out)
         cfg = None
     else:
-        from sepmj import scenario
+        from sepmj.core import scenario
 
         method = args.method or "fosm"
         if method == "fosm" and any(v is not None for v in (args.runs, args.seed, args.chunk_size)):
@@ -340,7 +344,7 @@ def _print_sweep(result: dict) -> None:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from sepmj import report, uqplots
+    from sepmj.views import report, uqplots
 
     fosm, mc = report.load_stats(Path(args.fosm_dir)), report.load_stats(Path(args.mc_dir))
     c = report.compare(fosm, mc)
@@ -367,7 +371,7 @@ DEFAULT_SWEEP_OUT = "sepmj-sweep"
 
 
 def cmd_record(args: argparse.Namespace) -> int:
-    from sepmj.campaign_record import write_campaign_recording
+    from sepmj.views.campaign_record import write_campaign_recording
 
     out = Path(args.out) if args.out else Path(args.mc_dir) / "campaign.rrd"
     _check_writable(out.parent)
@@ -384,7 +388,8 @@ def cmd_record(args: argparse.Namespace) -> int:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from sepmj import engine, render
+    from sepmj.sim import engine
+    from sepmj.views import render
 
     if args.width % 2 or args.height % 2 or args.width < 16 or args.height < 16:
         raise SepmjError("--width and --height must be even and >= 16 (H.264 needs even sizes)")
@@ -405,7 +410,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     rr = render.SeparationRenderer(eng.vehicle, tr, spec)
     bar = None
     if not args.quiet:
-        from sepmj.campaign import Progress
+        from sepmj.uq.campaign import Progress
 
         bar = Progress(len(times), label="render")
     tmp = out.with_name(f".{out.stem}.partial{out.suffix}")
@@ -512,7 +517,7 @@ def _sample_args(p: argparse.ArgumentParser, verb: str) -> None:
 def _run_inputs(args: argparse.Namespace):
     """Scenario, per-world overrides, sample index and stored outputs of a run:
     the scenario (with --set), or one campaign sample (--from)."""
-    from sepmj import scenario
+    from sepmj.core import scenario
 
     if args.from_dir:
         if args.scenario or args.set:
@@ -798,7 +803,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         if args.command == "render" or getattr(args, "frames", False):
-            from sepmj.render import select_gl_backend
+            from sepmj.views.render import select_gl_backend
 
             select_gl_backend()  # before mujoco is imported: it binds GL at import
         elif "mujoco" not in sys.modules:

@@ -1,0 +1,1 @@
+"""Scenario schema and loading, errors, files and packaged paths: the bottom layer."""

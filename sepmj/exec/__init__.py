@@ -1,0 +1,1 @@
+"""Executors that run campaign chunks: in process, a process pool, or Dask."""

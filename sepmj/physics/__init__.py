@@ -1,0 +1,1 @@
+"""Pure, batched force models and their scalar kernels (no MuJoCo state)."""

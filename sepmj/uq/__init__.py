@@ -1,0 +1,1 @@
+"""Dispersions, statistics, FOSM, Monte Carlo campaigns and sweeps (never draws)."""

@@ -1,0 +1,1 @@
+"""Recordings, video, figures and reports: they only consume results."""
