@@ -24,9 +24,9 @@ def variant(*sets: str):
 def quiet_mujoco():
     """Tests make worlds diverge on purpose: keep MuJoCo's warnings off the
     console and out of a MUJOCO_LOG.TXT in the working directory, as the CLI does."""
-    from sepmj.cli import _quiet_mujoco
+    from sepmj.sim.mjlog import quiet_mujoco
 
-    _quiet_mujoco()
+    quiet_mujoco()
 
 
 @pytest.fixture(scope="session")

@@ -41,9 +41,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from sepmj.cli import _quiet_mujoco  # noqa: E402
 from sepmj.core import scenario  # noqa: E402
 from sepmj.exec import cluster  # noqa: E402
+from sepmj.sim.mjlog import quiet_mujoco  # noqa: E402
 from sepmj.uq import campaign  # noqa: E402
 
 
@@ -107,7 +107,7 @@ def main() -> None:
     ap.add_argument("--json", help="also write the figures to this JSON file")
     a = ap.parse_args()
     os.environ.setdefault("MUJOCO_GL", "disable")
-    _quiet_mujoco()
+    quiet_mujoco()
     sc = scenario.load(a.scenario, a.set)
     workers = a.workers or os.cpu_count() or 1
     chunk = a.chunk_size or sc.uncertainty.chunk_size

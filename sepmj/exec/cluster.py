@@ -195,9 +195,9 @@ def _worker_setup() -> None:
         return
     if "mujoco" not in sys.modules:
         os.environ["MUJOCO_GL"] = "disable"
-    from sepmj.cli import _quiet_mujoco
+    from sepmj.sim.mjlog import quiet_mujoco
 
-    _quiet_mujoco()
+    quiet_mujoco()
     _READY["pid"] = os.getpid()
 
 

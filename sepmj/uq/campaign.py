@@ -200,9 +200,9 @@ def _worker_init(out: str, counter, stop) -> None:
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides on Ctrl-C
-    from sepmj.cli import _quiet_mujoco
+    from sepmj.sim.mjlog import quiet_mujoco
 
-    _quiet_mujoco()
+    quiet_mujoco()
     _W.update(out=Path(out), counter=counter, stop=stop)
 
 

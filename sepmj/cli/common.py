@@ -1,0 +1,219 @@
+"""What the commands share: output staging and checks, common arguments, printing."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+from sepmj.core.errors import SepmjError
+from sepmj.exec.cluster import DEFAULT_CONNECT_TIMEOUT_S
+
+DEFAULT_OUT = "sepmj-out"
+DEFAULT_MC_OUT = "sepmj-mc"
+DEFAULT_SWEEP_OUT = "sepmj-sweep"
+
+
+def check_writable(out: Path) -> None:
+    """Fail early, before any work, if `out` cannot become a writable directory."""
+    if out.exists() and not out.is_dir():
+        raise SepmjError(f"output path {out} exists and is not a directory")
+    probe = out
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if not probe.is_dir():
+        raise SepmjError(f"cannot create output directory {out}: {probe} is not a directory")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise SepmjError(f"output directory {out} is not writable (checked {probe})")
+
+
+class Staging:
+    """Write outputs into a hidden directory, then move them into place together."""
+
+    def __init__(self, out: Path) -> None:
+        self.out = out
+
+    def __enter__(self) -> Path:
+        try:
+            self.out.mkdir(parents=True, exist_ok=True)
+            self.tmp = Path(tempfile.mkdtemp(prefix=".sepmj-partial-", dir=self.out))
+        except OSError as e:
+            raise SepmjError(f"cannot create output directory {self.out}: {e.strerror}") from None
+        return self.tmp
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        try:
+            if exc_type is None:
+                for f in sorted(self.tmp.iterdir()):
+                    os.replace(f, self.out / f.name)
+        finally:
+            shutil.rmtree(self.tmp, ignore_errors=True)
+
+
+def replay(args: argparse.Namespace):
+    """Scenario, overrides and stored outputs of one Monte Carlo sample."""
+    import numpy as np
+
+    from sepmj.uq import campaign, uncertainty
+
+    src = Path(args.from_dir)
+    cfg = campaign.CampaignConfig.load(src)
+    sc = campaign.campaign_scenario(src, cfg)
+    table = campaign.load_samples(src)
+    if args.worst:
+        k = campaign.worst_sample(table)
+        if k is None:
+            raise SepmjError(f"{src}: every sample failed; no worst-clearance sample")
+    else:
+        k = args.sample
+    if k is None or not 0 <= k < cfg.runs:
+        raise SepmjError(f"--sample must be in [0, {cfg.runs - 1}]")
+    params = uncertainty.resolve(sc)
+    x = table["inputs"][k]
+    ov = {q.path: np.array([x[i]]) for i, q in enumerate(params)}
+    return (
+        sc,
+        ov,
+        k,
+        {key: table[key][k] for key in ("d_rel_m", "rel_pos_m", "min_clearance_m", "failed")},
+    )
+
+
+def print_stats(st: dict) -> None:
+    print(f"{st['method'].upper()} of {st['scenario']}: {st['runs']} runs, {st['failed']} failed")
+    print(f"  {'output':10s} {'t':>6s} {'E-3s':>9s} {'E':>9s} {'E+3s':>9s} {'sigma':>8s}")
+    for name, per_t in st["outputs"].items():
+        for t, o in per_t.items():
+            print(
+                f"  {name:10s} {t:>5s}s {o['minus3sigma']:9.3f} {o['mean']:9.3f} "
+                f"{o['plus3sigma']:9.3f} {o['std']:8.3f}"
+            )
+    for t, p in st["p_unsafe"].items():
+        ci = f" [{p['ci95'][0]:.3g}, {p['ci95'][1]:.3g}]" if "ci95" in p else ""
+        print(f"  P(d_rel < safe distance) at +{t} s: {p['p']:.3g}{ci}")
+    if "p_recontact" in st:
+        p = st["p_recontact"]
+        if p["p"] is None:
+            print("  P(recontact): not measured")
+        elif "ci95" in p:
+            print(f"  P(recontact): {p['p']:.3g} [{p['ci95'][0]:.3g}, {p['ci95'][1]:.3g}]")
+        else:
+            print(f"  P(recontact): {p['p']:.3g} (normal approximation)")
+
+
+def cluster(args: argparse.Namespace):
+    """The Dask client of --scheduler / --workers (a context manager; None without them)."""
+    from sepmj.exec import cluster
+
+    return cluster.open_client(
+        scheduler=args.scheduler, workers=args.workers, connect_timeout_s=args.connect_timeout
+    )
+
+
+def scenario_arg(p: argparse.ArgumentParser) -> None:
+    """The optional SCENARIO positional, defaulting to the packaged paper case."""
+    p.add_argument(
+        "scenario",
+        nargs="?",
+        default=None,
+        metavar="SCENARIO",
+        help="scenario TOML file (default: the packaged paper case; `sepmj init` writes it out)",
+    )
+
+
+def set_arg(p: argparse.ArgumentParser) -> None:
+    """Repeatable --set SECTION.KEY=VALUE overrides."""
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override one scenario value, e.g. --set spring.stiffness_n_m=25000 "
+        "(VALUE is parsed as TOML; repeatable)",
+    )
+
+
+def cluster_args(p: argparse.ArgumentParser) -> None:
+    """--scheduler ADDR | --workers N, and --connect-timeout: run on a Dask cluster."""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument(
+        "--scheduler",
+        metavar="ADDR",
+        help="run the chunks on the Dask distributed cluster of this scheduler, e.g. "
+        "tcp://127.0.0.1:8786 (workers need sepmj, same version); results are identical "
+        "to the in-process engine",
+    )
+    g.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="start a local Dask cluster of N single-threaded worker processes on "
+        "127.0.0.1 and run on it",
+    )
+    p.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=DEFAULT_CONNECT_TIMEOUT_S,
+        metavar="S",
+        help="give up on an unreachable scheduler, or one with no workers, after S seconds "
+        f"(default {DEFAULT_CONNECT_TIMEOUT_S:g})",
+    )
+
+
+def sample_args(p: argparse.ArgumentParser, verb: str) -> None:
+    """--from MC_DIR with --sample K or --worst: one Monte Carlo sample alone."""
+    p.add_argument(
+        "--from",
+        dest="from_dir",
+        metavar="MC_DIR",
+        help=f"{verb} one sample of a Monte Carlo campaign directory",
+    )
+    p.add_argument("--sample", type=int, metavar="K", help=f"the sample index to {verb} (--from)")
+    p.add_argument(
+        "--worst",
+        action="store_true",
+        help=f"{verb} the sample with the smallest clearance after the spring stroke",
+    )
+
+
+def run_inputs(args: argparse.Namespace):
+    """Scenario, per-world overrides, sample index and stored outputs of a run:
+    the scenario (with --set), or one campaign sample (--from)."""
+    from sepmj.core import scenario
+
+    if args.from_dir:
+        if args.scenario or args.set:
+            raise SepmjError("--from runs a campaign sample: give no SCENARIO or --set")
+        if args.sample is None and not args.worst:
+            raise SepmjError("--from needs --sample K or --worst")
+        return replay(args)
+    if args.sample is not None or args.worst:
+        raise SepmjError("--sample and --worst need --from MC_DIR")
+    return scenario.load(args.scenario, args.set), {}, None, None
+
+
+def common_args(p: argparse.ArgumentParser, out_default: str) -> None:
+    """SCENARIO, --out, --set, --threads and --quiet of fosm, mc and sweep."""
+    scenario_arg(p)
+    p.add_argument(
+        "--out",
+        default=out_default,
+        metavar="DIR",
+        help=f"output directory (default: ./{out_default})",
+    )
+    set_arg(p)
+    p.add_argument(
+        "--threads",
+        type=int,
+        default=0,
+        metavar="T",
+        help="parallelism (default 0: all CPUs): batch threads for fosm, worker "
+        "processes for mc; results do not depend on it",
+    )
+    p.add_argument(
+        "--quiet", action="store_true", help="print nothing on success (no progress bar either)"
+    )

@@ -1,0 +1,54 @@
+"""`sepmj compare`: FOSM against Monte Carlo, next to the paper's tables."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from sepmj.cli.common import (
+    Staging,
+    check_writable,
+)
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "compare",
+        help="FOSM against Monte Carlo, next to the paper's Tables 3-5",
+        description="Write DIR/report.md, comparison.json and envelope_compare.png from a "
+        "FOSM and a Monte Carlo directory.",
+    )
+    p.add_argument("fosm_dir", metavar="FOSM_DIR", help="output directory of `sepmj fosm`")
+    p.add_argument("mc_dir", metavar="MC_DIR", help="output directory of `sepmj mc`")
+    p.add_argument(
+        "--out",
+        default="sepmj-compare",
+        metavar="DIR",
+        help="output directory (default: ./sepmj-compare)",
+    )
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from sepmj.views import report, uqplots
+
+    fosm, mc = report.load_stats(Path(args.fosm_dir)), report.load_stats(Path(args.mc_dir))
+    c = report.compare(fosm, mc)
+    out = Path(args.out)
+    check_writable(out)
+    with Staging(out) as tmp:
+        uqplots.envelope(
+            tmp / "envelope_compare.png",
+            mc["grid"],
+            15.0,
+            "E and E ± 3σ of d_rel: Monte Carlo (band) and FOSM",
+            other=fosm["grid"],
+            other_label="FOSM",
+        )
+        (tmp / "comparison.json").write_text(json.dumps(c, indent=2) + "\n")
+        (tmp / "report.md").write_text(report.markdown(c, fosm, mc, ["envelope_compare.png"]))
+    if not args.quiet:
+        print((out / "report.md").read_text())
+    return 0

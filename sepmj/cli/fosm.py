@@ -1,0 +1,45 @@
+"""`sepmj fosm`: first-order Taylor statistics (paper Eq. 7.1) in 2P + 1 runs."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from sepmj.cli.common import (
+    Staging,
+    check_writable,
+    common_args,
+    print_stats,
+)
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "fosm",
+        help="first-order Taylor statistics (paper Eq. 7.1) in 2P + 1 runs",
+        description="FOSM of the scenario's [[dispersions]]: central differences at +-1 sigma "
+        "give the gradient and diagonal curvature; the first-order variance and second-order "
+        "mean of Eq. 7.1 and importance factors at every analysis time, and E, E +- 3 sigma of "
+        "d_rel on a time grid. Writes DIR/stats.json, envelope.png, importance.png.",
+    )
+    common_args(p, "sepmj-fosm")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from sepmj.core import scenario
+    from sepmj.uq import campaign
+    from sepmj.views import uqplots
+
+    sc = scenario.load(args.scenario, args.set)
+    out = Path(args.out)
+    check_writable(out)
+    st = campaign.run_fosm(sc, nthread=args.threads)
+    with Staging(out) as tmp:
+        (tmp / "stats.json").write_text(json.dumps(st, indent=2) + "\n")
+        uqplots.fosm_figures(tmp, st, sc.analysis.safe_distance_m)
+    if not args.quiet:
+        print_stats(st)
+        print(f"  wrote {out}/: stats.json, envelope.png, importance.png")
+    return 0

@@ -1,0 +1,105 @@
+"""`sepmj mc`: Monte Carlo campaigns, in process or on a Dask cluster, resumable."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from sepmj.cli import common
+from sepmj.cli.common import (
+    DEFAULT_MC_OUT,
+    check_writable,
+    cluster_args,
+    common_args,
+    print_stats,
+)
+from sepmj.core.errors import SepmjError
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "mc",
+        help="Monte Carlo batch mode over batched MuJoCo rollouts",
+        description="Monte Carlo of the scenario's [[dispersions]]. Sample i is seeded by "
+        "(seed, i), so results are identical whatever the chunk size or thread count. "
+        "Finished chunks are kept in DIR/chunks; Ctrl-C stops at a chunk boundary and "
+        "--resume DIR finishes the campaign. Writes DIR/samples.npz (exact), samples.csv, "
+        "stats.json and figures.",
+    )
+    common_args(p, DEFAULT_MC_OUT)
+    p.add_argument(
+        "--runs",
+        type=int,
+        metavar="N",
+        help="number of samples (default: the scenario's uncertainty.mc_runs)",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        metavar="S",
+        help="campaign seed (default: the scenario's uncertainty.seed)",
+    )
+    p.add_argument(
+        "--chunk-size",
+        type=int,
+        metavar="C",
+        help="samples per batch (default: the scenario's uncertainty.chunk_size)",
+    )
+    p.add_argument("--resume", metavar="DIR", help="finish an interrupted campaign in DIR")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    cluster_args(p)
+    p.add_argument(
+        "--rrd",
+        action="store_true",
+        help="also write DIR/campaign.rrd, the campaign's Rerun recording",
+    )
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from sepmj.core import scenario
+    from sepmj.uq import campaign
+
+    if args.resume:
+        if args.scenario or args.set or args.out != DEFAULT_MC_OUT:
+            raise SepmjError("--resume DIR continues a campaign: give no SCENARIO, --set or --out")
+        out = Path(args.resume)
+        campaign.CampaignConfig.load(out)
+    else:
+        base = scenario.load(args.scenario, args.set)
+        u = base.uncertainty
+        out = Path(args.out)
+        check_writable(out)
+        runs = args.runs if args.runs is not None else u.mc_runs
+        seed = args.seed if args.seed is not None else u.seed
+        chunk = args.chunk_size if args.chunk_size is not None else u.chunk_size
+        campaign.check_new(out, base, runs, chunk)
+    progress = not (args.no_progress or args.quiet)
+    try:
+        # Connect first: an unreachable scheduler must leave nothing behind.
+        with common.cluster(args) as client:
+            if not args.resume:
+                campaign.prepare(out, args.scenario, args.set, "mc", runs, seed, chunk)
+            campaign.run_mc(out, threads=args.threads, progress=progress, client=client)
+    except KeyboardInterrupt:
+        if not (out / campaign.CONFIG).exists():
+            raise
+        print(
+            f"sepmj: interrupted; finished chunks are kept in {out}. "
+            f"Resume with: sepmj mc --resume {out}",
+            file=sys.stderr,
+        )
+        return 130
+    if args.rrd:
+        from sepmj.views.campaign_record import write_campaign_recording
+
+        write_campaign_recording(out / "campaign.rrd", out)
+    if not args.quiet:
+        print_stats(json.loads((out / "stats.json").read_text()))
+        print(
+            f"  wrote {out}/: samples.npz, samples.csv, stats.json, convergence.png, "
+            "histograms.png, payload_drag_pdf.png, envelope.png"
+        )
+    return 0

@@ -1,0 +1,54 @@
+"""`sepmj record`: the Rerun recording of a finished Monte Carlo campaign."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from sepmj.cli.common import (
+    check_writable,
+)
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "record",
+        help="write the Rerun recording of a finished Monte Carlo campaign",
+        description="Write a small .rrd of a campaign: E and E +- 3 sigma of d_rel with the "
+        "safe line, a reproducible sample of d_rel trajectories, the worst-clearance sample "
+        "in 3D, histograms at the critical times and a summary.",
+    )
+    p.add_argument("mc_dir", metavar="MC_DIR", help="output directory of `sepmj mc`")
+    p.add_argument(
+        "--out",
+        default=None,
+        metavar="FILE",
+        help="the .rrd to write (default: MC_DIR/campaign.rrd)",
+    )
+    p.add_argument(
+        "--trajectories",
+        type=int,
+        default=200,
+        metavar="N",
+        help="at most N d_rel trajectories, chosen reproducibly (default 200)",
+    )
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from sepmj.views.campaign_record import write_campaign_recording
+
+    out = Path(args.out) if args.out else Path(args.mc_dir) / "campaign.rrd"
+    check_writable(out.parent)
+    tmp = out.with_name(f".{out.stem}.partial.rrd")
+    try:
+        write_campaign_recording(tmp, Path(args.mc_dir), max_trajectories=args.trajectories)
+        os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    if not args.quiet:
+        print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB)")
+    return 0

@@ -1,0 +1,122 @@
+"""`sepmj render`: headless MP4/GIF and PNG key frames of one separation."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from sepmj.cli.common import (
+    check_writable,
+    run_inputs,
+    sample_args,
+    scenario_arg,
+    set_arg,
+)
+from sepmj.core.errors import SepmjError
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "render",
+        help="render the separation headless to MP4 or GIF (and PNG key frames)",
+        description="Render one separation offline with MuJoCo's Renderer (MUJOCO_GL=egl, "
+        "falling back to osmesa; a MUJOCO_GL you set is used alone). A text overlay shows "
+        "time, d_rel, clearance and the current event. Exit code 2 if no GL backend works.",
+    )
+    scenario_arg(p)
+    p.add_argument(
+        "--out",
+        default="separation.mp4",
+        metavar="FILE",
+        help="video to write, .mp4 or .gif (default: ./separation.mp4)",
+    )
+    set_arg(p)
+    p.add_argument("--width", type=int, default=640, help="frame width in pixels (even)")
+    p.add_argument("--height", type=int, default=360, help="frame height in pixels (even)")
+    p.add_argument("--fps", type=float, default=30.0, help="frames per second of sim time")
+    p.add_argument(
+        "--start",
+        type=float,
+        default=None,
+        metavar="S",
+        help="window start, s after separation (default: the run's start)",
+    )
+    p.add_argument(
+        "--end",
+        type=float,
+        default=None,
+        metavar="S",
+        help="window end, s after separation (default: the run's end)",
+    )
+    p.add_argument(
+        "--camera",
+        choices=("chase", "side"),
+        default="chase",
+        help="chase: follows the stages and parachute; side: fixed MJCF camera",
+    )
+    p.add_argument("--keyframes", metavar="DIR", help="also write one PNG per event to DIR")
+    sample_args(p, "render")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from sepmj.sim import engine
+    from sepmj.views import render
+
+    if args.width % 2 or args.height % 2 or args.width < 16 or args.height < 16:
+        raise SepmjError("--width and --height must be even and >= 16 (H.264 needs even sizes)")
+    if args.fps <= 0:
+        raise SepmjError("--fps must be > 0")
+    out = Path(args.out)
+    if out.suffix.lower() not in (".mp4", ".gif"):
+        raise SepmjError(f"--out {out}: must end in .mp4 or .gif")
+    sc, ov, _k, _stored = run_inputs(args)
+    check_writable(out.parent if str(out.parent) else Path("."))
+    if args.keyframes:
+        check_writable(Path(args.keyframes))
+    spec = render.RenderSpec(args.width, args.height, args.fps, args.start, args.end, args.camera)
+    eng = engine.Engine(sc, 1, ov, nthread=1)
+    res = eng.run(trace=True)
+    tr = res.trace.arrays()
+    times = render.frame_times(tr["t_s"], spec)
+    rr = render.SeparationRenderer(eng.vehicle, tr, spec)
+    bar = None
+    if not args.quiet:
+        from sepmj.uq.campaign import Progress
+
+        bar = Progress(len(times), label="render")
+    tmp = out.with_name(f".{out.stem}.partial{out.suffix}")
+    try:
+        n = render.write_video(
+            tmp,
+            (rr.frame(t) for t in times),
+            spec.fps,
+            (spec.width, spec.height),
+            progress=(lambda i: bar.add(1)) if bar else None,
+        )
+        os.replace(tmp, out)
+        written = [out]
+        if args.keyframes:
+            from PIL import Image
+
+            kdir = Path(args.keyframes)
+            kdir.mkdir(parents=True, exist_ok=True)
+            for name, t in render.event_times(tr, res).items():
+                f = kdir / f"{t:07.3f}s_{name.replace(' ', '_')}.png"
+                Image.fromarray(rr.frame(t)).save(f)
+                written.append(f)
+    finally:
+        if bar:
+            bar.close()
+        rr.close()
+        if tmp.exists():
+            tmp.unlink()
+    if not args.quiet:
+        print(
+            f"rendered {n} frames at {spec.fps:g} fps ({n / spec.fps:.2f} s), "
+            f"{spec.width}x{spec.height}, {spec.camera} camera, "
+            f"MUJOCO_GL={os.environ.get('MUJOCO_GL')}: " + ", ".join(map(str, written))
+        )
+    return 0

@@ -1,0 +1,100 @@
+"""`sepmj simulate`: one separation to a Rerun recording, summary and plots."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from sepmj.cli.common import (
+    DEFAULT_OUT,
+    Staging,
+    check_writable,
+    run_inputs,
+    sample_args,
+    scenario_arg,
+    set_arg,
+)
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "simulate",
+        help="run one separation and write a Rerun recording, summary and plots",
+        description="Simulate one separation. Writes DIR/separation.rrd (Rerun recording), "
+        "DIR/summary.json, DIR/relative_distance.png and DIR/inertial_positions.png, and "
+        "prints a one-screen summary. Exit code 0 on success, 1 if the simulation "
+        "diverged, 2 on bad input.",
+    )
+    scenario_arg(p)
+    p.add_argument(
+        "--out",
+        default=DEFAULT_OUT,
+        metavar="DIR",
+        help=f"output directory, created if needed (default: ./{DEFAULT_OUT})",
+    )
+    set_arg(p)
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    sample_args(p, "replay")
+    p.add_argument(
+        "--frames",
+        action="store_true",
+        help="also render one key frame per event (headless GL, as `sepmj render`) into the "
+        "recording, so one file shows both",
+    )
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from sepmj.sim import engine
+    from sepmj.views import plots, record, summary
+
+    sc, ov, k, stored = run_inputs(args)
+    out = Path(args.out)
+    check_writable(out)
+    eng = engine.Engine(sc, 1, ov, nthread=1)
+    res = eng.run(trace=True)
+    s = summary.summarize(res, sc)
+    if stored is not None:
+        same = bool(
+            np.array_equal(res.d_rel_m[0], stored["d_rel_m"], equal_nan=True)
+            and np.array_equal(res.rel_pos_m[0], stored["rel_pos_m"], equal_nan=True)
+            and np.array_equal(res.min_clearance_m[0], stored["min_clearance_m"], equal_nan=True)
+            and bool(res.failed[0]) == bool(stored["failed"])
+        )
+        s["replay"] = {
+            "from": str(args.from_dir),
+            "sample": int(k),
+            "inputs": {p: float(v[0]) for p, v in ov.items()},
+            "reproduces_stored_outputs_exactly": same,
+        }
+    tr = res.trace.arrays()
+    with Staging(out) as tmp:
+        (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
+        frames = None
+        if args.frames:
+            from sepmj.views import render
+
+            rr_ = render.SeparationRenderer(eng.vehicle, tr, render.RenderSpec(640, 360))
+            try:
+                frames = [(t, rr_.frame(t)) for t in render.event_times(tr, res).values()]
+            finally:
+                rr_.close()
+        record.write_recording(tmp / "separation.rrd", res, eng.vehicle, sc, frames=frames)
+        plots.relative_distance(tr, tmp / "relative_distance.png", sc.analysis.safe_distance_m)
+        plots.inertial_positions(tr, tmp / "inertial_positions.png")
+    if not args.quiet:
+        print(summary.format_text(s))
+        if "replay" in s:
+            r = s["replay"]
+            print(
+                f"  replayed sample {r['sample']} of {r['from']}: reproduces the stored "
+                f"outputs exactly: {'yes' if r['reproduces_stored_outputs_exactly'] else 'NO'}"
+            )
+        print(
+            f"  wrote {out}/: separation.rrd, summary.json, relative_distance.png, "
+            "inertial_positions.png"
+        )
+    return 1 if res.failed[0] else 0

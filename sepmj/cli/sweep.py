@@ -1,0 +1,159 @@
+"""`sepmj sweep`: FOSM or Monte Carlo at every point of a design grid."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from sepmj.cli import common
+from sepmj.cli.common import (
+    DEFAULT_SWEEP_OUT,
+    check_writable,
+    cluster_args,
+    common_args,
+    scenario_arg,
+)
+from sepmj.core.errors import SepmjError
+from sepmj.uq.sweep import METHODS
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "sweep",
+        help="design trade study: FOSM or Monte Carlo at every point of a design grid",
+        description="Run FOSM or Monte Carlo at every point of a grid of scenario values "
+        "(the Cartesian product of the --grid keys, first key slowest), in this process or on "
+        "a Dask cluster. Writes DIR/sweep.json and sweep.csv (per point: E and E +- 3 sigma "
+        "of d_rel at the critical times, P(d_rel < safe distance) and P(recontact), with "
+        "Clopper-Pearson 95%% intervals for Monte Carlo), p_unsafe.png, and each point's "
+        "results under DIR/points/. --resume DIR finishes an interrupted sweep.",
+    )
+    scenario_arg(p)
+    p.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="KEY=V1,V2,...",
+        help="one grid axis: a numeric scenario key and its values, e.g. "
+        "--grid spring.stiffness_n_m=15000,20000,25000 (repeatable)",
+    )
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        default=None,
+        help="FOSM (2P + 1 runs per point, the default) or Monte Carlo (a campaign per point)",
+    )
+    common_args(p, DEFAULT_SWEEP_OUT)
+    p.add_argument(
+        "--runs", type=int, metavar="N", help="Monte Carlo samples per point (--method mc)"
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        metavar="S",
+        help="Monte Carlo seed, shared by every point (--method mc; default: the scenario's)",
+    )
+    p.add_argument(
+        "--chunk-size",
+        type=int,
+        metavar="C",
+        help="Monte Carlo samples per batch (--method mc; default: the scenario's)",
+    )
+    p.add_argument(
+        "--target",
+        type=float,
+        metavar="P",
+        help="report the grid points whose P(d_rel < safe distance) at every critical time "
+        "and P(recontact) are <= P (Monte Carlo: their 95%% upper bounds)",
+    )
+    p.add_argument("--resume", metavar="DIR", help="finish an interrupted sweep in DIR")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    cluster_args(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from sepmj.uq import sweep
+
+    if args.target is not None and not 0 < args.target < 1:
+        raise SepmjError("--target must be a probability in (0, 1)")
+    if args.resume:
+        if args.scenario or args.set or args.grid or args.out != DEFAULT_SWEEP_OUT:
+            raise SepmjError(
+                "--resume DIR continues a sweep: give no SCENARIO, --set, --grid or --out"
+            )
+        if any(v is not None for v in (args.method, args.runs, args.seed, args.chunk_size)):
+            raise SepmjError(
+                "--resume DIR continues a sweep: give no --method, --runs, --seed or --chunk-size"
+            )
+        out = Path(args.resume)
+        sweep.SweepConfig.load(out)
+        cfg = None
+    else:
+        from sepmj.core import scenario
+
+        method = args.method or "fosm"
+        if method == "fosm" and any(v is not None for v in (args.runs, args.seed, args.chunk_size)):
+            raise SepmjError("--runs, --seed and --chunk-size apply to --method mc only")
+        axes = sweep.parse_grid(args.grid)
+        out = Path(args.out)
+        check_writable(out)
+        runs = seed = chunk = None
+        if method == "mc":
+            u = scenario.load(args.scenario, args.set).uncertainty
+            runs = args.runs if args.runs is not None else u.mc_runs
+            seed = args.seed if args.seed is not None else u.seed
+            chunk = args.chunk_size if args.chunk_size is not None else u.chunk_size
+        cfg = sweep.SweepConfig(method, axes, tuple(args.set), runs, seed, chunk)
+        sweep.check_new(out, args.scenario, cfg)
+    progress = not (args.no_progress or args.quiet)
+    try:
+        # Connect first: an unreachable scheduler must leave nothing behind.
+        with common.cluster(args) as client:
+            if cfg is not None:
+                sweep.prepare(out, args.scenario, cfg)
+            stats = sweep.run(out, client=client, threads=args.threads, progress=progress)
+    except KeyboardInterrupt:
+        if not (out / sweep.CONFIG).exists():
+            raise
+        print(
+            f"sepmj: interrupted; finished points and chunks are kept in {out}. "
+            f"Resume with: sepmj sweep --resume {out}",
+            file=sys.stderr,
+        )
+        return 130
+    result = sweep.summarize(out, stats, args.target)
+    sweep.write_outputs(out, result)
+    if not args.quiet:
+        _print_sweep(result)
+        print(f"  wrote {out}/: sweep.json, sweep.csv, p_unsafe.png (points in {out}/points/)")
+    return 0
+
+
+def _print_sweep(result: dict) -> None:
+    keys = [a["key"] for a in result["grid"]]
+    times = [f"{t:g}" for t in result["analysis_times_s"] or []]
+    n = len(result["points"])
+    print(f"sweep ({result['method'].upper()}) of {result['scenario']}: {n} grid points")
+    head = "  " + " ".join(f"{k:>24s}" for k in keys)
+    head += "".join(f" {'P(unsafe)@' + t:>14s}" for t in times) + f" {'P(recontact)':>13s}"
+    print(head)
+    for r in result["points"]:
+        line = "  " + " ".join(f"{r['values'][k]:24g}" for k in keys)
+        if not r["ok"]:
+            print(line + f"  failed: {r['error']}")
+            continue
+        for t in times:
+            p = r["p_unsafe"][t]["p"]
+            line += f" {p:14.3g}" if p is not None else f" {'-':>14s}"
+        pr = r["p_recontact"]["p"]
+        line += f" {pr:13.3g}" if pr is not None else f" {'-':>13s}"
+        if r["meets_target"] is not None:
+            line += "  meets target" if r["meets_target"] else ""
+        print(line)
+    tg = result["target"]
+    if tg is not None:
+        ok = tg["meeting"]
+        print(f"  target P <= {tg['p']:g} ({tg['criterion']}):")
+        print(f"  {len(ok)} of {n} points meet it" + (f": {ok}" if ok else ""))
