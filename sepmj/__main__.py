@@ -1,5 +1,5 @@
 import sys
 
-from sepmj.cli import main
+from sepmj.cli.main import main
 
 sys.exit(main())

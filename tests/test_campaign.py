@@ -14,12 +14,12 @@ import time
 import numpy as np
 import pytest
 
-from sepmj.cli import main
+from sepmj.cli.main import main
 from sepmj.core import scenario
 from sepmj.core.paths import mjcf_dir
 from sepmj.sim import engine
 from sepmj.sim.sims import BatchSim
-from sepmj.uq import campaign, uncertainty
+from sepmj.uq import mc, mcstats, runner, store, uncertainty
 from tests.conftest import variant
 
 SHORT = ["analysis.end_after_release_s=0.6", "analysis.times_after_release_s=[0.3, 0.6]"]
@@ -27,9 +27,9 @@ SHORT = ["analysis.end_after_release_s=0.6", "analysis.times_after_release_s=[0.
 
 def make(tmp_path, name, runs=24, chunk=8, seed=3, sets=SHORT, threads=1):
     out = tmp_path / name
-    campaign.prepare(out, None, list(sets), "mc", runs, seed, chunk)
-    assert campaign.run_mc(out, threads=threads, progress=False)
-    with np.load(out / campaign.SAMPLES_NPZ) as z:
+    store.prepare(out, None, list(sets), "mc", runs, seed, chunk)
+    assert runner.run_mc(out, threads=threads, progress=False)
+    with np.load(out / store.SAMPLES_NPZ) as z:
         return out, {k: z[k] for k in z.files}
 
 
@@ -64,8 +64,8 @@ def test_batch_equals_plain_loop_on_paper_case():
     ov = {q.path: x[:, k] for k, q in enumerate(params)}
     fast = engine.Engine(sc, 4, ov, nthread=2).run()
     ref = engine.Engine(sc, 4, ov).run(reference=True)
-    for k, v in campaign.sample_columns(fast).items():
-        w = campaign.sample_columns(ref)[k]
+    for k, v in mc.sample_columns(fast).items():
+        w = mc.sample_columns(ref)[k]
         assert np.array_equal(v, w, equal_nan=v.dtype.kind == "f"), k  # bit for bit
 
 
@@ -189,7 +189,7 @@ def test_replay_sample_reproduces_stored_outputs(tmp_path, capsys):
         assert s["replay"]["reproduces_stored_outputs_exactly"] is True
         assert (dest / "separation.rrd").exists()
     k = s["replay"]["sample"]
-    assert k == campaign.worst_sample(t)
+    assert k == mcstats.worst_sample(t)
     assert main(["simulate", "--from", str(out), "--sample", "99"]) == 2
 
 
@@ -262,7 +262,7 @@ def test_a_model_next_to_the_scenario_is_pinned_in_the_campaign_copy(tmp_path):
     text = scenario.packaged_scenario_path().read_text()
     (src / "case.toml").write_text(text.replace('mjcf = "scene.xml"', 'mjcf = "my_scene.xml"'))
     out = tmp_path / "mc"
-    sc, cfg = campaign.prepare(out, str(src / "case.toml"), [], "mc", 4, 1, 2)
+    sc, cfg = store.prepare(out, str(src / "case.toml"), [], "mc", 4, 1, 2)
     assert sc.mjcf == str(src / "my_scene.xml")
     assert cfg.overrides == (f'mjcf="{src / "my_scene.xml"}"',)
-    assert campaign.campaign_scenario(out, cfg).mjcf == sc.mjcf
+    assert store.campaign_scenario(out, cfg).mjcf == sc.mjcf

@@ -11,7 +11,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from sepmj.core.errors import SepmjError
-from sepmj.uq import campaign
+from sepmj.uq import runner, store
 from sepmj.views import campaign_record
 from tests.rrd_helpers import assert_verifies, series
 from tests.rrd_helpers import chunks as read_chunks
@@ -40,19 +40,19 @@ WORST_ENTITIES = (
 def mc(tmp_path_factory) -> Path:
     """A complete 12-sample Monte Carlo campaign of the short paper case."""
     out = tmp_path_factory.mktemp("mc") / "camp"
-    campaign.prepare(out, None, SHORT, "mc", RUNS, SEED, CHUNK)
-    assert campaign.run_mc(out, threads=1, progress=False)
+    store.prepare(out, None, SHORT, "mc", RUNS, SEED, CHUNK)
+    assert runner.run_mc(out, threads=1, progress=False)
     return out
 
 
 @pytest.fixture(scope="module")
 def stats(mc) -> dict:
-    return json.loads((mc / campaign.STATS).read_text())
+    return json.loads((mc / store.STATS).read_text())
 
 
 @pytest.fixture(scope="module")
 def samples(mc) -> dict:
-    with np.load(mc / campaign.SAMPLES_NPZ) as z:
+    with np.load(mc / store.SAMPLES_NPZ) as z:
         return {k: z[k] for k in z.files}
 
 
@@ -140,7 +140,7 @@ def test_envelope_matches_stats(rrd, stats):
 
 
 def test_safe_distance_line(rrd, mc, stats):
-    sc = campaign.campaign_scenario(mc, campaign.CampaignConfig.load(mc))
+    sc = store.campaign_scenario(mc, store.CampaignConfig.load(mc))
     t, vals = series(read_chunks(rrd)[campaign_record.SAFE_PATH], "Scalars:scalars")
     assert [v[0] for v in vals] == [sc.analysis.safe_distance_m] * 2
     np.testing.assert_allclose(t, [0.0, stats["grid"]["t_s"][-1]], atol=1e-9)
@@ -244,7 +244,7 @@ def test_not_a_campaign(tmp_path):
 
 def test_incomplete_campaign(tmp_path):
     out = tmp_path / "camp"
-    campaign.prepare(out, None, SHORT, "mc", RUNS, SEED, CHUNK)
+    store.prepare(out, None, SHORT, "mc", RUNS, SEED, CHUNK)
     with pytest.raises(SepmjError, match="complete"):
         campaign_record.write_campaign_recording(tmp_path / "x.rrd", out)
     assert not (tmp_path / "x.rrd").exists()

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from sepmj.cli import build_parser, main
+from sepmj.cli.main import build_parser, main
 from sepmj.core import scenario
 from tests.rrd_helpers import assert_verifies
 

@@ -14,9 +14,10 @@ import time
 import numpy as np
 import pytest
 
-from sepmj.cli import main
+from sepmj.cli.main import main
 from sepmj.exec import cluster
-from sepmj.uq import campaign
+from sepmj.exec.cluster import DaskExecutor
+from sepmj.uq import runner, store
 from tests.test_campaign import SHORT, assert_tables_identical, make
 
 RUNS, CHUNK, SEED = 48, 6, 11  # 8 chunks: more than the 2 workers hold at once
@@ -36,12 +37,12 @@ def reference(tmp_path_factory):
 
 
 def _table(out):
-    with np.load(out / campaign.SAMPLES_NPZ) as z:
+    with np.load(out / store.SAMPLES_NPZ) as z:
         return {k: z[k] for k in z.files}
 
 
 def _prepare(out):
-    campaign.prepare(out, None, list(SHORT), "mc", RUNS, SEED, CHUNK)
+    store.prepare(out, None, list(SHORT), "mc", RUNS, SEED, CHUNK)
 
 
 def _closed_port() -> int:
@@ -55,9 +56,9 @@ def test_cluster_gives_the_in_process_table_and_stats(tmp_path, local_cluster, r
     assert len(local_cluster.scheduler_info()["workers"]) == 2
     out = tmp_path / "dask"
     _prepare(out)
-    assert campaign.run_mc(out, client=local_cluster, progress=False)
+    assert runner.run_mc(out, client=local_cluster, progress=False)
     assert_tables_identical(_table(out), ref)  # bit for bit
-    for name in (campaign.STATS, campaign.SAMPLES_CSV):
+    for name in (store.STATS, store.SAMPLES_CSV):
         assert (out / name).read_text() == (ref_out / name).read_text(), name
     assert not list((out / "chunks").glob(".*"))  # no temporary file left
 
@@ -69,9 +70,9 @@ def test_resume_across_a_client_restart(tmp_path, local_cluster, reference):
     out = tmp_path / "resume"
     _prepare(out)
     with Client(address, timeout=10) as first:  # this client goes away mid-campaign
-        assert not campaign.run_mc(out, client=first, progress=False, max_chunks=3)
+        assert not runner.run_mc(out, client=first, progress=False, max_chunks=3)
     kept = {p.name: p.read_bytes() for p in (out / "chunks").glob("*.npz")}
-    assert len(kept) == 3 and not (out / campaign.SAMPLES_NPZ).exists()
+    assert len(kept) == 3 and not (out / store.SAMPLES_NPZ).exists()
     rc = main(["mc", "--resume", str(out), "--scheduler", address, "--quiet"])
     assert rc == 0
     for name, data in kept.items():  # finished chunks were neither redone nor lost
@@ -190,10 +191,11 @@ def test_worker_killed_mid_chunk_gives_the_identical_table(tmp_path, local_clust
 
     out = tmp_path / "killed"
     _prepare(out)
-    assert cluster.run_campaigns(client, [out], progress=False, on_chunk=on_chunk) == [True]
+    with DaskExecutor(client) as ex:
+        assert runner.run_campaigns([out], ex, progress=False, on_chunk=on_chunk) == [True]
     assert killed and killed["keys"], "the kill must land while the worker holds a chunk"
     # every chunk saved exactly once: none lost with the worker, none counted twice
-    assert sorted(saved) == campaign.chunk_ranges(RUNS, CHUNK)
+    assert sorted(saved) == store.chunk_ranges(RUNS, CHUNK)
     assert_tables_identical(_table(out), reference[1])
     for key in killed["keys"]:  # the scheduler took the chunk back from the dead worker
         story = client.run_on_scheduler(

@@ -188,10 +188,10 @@ def test_nominal_recording_holds_the_rendered_key_frames(tmp_path):
 
 
 def test_render_a_campaign_sample_and_the_worst(tmp_path):
-    from sepmj.uq import campaign
+    from sepmj.uq import runner, store
 
     out = tmp_path / "mc"
-    campaign.prepare(
+    store.prepare(
         out,
         None,
         ["analysis.end_after_release_s=0.6", "analysis.times_after_release_s=[0.3, 0.6]"],
@@ -200,7 +200,7 @@ def test_render_a_campaign_sample_and_the_worst(tmp_path):
         1,
         2,
     )
-    assert campaign.run_mc(out, threads=1, progress=False)
+    assert runner.run_mc(out, threads=1, progress=False)
     for sel in (["--sample", "2"], ["--worst"]):
         v = tmp_path / f"v{sel[0]}.mp4"
         r = run(

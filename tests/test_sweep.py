@@ -9,9 +9,9 @@ import socket
 
 import pytest
 
-from sepmj.cli import main
+from sepmj.cli.main import main
 from sepmj.core.errors import SepmjError
-from sepmj.uq import campaign, sweep
+from sepmj.uq import store, sweep
 from tests.test_campaign import SHORT
 
 SETS = [a for s in SHORT for a in ("--set", s)]
@@ -161,7 +161,7 @@ def test_mc_sweep_on_a_cluster_equals_local_and_resumes(tmp_path, capsys):
         # +0.3 s, where nearly every sample is inside the safe distance)
         assert r["meets_target"] is False
     # common random numbers: every point sees the same input draws, but its own grid value
-    ins = [campaign.load_samples(local / r["dir"])["inputs"] for r in res["points"]]
+    ins = [store.load_samples(local / r["dir"])["inputs"] for r in res["points"]]
     assert (ins[0][:, :3] == ins[1][:, :3]).all() and not (ins[0] == ins[1]).all()
     # interrupted: one point lost a chunk and the summary; resume finishes it alone
     last = local / "points" / "001"

@@ -3,9 +3,9 @@
 Both run the same campaign (paper case or SCENARIO, same runs, seed and chunk
 size) with the same number of single-threaded worker processes:
 
-1. in-process: `campaign.run_mc(threads=W)`, the spawn process pool;
+1. in-process: `runner.run_mc(threads=W)`, the spawn process pool;
 2. cluster: `sepmj.exec.cluster.open_client(workers=W)` (a LocalCluster on
-   127.0.0.1, as `sepmj mc --workers W`), then `campaign.run_mc(client=...)`.
+   127.0.0.1, as `sepmj mc --workers W`), then `runner.run_mc(client=...)`.
    Cluster start-up (scheduler, nannies, workers) is timed apart, and the
    overhead is given both with and without it. The in-process wall includes
    its own pool's start-up (spawning the worker processes), so the fair
@@ -44,7 +44,7 @@ sys.path.insert(0, str(ROOT))
 from sepmj.core import scenario  # noqa: E402
 from sepmj.exec import cluster  # noqa: E402
 from sepmj.sim.mjlog import quiet_mujoco  # noqa: E402
-from sepmj.uq import campaign  # noqa: E402
+from sepmj.uq import runner, store  # noqa: E402
 
 
 def _machine_busy_s() -> float | None:
@@ -76,20 +76,20 @@ def once(a, workers: int, seed: int, chunk: int) -> tuple:
     busy0, own0 = _machine_busy_s(), _own_cpu_s()
     with tempfile.TemporaryDirectory() as tmp:
         local, dist = Path(tmp) / "local", Path(tmp) / "dask"
-        campaign.prepare(local, a.scenario, a.set, "mc", a.runs, seed, chunk)
+        store.prepare(local, a.scenario, a.set, "mc", a.runs, seed, chunk)
         t0 = time.perf_counter()
-        campaign.run_mc(local, threads=workers, progress=False)
+        runner.run_mc(local, threads=workers, progress=False)
         t_local = time.perf_counter() - t0
 
         t0 = time.perf_counter()
         with cluster.open_client(workers=workers) as client:
             t_start = time.perf_counter() - t0
-            campaign.prepare(dist, a.scenario, a.set, "mc", a.runs, seed, chunk)
+            store.prepare(dist, a.scenario, a.set, "mc", a.runs, seed, chunk)
             t1 = time.perf_counter()
-            campaign.run_mc(dist, client=client, progress=False)
+            runner.run_mc(dist, client=client, progress=False)
             t_run = time.perf_counter() - t1
         t_close = time.perf_counter() - t0 - t_start - t_run
-        ta, tb = campaign.load_samples(local), campaign.load_samples(dist)
+        ta, tb = store.load_samples(local), store.load_samples(dist)
         same = set(ta) == set(tb) and all(
             np.array_equal(ta[k], tb[k], equal_nan=ta[k].dtype.kind == "f") for k in ta
         )
@@ -132,7 +132,7 @@ def main() -> None:
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs",
         "runs": a.runs,
         "chunk_size": chunk,
-        "chunks": len(campaign.chunk_ranges(a.runs, chunk)),
+        "chunks": len(store.chunk_ranges(a.runs, chunk)),
         "workers": workers,
         "steps_per_run": nsteps,
         "repeats": a.repeat,

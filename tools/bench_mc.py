@@ -1,6 +1,6 @@
 """Monte Carlo throughput against the raw MuJoCo floor, measured in one run.
 
-1. The campaign: `sepmj.uq.campaign` on the paper case (or SCENARIO), N samples,
+1. The campaign: `sepmj.uq.runner` on the paper case (or SCENARIO), N samples,
    its chunk size and worker threads, timed end to end (sampling, forces,
    events, stepping, checkpoints, table, statistics and figures).
 2. The floor: `mujoco.batch.Batch.step` of the same compiled model, same
@@ -36,7 +36,7 @@ sys.path.insert(0, str(ROOT))
 from sepmj.core import scenario  # noqa: E402
 from sepmj.sim import engine  # noqa: E402
 from sepmj.sim.sims import BatchSim  # noqa: E402
-from sepmj.uq import campaign, uncertainty  # noqa: E402
+from sepmj.uq import runner, store, uncertainty  # noqa: E402
 
 
 def floor(sc, runs: int, chunk: int, sensor_world_steps: int, nthread: int) -> float:
@@ -49,7 +49,7 @@ def floor(sc, runs: int, chunk: int, sensor_world_steps: int, nthread: int) -> f
     k_eject = int(round((sc.clamp.release_time_s + sc.ejection_after_release_s) / dt))
     sensor_steps_per_world = sensor_world_steps / runs
     total = 0.0
-    for a, b in campaign.chunk_ranges(runs, chunk):
+    for a, b in store.chunk_ranges(runs, chunk):
         n = b - a
         x = uncertainty.sample(params, corr, sc.uncertainty.seed, np.arange(a, b))
         eng = engine.Engine(sc, n, {q.path: x[:, k] for k, q in enumerate(params)}, nthread=nthread)
@@ -94,16 +94,16 @@ def main() -> None:
 
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "mc"
-        campaign.prepare(out, a.scenario, a.set, "mc", a.runs, sc.uncertainty.seed, chunk)
+        store.prepare(out, a.scenario, a.set, "mc", a.runs, sc.uncertainty.seed, chunk)
         t0 = time.perf_counter()
-        campaign.run_mc(out, threads=threads, progress=False)
+        runner.run_mc(out, threads=threads, progress=False)
         wall = time.perf_counter() - t0
-        table = campaign.load_samples(out)
+        table = store.load_samples(out)
     rss_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     child_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
     # the engine's own count of sensor world-steps, re-run on one chunk per 10 for speed
     sens = 0
-    probe = campaign.chunk_ranges(a.runs, chunk)
+    probe = store.chunk_ranges(a.runs, chunk)
     params = uncertainty.resolve(sc)
     corr = uncertainty.correlation_matrix(sc)
     for lo, hi in probe:

@@ -41,7 +41,7 @@ def digests(npz: Path) -> dict[str, dict]:
 
 def campaign_digests(workdir: Path) -> dict[str, dict]:
     """Run the fixed campaign in workdir and hash its samples.npz."""
-    from sepmj.cli import main
+    from sepmj.cli.main import main
 
     out = workdir / "mc"
     rc = main(["mc", "--runs", str(RUNS), "--seed", str(SEED), "--out", str(out), "--quiet"])

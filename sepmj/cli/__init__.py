@@ -1,5 +1,1 @@
-"""The `sepmj` command line: one module per command (see `sepmj.cli.main`)."""
-
-from sepmj.cli.main import build_parser, main
-
-__all__ = ["build_parser", "main"]
+"""The `sepmj` command line: one module per command; `sepmj.cli.main` is the entry."""

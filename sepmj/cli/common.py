@@ -58,14 +58,14 @@ def replay(args: argparse.Namespace):
     """Scenario, overrides and stored outputs of one Monte Carlo sample."""
     import numpy as np
 
-    from sepmj.uq import campaign, uncertainty
+    from sepmj.uq import mcstats, store, uncertainty
 
     src = Path(args.from_dir)
-    cfg = campaign.CampaignConfig.load(src)
-    sc = campaign.campaign_scenario(src, cfg)
-    table = campaign.load_samples(src)
+    cfg = store.CampaignConfig.load(src)
+    sc = store.campaign_scenario(src, cfg)
+    table = store.load_samples(src)
     if args.worst:
-        k = campaign.worst_sample(table)
+        k = mcstats.worst_sample(table)
         if k is None:
             raise SepmjError(f"{src}: every sample failed; no worst-clearance sample")
     else:
@@ -105,7 +105,7 @@ def print_stats(st: dict) -> None:
             print(f"  P(recontact): {p['p']:.3g} (normal approximation)")
 
 
-def cluster(args: argparse.Namespace):
+def open_cluster(args: argparse.Namespace):
     """The Dask client of --scheduler / --workers (a context manager; None without them)."""
     from sepmj.exec import cluster
 

@@ -29,13 +29,13 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from sepmj.core import scenario
-    from sepmj.uq import campaign
+    from sepmj.uq import fosm
     from sepmj.views import uqplots
 
     sc = scenario.load(args.scenario, args.set)
     out = Path(args.out)
     check_writable(out)
-    st = campaign.run_fosm(sc, nthread=args.threads)
+    st = fosm.run_fosm(sc, nthread=args.threads)
     with Staging(out) as tmp:
         (tmp / "stats.json").write_text(json.dumps(st, indent=2) + "\n")
         uqplots.fosm_figures(tmp, st, sc.analysis.safe_distance_m)

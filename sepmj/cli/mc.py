@@ -7,12 +7,12 @@ import json
 import sys
 from pathlib import Path
 
-from sepmj.cli import common
 from sepmj.cli.common import (
     DEFAULT_MC_OUT,
     check_writable,
     cluster_args,
     common_args,
+    open_cluster,
     print_stats,
 )
 from sepmj.core.errors import SepmjError
@@ -60,13 +60,14 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from sepmj.core import scenario
-    from sepmj.uq import campaign
+    from sepmj.uq import runner, store
+    from sepmj.views import uqplots
 
     if args.resume:
         if args.scenario or args.set or args.out != DEFAULT_MC_OUT:
             raise SepmjError("--resume DIR continues a campaign: give no SCENARIO, --set or --out")
         out = Path(args.resume)
-        campaign.CampaignConfig.load(out)
+        store.CampaignConfig.load(out)
     else:
         base = scenario.load(args.scenario, args.set)
         u = base.uncertainty
@@ -75,16 +76,22 @@ def run(args: argparse.Namespace) -> int:
         runs = args.runs if args.runs is not None else u.mc_runs
         seed = args.seed if args.seed is not None else u.seed
         chunk = args.chunk_size if args.chunk_size is not None else u.chunk_size
-        campaign.check_new(out, base, runs, chunk)
+        store.check_new(out, base, runs, chunk)
     progress = not (args.no_progress or args.quiet)
     try:
         # Connect first: an unreachable scheduler must leave nothing behind.
-        with common.cluster(args) as client:
+        with open_cluster(args) as client:
             if not args.resume:
-                campaign.prepare(out, args.scenario, args.set, "mc", runs, seed, chunk)
-            campaign.run_mc(out, threads=args.threads, progress=progress, client=client)
+                store.prepare(out, args.scenario, args.set, "mc", runs, seed, chunk)
+            runner.run_mc(
+                out,
+                threads=args.threads,
+                progress=progress,
+                client=client,
+                on_complete=uqplots.mc_figures,
+            )
     except KeyboardInterrupt:
-        if not (out / campaign.CONFIG).exists():
+        if not (out / store.CONFIG).exists():
             raise
         print(
             f"sepmj: interrupted; finished chunks are kept in {out}. "

@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     rr = render.SeparationRenderer(eng.vehicle, tr, spec)
     bar = None
     if not args.quiet:
-        from sepmj.uq.campaign import Progress
+        from sepmj.exec.progress import Progress
 
         bar = Progress(len(times), label="render")
     tmp = out.with_name(f".{out.stem}.partial{out.suffix}")

@@ -6,12 +6,12 @@ import argparse
 import sys
 from pathlib import Path
 
-from sepmj.cli import common
 from sepmj.cli.common import (
     DEFAULT_SWEEP_OUT,
     check_writable,
     cluster_args,
     common_args,
+    open_cluster,
     scenario_arg,
 )
 from sepmj.core.errors import SepmjError
@@ -75,6 +75,7 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from sepmj.uq import sweep
+    from sepmj.views import sweepplots, uqplots
 
     if args.target is not None and not 0 < args.target < 1:
         raise SepmjError("--target must be a probability in (0, 1)")
@@ -110,10 +111,16 @@ def run(args: argparse.Namespace) -> int:
     progress = not (args.no_progress or args.quiet)
     try:
         # Connect first: an unreachable scheduler must leave nothing behind.
-        with common.cluster(args) as client:
+        with open_cluster(args) as client:
             if cfg is not None:
                 sweep.prepare(out, args.scenario, cfg)
-            stats = sweep.run(out, client=client, threads=args.threads, progress=progress)
+            stats = sweep.run(
+                out,
+                client=client,
+                threads=args.threads,
+                progress=progress,
+                on_complete=uqplots.mc_figures,
+            )
     except KeyboardInterrupt:
         if not (out / sweep.CONFIG).exists():
             raise
@@ -125,6 +132,7 @@ def run(args: argparse.Namespace) -> int:
         return 130
     result = sweep.summarize(out, stats, args.target)
     sweep.write_outputs(out, result)
+    sweepplots.write_p_unsafe(out / sweep.FIGURE, result)
     if not args.quiet:
         _print_sweep(result)
         print(f"  wrote {out}/: sweep.json, sweep.csv, p_unsafe.png (points in {out}/points/)")

@@ -18,20 +18,11 @@ Dask is imported only when a cluster is asked for.
 from __future__ import annotations
 
 import logging
-import os
-import sys
-import uuid
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator
+from concurrent.futures import Executor
 from contextlib import contextmanager
-from pathlib import Path
-from typing import TYPE_CHECKING
 
 from sepmj.core.errors import SepmjError
-
-if TYPE_CHECKING:  # the engine (and MuJoCo) load only when a task runs
-    import numpy as np
-
-    from sepmj.core.scenario import Scenario
 
 # Bounded wait for the scheduler to answer (and for its first worker): a
 # wrong address must fail well within the 30 s a user will wait for an error.
@@ -185,120 +176,32 @@ def open_client(
             cluster.close()
 
 
-_READY: dict = {}
+class DaskExecutor(Executor):
+    """A Dask client as a `ChunkExecutor` (`Client.get_executor`).
 
-
-def _worker_setup() -> None:
-    """Once per worker process: physics needs no OpenGL, and MuJoCo warnings are
-    counted per world in the results, so keep them off the worker's console."""
-    if _READY.get("pid") == os.getpid():
-        return
-    if "mujoco" not in sys.modules:
-        os.environ["MUJOCO_GL"] = "disable"
-    from sepmj.sim.mjlog import quiet_mujoco
-
-    quiet_mujoco()
-    _READY["pid"] = os.getpid()
-
-
-def mc_chunk_task(sc: Scenario, seed: int, start: int, stop: int) -> dict[str, np.ndarray]:
-    """Worker task: the Monte Carlo chunk [start, stop) of scenario sc.
-
-    Returns:
-        the chunk's columns (`campaign.compute_chunk`), for the client to save.
+    Every task goes to the scheduler at once (`window` None). A task whose
+    worker dies is rerun elsewhere by the scheduler (same inputs, same bits);
+    one that raised is retried RETRIES times. Shutting the executor down
+    cancels its tasks but leaves the client open.
     """
-    _worker_setup()
-    from sepmj.uq import campaign, uncertainty
 
-    params = uncertainty.resolve(sc)
-    corr = uncertainty.correlation_matrix(sc)
-    return campaign.compute_chunk(sc, params, corr, seed, start, stop)
+    window = None
 
+    def __init__(self, client) -> None:
+        self._ex = client.get_executor(retries=RETRIES, pure=False)
 
-def fosm_task(sc: Scenario) -> dict:
-    """Worker task: FOSM of scenario sc (one batch of 2P + 1 worlds); stats.json content."""
-    _worker_setup()
-    from sepmj.uq import campaign
+    def submit(self, fn, /, *args, **kwargs):
+        return self._ex.submit(fn, *args, **kwargs)
 
-    return campaign.run_fosm(sc, nthread=1)
+    def live_steps(self) -> None:
+        return None  # a task reports when it finishes
 
+    def request_stop(self) -> None:
+        pass  # the loop cancels the futures; the scheduler drops the tasks
 
-def run_campaigns(
-    client,
-    outs: Sequence[Path],
-    *,
-    progress: bool = True,
-    max_chunks: int | None = None,
-    on_chunk: Callable[[Path, int, int], None] | None = None,
-) -> list[bool]:
-    """Run (or resume) Monte Carlo campaigns with their chunks on the cluster.
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self._ex.shutdown(wait=wait and not cancel_futures)
 
-    The chunks of all campaigns are submitted together, so the cluster stays
-    busy across campaigns (a sweep). Each chunk is checkpointed by this process
-    as it completes; complete campaigns then get their table, stats and figures.
-
-    Args:
-        client: a `distributed.Client`.
-        outs: campaign directories made by `campaign.prepare`.
-        progress: draw the progress bar on stderr (per finished chunk).
-        max_chunks: submit at most this many new chunks per campaign (tests).
-        on_chunk: called with (out, start, stop) after each chunk is saved.
-
-    Returns:
-        per campaign, True when it is complete.
-
-    Raises:
-        KeyboardInterrupt: after cancelling the rest; saved chunks are kept.
-        SepmjError: a chunk that keeps killing its workers, or a lost scheduler.
-    """
-    from concurrent.futures import CancelledError
-
-    from distributed import KilledWorker, as_completed
-
-    from sepmj.uq import campaign
-
-    plans = [campaign.plan(out, max_chunks) for out in outs]
-    total = sum(p.cfg.runs * p.nsteps for p in plans)
-    done = sum(p.done_samples * p.nsteps for p in plans)
-    bar = campaign.Progress(total, done, enabled=progress)
-    run_id = uuid.uuid4().hex[:12]
-    futures = {}
-    try:
-        for k, p in enumerate(plans):
-            for a, b in p.todo:
-                f = client.submit(
-                    mc_chunk_task,
-                    p.sc,
-                    p.cfg.seed,
-                    a,
-                    b,
-                    key=f"sepmj-mc-{run_id}-{k}-{a:08d}-{b:08d}",
-                    retries=RETRIES,
-                )
-                futures[f] = (p, a, b)
-        for f in as_completed(list(futures)):
-            p, a, b = futures[f]
-            try:
-                arrays = f.result()
-            except KilledWorker as e:
-                raise SepmjError(
-                    f"chunk [{a}, {b}) of {p.out} was lost with its worker more often than "
-                    f"the scheduler allows ({e}); finished chunks are kept: "
-                    f"sepmj mc --resume {p.out}"
-                ) from None
-            except CancelledError:
-                raise SepmjError(
-                    f"the Dask cluster cancelled chunk [{a}, {b}) of {p.out} (scheduler lost?); "
-                    f"finished chunks are kept: sepmj mc --resume {p.out}"
-                ) from None
-            campaign.save_chunk(p.out, a, b, arrays)
-            f.release()
-            bar.add((b - a) * p.nsteps)
-            if on_chunk is not None:
-                on_chunk(p.out, a, b)
-    except BaseException:
-        client.cancel(list(futures))
-        raise
-    finally:
-        bar.close()
-    return [campaign.finish_if_complete(p) for p in plans]
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        self.shutdown(wait=exc_type is None, cancel_futures=exc_type is not None)
+        return False

@@ -30,7 +30,6 @@ import difflib
 import itertools
 import json
 import math
-import os
 import shutil
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -39,6 +38,10 @@ from pathlib import Path
 from sepmj.core import scenario as scn
 from sepmj.core.errors import SepmjError
 from sepmj.core.files import atomic_write_text, read_config, write_config
+from sepmj.exec.base import make_executor
+from sepmj.exec.progress import Progress
+from sepmj.uq import runner, store
+from sepmj.uq.fosm import fosm_task
 
 CONFIG = "sweep_config.json"
 SCENARIO_COPY = "scenario.toml"
@@ -198,10 +201,8 @@ def prepare(out: Path, scenario_path: str | None, cfg: SweepConfig) -> SweepConf
     except OSError as e:
         raise SepmjError(f"cannot write sweep directory {out}: {e.strerror}") from None
     if cfg.method == "mc":
-        from sepmj.uq import campaign
-
         for k, values in enumerate(cfg.points()):
-            campaign.prepare(
+            store.prepare(
                 point_dir(out, k),
                 str(out / SCENARIO_COPY),
                 cfg.point_overrides(values),
@@ -223,8 +224,9 @@ def run(
     client=None,
     threads: int = 0,
     progress: bool = True,
+    on_complete: runner.OnComplete | None = None,
 ) -> list[dict]:
-    """Run (or resume) every point of the sweep in `out`.
+    """Run (or resume) every point of the sweep in `out`, on one executor.
 
     Args:
         out: a directory made by `prepare`.
@@ -232,27 +234,24 @@ def run(
             Carlo chunks of all points are spread over the cluster together.
         threads: in-process parallelism, as `sepmj fosm` / `sepmj mc --threads`.
         progress: draw progress on stderr.
+        on_complete: for Monte Carlo points, called as each point's campaign
+            completes (its figures).
 
     Returns:
         each point's stats.json content, or {"error": reason} for a FOSM point
         that diverged, in grid order.
     """
     cfg = SweepConfig.load(out)
+    n = len(cfg.points())
     if cfg.method == "fosm":
         _run_fosm_points(out, cfg, client, threads, progress)
     else:
-        from sepmj.uq import campaign
-
-        dirs = [point_dir(out, k) for k in range(len(cfg.points()))]
-        dirs = [d for d in dirs if not (d / campaign.STATS).exists()]
-        if client is not None:
-            from sepmj.exec import cluster
-
-            cluster.run_campaigns(client, dirs, progress=progress)
-        else:
-            for d in dirs:
-                campaign.run_mc(d, threads=threads, progress=progress)
-    return [_point_stats(point_dir(out, k)) for k in range(len(cfg.points()))]
+        dirs = [point_dir(out, k) for k in range(n)]
+        dirs = [d for d in dirs if not (d / store.STATS).exists()]
+        todo = sum(len(store.plan(d).todo) for d in dirs)
+        with make_executor(client=client, threads=threads, tasks=todo) as ex:
+            runner.run_campaigns(dirs, ex, progress=progress, on_complete=on_complete)
+    return [_point_stats(point_dir(out, k)) for k in range(n)]
 
 
 def _point_stats(d: Path) -> dict:
@@ -271,63 +270,31 @@ def _save_fosm_point(d: Path, st: dict | None, error: str | None) -> None:
 
 
 def _run_fosm_points(out: Path, cfg: SweepConfig, client, threads: int, progress: bool) -> None:
-    from sepmj.uq import campaign
-
+    """One task per FOSM point: in process on a batch of `threads` threads, or
+    one single-threaded task per point on the cluster."""
     n = len(cfg.points())
     todo = [
         k
         for k in range(n)
         if not any((point_dir(out, k) / f).exists() for f in ("stats.json", "failed.json"))
     ]
-    bar = campaign.Progress(n, n - len(todo), enabled=progress, label="sweep")
+    nthread = threads if client is None else 1
+    bar = Progress(n, n - len(todo), enabled=progress, label="sweep")
+
+    def on_done(k: int, f) -> None:
+        try:
+            st, err = f.result(), None
+        except SepmjError as e:  # a diverged FOSM point is a result of the study
+            st, err = None, str(e)
+        _save_fosm_point(point_dir(out, k), st, err)
+        bar.add(1)
+
+    tasks = ((k, fosm_task, (point_scenario(out, cfg, k), nthread)) for k in todo)
     try:
-        if client is None:
-            for k in todo:
-                try:
-                    st, err = (
-                        campaign.run_fosm(point_scenario(out, cfg, k), nthread=threads),
-                        None,
-                    )
-                except SepmjError as e:  # a diverged FOSM point is a result of the study
-                    st, err = None, str(e)
-                _save_fosm_point(point_dir(out, k), st, err)
-                bar.add(1)
-        else:
-            _run_fosm_points_on_cluster(out, cfg, client, todo, bar)
+        with make_executor(client=client, threads=1) as ex:
+            runner.run_tasks(ex, tasks, on_done)
     finally:
         bar.close()
-
-
-def _run_fosm_points_on_cluster(out: Path, cfg: SweepConfig, client, todo, bar) -> None:
-    import uuid
-
-    from distributed import as_completed
-
-    from sepmj.exec import cluster
-
-    run_id = uuid.uuid4().hex[:12]
-    futures = {
-        client.submit(
-            cluster.fosm_task,
-            point_scenario(out, cfg, k),
-            key=f"sepmj-fosm-{run_id}-{k:03d}",
-            retries=cluster.RETRIES,
-        ): k
-        for k in todo
-    }
-    try:
-        for f in as_completed(list(futures)):
-            k = futures[f]
-            try:
-                st, err = f.result(), None
-            except SepmjError as e:
-                st, err = None, str(e)
-            _save_fosm_point(point_dir(out, k), st, err)
-            f.release()
-            bar.add(1)
-    except BaseException:
-        client.cancel(list(futures))
-        raise
 
 
 # ---------------------------------------------------------------------------
@@ -464,12 +431,7 @@ def csv_text(result: dict) -> str:
 
 
 def write_outputs(out: Path, result: dict) -> list[Path]:
-    """Write sweep.json, sweep.csv and p_unsafe.png, each atomically."""
-    from sepmj.views import sweepplots  # figures only consume results
-
+    """Write sweep.json and sweep.csv, each atomically (the figure is the caller's)."""
     atomic_write_text(out / RESULT_JSON, json.dumps(result, indent=2) + "\n")
     atomic_write_text(out / RESULT_CSV, csv_text(result))
-    tmp = out / f".{Path(FIGURE).stem}.tmp.png"
-    sweepplots.p_unsafe(tmp, result)
-    os.replace(tmp, out / FIGURE)
-    return [out / RESULT_JSON, out / RESULT_CSV, out / FIGURE]
+    return [out / RESULT_JSON, out / RESULT_CSV]

@@ -2,7 +2,7 @@
 
 `write_campaign_recording` turns a complete Monte Carlo campaign directory
 (`samples.npz`, `stats.json`, `campaign.json`, `scenario.toml`; see
-`sepmj.uq.campaign`) into one `.rrd` file that the Rerun Viewer opens with
+`sepmj.uq.runner`) into one `.rrd` file that the Rerun Viewer opens with
 `campaign_blueprint()`'s layout. Everything goes through an explicit
 `rr.RecordingStream`; the global recording is never touched.
 
@@ -51,7 +51,7 @@ import rerun.blueprint as rrb
 
 from sepmj.core.errors import SepmjError
 from sepmj.sim.engine import Engine
-from sepmj.uq import campaign, uncertainty
+from sepmj.uq import store, uncertainty
 from sepmj.views.record import STAGES, TIMELINE, _durations, write_recording
 
 ENVELOPE = "plots/envelope"
@@ -235,12 +235,12 @@ def _summary_markdown(
 
 
 def _read_stats(campaign_dir: Path) -> dict:
-    p = campaign_dir / campaign.STATS
+    p = campaign_dir / store.STATS
     try:
         st = json.loads(p.read_text())
     except FileNotFoundError:
         raise SepmjError(
-            f"{campaign_dir} has no {campaign.STATS}: is the campaign complete?"
+            f"{campaign_dir} has no {store.STATS}: is the campaign complete?"
         ) from None
     except (OSError, json.JSONDecodeError) as e:
         raise SepmjError(f"cannot read {p}: {e}") from None
@@ -255,7 +255,7 @@ def _log_worst(rec: rr.RecordingStream, sc, params, table: dict, k: int, tmpdir:
     """Re-run sample k alone, traced, and send its single-run recording under `worst/`."""
     row = int(np.searchsorted(table["index"], k))
     if row >= len(table["index"]) or int(table["index"][row]) != k:
-        raise SepmjError(f"sample {k} is not in {campaign.SAMPLES_NPZ}")
+        raise SepmjError(f"sample {k} is not in {store.SAMPLES_NPZ}")
     x = table["inputs"][row]
     ov = {q.path: np.array([x[i]]) for i, q in enumerate(params)}
     eng = Engine(sc, 1, ov, nthread=1)
@@ -308,13 +308,13 @@ def write_campaign_recording(
     """
     campaign_dir = Path(campaign_dir)
     path = Path(path)
-    cfg = campaign.CampaignConfig.load(campaign_dir)
+    cfg = store.CampaignConfig.load(campaign_dir)
     st = _read_stats(campaign_dir)
-    sc = campaign.campaign_scenario(campaign_dir, cfg)
+    sc = store.campaign_scenario(campaign_dir, cfg)
     params = uncertainty.resolve(sc)
-    npz = campaign_dir / campaign.SAMPLES_NPZ
+    npz = campaign_dir / store.SAMPLES_NPZ
     if not npz.is_file():
-        raise SepmjError(f"{campaign_dir} has no {campaign.SAMPLES_NPZ}: is the campaign complete?")
+        raise SepmjError(f"{campaign_dir} has no {store.SAMPLES_NPZ}: is the campaign complete?")
     with np.load(npz) as z:
         table = {
             k: z[k]

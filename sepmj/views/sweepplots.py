@@ -62,3 +62,13 @@ def p_unsafe(path: Path, result: dict) -> Path:
         if others or target is not None:
             ax.legend(fontsize=7)
     return _save(fig, path)
+
+
+def write_p_unsafe(path: Path, result: dict) -> Path:
+    """`p_unsafe` written atomically: a stop mid-draw leaves no partial PNG."""
+    import os
+
+    tmp = path.with_name(f".{path.stem}.tmp.png")
+    p_unsafe(tmp, result)
+    os.replace(tmp, path)
+    return path

@@ -1,0 +1,113 @@
+"""FOSM (paper Eq. 7.1): one batch of the 2P + 1 central-difference points."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+
+import numpy as np
+
+from sepmj.core.errors import SepmjError
+from sepmj.core.scenario import Scenario
+from sepmj.exec import worker
+from sepmj.uq import uncertainty
+from sepmj.uq.mc import run_samples, sample_columns
+from sepmj.uq.mcstats import OUTPUT_NAMES, grid_times, outputs_at
+
+
+def normal_below(x: float, mean: float, std: float) -> dict:
+    """P(X <= x) for X normal(mean, std): {"p", "z"}; z is None when std is 0.
+
+    A non-finite mean or std (an output that was never measured) gives p None.
+    """
+    from scipy.stats import norm
+
+    if not (np.isfinite(mean) and np.isfinite(std)):
+        return {"p": None, "z": None}
+    if std == 0:
+        return {"p": float(mean <= x), "z": None}
+    z = (x - mean) / std
+    return {"p": float(norm.cdf(z)), "z": float(z)}
+
+
+def run_fosm(sc: Scenario, *, nthread: int = 0) -> dict:
+    """FOSM (Eq. 7.1) of the scenario: one batch of 2P + 1 worlds; the stats.json content."""
+    params = uncertainty.resolve(sc)
+    if not params:
+        raise SepmjError("the scenario has no [[dispersions]]: nothing to disperse")
+    corr = uncertainty.correlation_matrix(sc)
+    pts = uncertainty.fosm_points(params)
+    res = run_samples(sc, params, pts, nthread=nthread)
+    if res.failed.any():
+        bad = [int(i) for i in np.nonzero(res.failed)[0]]
+        raise SepmjError(f"FOSM points {bad} diverged: {res.fail_reason[bad[0]]}")
+    sigma = np.array([q.sigma for q in params])
+    times = sc.analysis.times_after_release_s
+    outputs: dict = {k: {} for k in OUTPUT_NAMES}
+    p_unsafe = {}
+    safe_mom = None
+    paths = [q.path for q in params]
+    cols = sample_columns(res)
+    for j, t in enumerate(times):
+        key = f"{t:g}"
+        for name, f in outputs_at(cols, j).items():
+            mo = uncertainty.fosm_moments(f, sigma, corr)
+            outputs[name][key] = {
+                "mean": float(mo.mean),
+                "std": float(mo.std),
+                "minus3sigma": float(mo.mean - 3 * mo.std),
+                "plus3sigma": float(mo.mean + 3 * mo.std),
+                "first_order_mean": float(mo.value0),
+                "second_order_term": float(mo.mean - mo.value0),
+                "gradient": {q.path: float(g) for q, g in zip(params, mo.grad, strict=True)},
+                "importance": {
+                    q.path: float(v) for q, v in zip(params, mo.importance, strict=True)
+                },
+            }
+        # P(d_rel < safe) with d and the safe distance normal (FOSM's assumption)
+        from scipy.stats import norm
+
+        od = outputs["d_rel_m"][key]
+        if "analysis.safe_distance_m" in paths:
+            qs = params[paths.index("analysis.safe_distance_m")]
+            ms, ss = qs.nominal, qs.sigma
+        else:
+            ms, ss = sc.analysis.safe_distance_m, 0.0
+        safe_mom = (ms, ss)
+        z = (ms - od["mean"]) / np.hypot(od["std"], ss)
+        p_unsafe[key] = {"p": float(norm.cdf(z)), "z": float(z)}
+    # P(recontact) in FOSM's normal reading of the minimum clearance: the
+    # engine flags recontact exactly when min_clearance_m <= the threshold.
+    clear = uncertainty.fosm_moments(res.min_clearance_m, sigma, corr)
+    thr = sc.analysis.recontact_threshold_m
+    p_recontact = normal_below(thr, float(clear.mean), float(clear.std))
+    p_recontact["basis"] = "normal law of the FOSM mean and std of min_clearance_m"
+    grid = uncertainty.fosm_moments(res.d_rel_grid_m, sigma, corr)
+    st = {
+        "method": "fosm",
+        "scenario": sc.name,
+        "runs": len(pts),
+        "failed": 0,
+        "seed": None,
+        "step_sigma": uncertainty.FOSM_STEP_SIGMA,
+        "analysis_times_s": list(times),
+        "parameters": [asdict(q) for q in params],
+        "outputs": outputs,
+        "p_unsafe": p_unsafe,
+        "safe_distance_m": {"mean": safe_mom[0], "std": safe_mom[1]},
+        "min_clearance_m": {"mean": float(clear.mean), "std": float(clear.std)},
+        "p_recontact": p_recontact,
+        "grid": {
+            "t_s": grid_times(sc, len(grid.mean)),
+            "mean": grid.mean.tolist(),
+            "std": grid.std.tolist(),
+            "nominal": grid.value0.tolist(),
+        },
+        "points": {"inputs": pts.tolist(), "d_rel_m": res.d_rel_m.tolist()},
+    }
+    return st
+
+
+def fosm_task(sc: Scenario, nthread: int = 1) -> dict:
+    """The task an executor runs: FOSM of scenario sc; stats.json content."""
+    worker.setup()
+    return run_fosm(sc, nthread=nthread)

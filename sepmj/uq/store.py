@@ -1,0 +1,162 @@
+"""The campaign directory: what to run, the finished chunks, resume.
+
+A campaign directory holds `campaign.json` (what to run), `scenario.toml` (a
+copy of the scenario), `chunks/` (one .npz per finished chunk, written
+atomically), and once complete `samples.npz` (every column, exact float64),
+`samples.csv` (the same table, readable), `stats.json` and figures. An
+interrupted campaign resumes from its finished chunks: none is redone or lost.
+"""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sepmj.core import scenario as scn
+from sepmj.core.errors import SepmjError
+from sepmj.core.files import atomic_savez, read_config, write_config
+from sepmj.core.scenario import Scenario
+from sepmj.uq import uncertainty
+
+CONFIG = "campaign.json"
+SCENARIO_COPY = "scenario.toml"
+CHUNKS = "chunks"
+SAMPLES_NPZ = "samples.npz"
+SAMPLES_CSV = "samples.csv"
+STATS = "stats.json"
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class CampaignConfig:
+    """What a campaign runs; enough to resume it or replay any sample."""
+
+    method: str
+    runs: int
+    seed: int
+    chunk_size: int
+    overrides: tuple[str, ...]
+    format_version: int = FORMAT_VERSION
+
+    def save(self, out: Path) -> None:
+        write_config(out / CONFIG, asdict(self))
+
+    @classmethod
+    def load(cls, out: Path) -> CampaignConfig:
+        raw = read_config(out, CONFIG, "campaign", FORMAT_VERSION)
+        raw["overrides"] = tuple(raw["overrides"])
+        return cls(**raw)
+
+
+def campaign_scenario(out: Path, cfg: CampaignConfig) -> Scenario:
+    """The campaign's scenario, from its copy and recorded overrides."""
+    return scn.load(out / SCENARIO_COPY, cfg.overrides)
+
+
+def check_new(out: Path, sc: Scenario, runs: int, chunk_size: int) -> None:
+    """The checks `prepare` makes before writing anything, for callers that
+    must fail early (before connecting to a cluster)."""
+    if not sc.dispersions:
+        raise SepmjError("the scenario has no [[dispersions]]: nothing to disperse")
+    if runs < 1 or chunk_size < 1:
+        raise SepmjError("--runs and --chunk-size must be >= 1")
+    if (out / CONFIG).exists():
+        raise SepmjError(f"{out} already holds a campaign: use --resume {out}, or another --out")
+
+
+def prepare(
+    out: Path,
+    scenario_path: str | None,
+    overrides: list[str],
+    method: str,
+    runs: int,
+    seed: int,
+    chunk_size: int,
+) -> tuple[Scenario, CampaignConfig]:
+    """Validate inputs, then create the campaign directory. Nothing is written on error."""
+    sc = scn.load(scenario_path, overrides)
+    check_new(out, sc, runs, chunk_size)
+    src, ov = scn.copy_inputs(scenario_path, sc, overrides)
+    cfg = CampaignConfig(method, runs, seed, chunk_size, ov)
+    try:
+        (out / CHUNKS).mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(src, out / SCENARIO_COPY)
+        cfg.save(out)
+    except OSError as e:
+        raise SepmjError(f"cannot write campaign directory {out}: {e.strerror}") from None
+    return sc, cfg
+
+
+def chunk_path(out: Path, start: int, stop: int) -> Path:
+    return out / CHUNKS / f"{start:08d}-{stop:08d}.npz"
+
+
+def chunk_ranges(runs: int, chunk_size: int) -> list[tuple[int, int]]:
+    return [(s, min(s + chunk_size, runs)) for s in range(0, runs, chunk_size)]
+
+
+def save_chunk(out: Path, start: int, stop_: int, arrays: dict[str, np.ndarray]) -> Path:
+    """Checkpoint a computed chunk atomically into the campaign directory."""
+    idx = np.asarray(arrays.get("index"))
+    if idx.shape != (stop_ - start,) or not np.array_equal(idx, np.arange(start, stop_)):
+        raise SepmjError(f"chunk [{start}, {stop_}) came back with the wrong samples")
+    path = chunk_path(out, start, stop_)
+    atomic_savez(path, **arrays)
+    return path
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What is left of a campaign: its config, scenario and the chunks to run.
+
+    Attributes:
+        out: the campaign directory.
+        todo: (start, stop) of the chunks not yet on disk, in order.
+        done_samples: samples already on disk.
+        nsteps: engine steps per sample (progress accounting).
+    """
+
+    out: Path
+    cfg: CampaignConfig
+    sc: Scenario
+    params: list
+    todo: list
+    done_samples: int
+    nsteps: int
+
+
+def plan(out: Path, max_chunks: int | None = None) -> Plan:
+    """The chunks of the campaign in `out` still to run (at most max_chunks)."""
+    cfg = CampaignConfig.load(out)
+    sc = campaign_scenario(out, cfg)
+    todo = [r for r in chunk_ranges(cfg.runs, cfg.chunk_size) if not chunk_path(out, *r).exists()]
+    done_samples = cfg.runs - sum(b - a for a, b in todo)
+    nsteps = int(
+        np.ceil(
+            (sc.clamp.release_time_s + sc.analysis.end_after_release_s) / sc.integration.timestep_s
+            - 1e-9
+        )
+    )
+    todo = todo[:max_chunks] if max_chunks is not None else todo
+    return Plan(out, cfg, sc, uncertainty.resolve(sc), todo, done_samples, nsteps)
+
+
+def load_samples(out: Path) -> dict[str, np.ndarray]:
+    """The assembled samples table of a complete campaign (from its chunks)."""
+    cfg = CampaignConfig.load(out)
+    parts = []
+    for r in chunk_ranges(cfg.runs, cfg.chunk_size):
+        p = chunk_path(out, *r)
+        if not p.exists():
+            raise SepmjError(f"campaign {out} is incomplete: chunk {r} missing (use --resume)")
+        with np.load(p) as z:
+            parts.append({k: z[k] for k in z.files})
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+def is_complete(out: Path, cfg: CampaignConfig) -> bool:
+    """Whether every chunk of the campaign is on disk."""
+    return all(chunk_path(out, *r).exists() for r in chunk_ranges(cfg.runs, cfg.chunk_size))
