@@ -82,7 +82,7 @@ def test_sampled_values_reach_the_compiled_models():
     }
     eng = engine.Engine(sc, n, ov, nthread=1)
     sim = BatchSim(eng.vehicle.model, n, 1)
-    eng._apply_model_values(sim)
+    eng.apply_model_values(sim)
     v = eng.vehicle
     for i in range(n):
         m = sim.b.get_model(i)  # the model simulation i really steps

@@ -3,7 +3,7 @@
 MuJoCo's batch and its one-MjData loop do not report the same warnings for a
 world whose accelerations blow up (the loop's mj_step warns BADQACC; the batch
 surfaced nothing until the state was NaN, eight steps later). The engine's own
-screen (|qpos|, |qvel|, |qacc| within engine.MAX_STATE, MuJoCo's mjMAXVAL) makes
+screen (|qpos|, |qvel|, |qacc| within screen.MAX_STATE, MuJoCo's mjMAXVAL) makes
 the failure path-independent; the healthy worlds beside it stay bit-identical.
 """
 
@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sepmj.sim import engine
+from sepmj.sim import engine, screen
 from tests.conftest import variant
 
 SHORT = ["analysis.end_after_release_s=0.6", "analysis.times_after_release_s=[0.3, 0.6]"]
@@ -29,7 +29,7 @@ def test_divergence_is_caught_identically_on_batch_and_loop() -> None:
     assert batch.failed.tolist() == [False, True, False, False]
     assert batch.failed.tolist() == loop.failed.tolist()
     assert batch.fail_reason == loop.fail_reason
-    assert batch.fail_reason[1] == engine.FAIL_NONFINITE
+    assert batch.fail_reason[1] == screen.FAIL_NONFINITE
     np.testing.assert_array_equal(batch.fail_time_s, loop.fail_time_s)
     # caught within a few steps of the blow-up, not when it reaches NaN
     assert batch.fail_time_s[1] <= sc.clamp.release_time_s + 5 * sc.integration.timestep_s

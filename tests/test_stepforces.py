@@ -46,8 +46,8 @@ def _state(sc):
     }
     eng = engine.Engine(sc, N, ov, nthread=1)
     sim = BatchSim(eng.vehicle.model, N, 1)
-    mv = eng._apply_model_values(sim)
-    eng._initial_state(sim.qpos, sim.qvel)
+    mv = eng.apply_model_values(sim)
+    eng.initial_state(sim.qpos, sim.qvel)
     v = eng.vehicle
     qpos = np.array(sim.qpos)
     for name in ("booster", "payload"):

@@ -54,8 +54,8 @@ def floor(sc, runs: int, chunk: int, sensor_world_steps: int, nthread: int) -> f
         x = uncertainty.sample(params, corr, sc.uncertainty.seed, np.arange(a, b))
         eng = engine.Engine(sc, n, {q.path: x[:, k] for k, q in enumerate(params)}, nthread=nthread)
         sim = BatchSim(eng.vehicle.model, n, nthread)
-        eng._apply_model_values(sim)
-        eng._initial_state(sim.qpos, sim.qvel)
+        eng.apply_model_values(sim)
+        eng.initial_state(sim.qpos, sim.qvel)
         v = eng.vehicle
         sim.eq_active[:, v.eq["clamp"]] = 1.0
         sim.eq_active[:, v.eq["stowage"]] = 1.0

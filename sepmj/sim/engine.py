@@ -1,225 +1,52 @@
 """The batch engine: N worlds of one compiled model, stepped in lockstep.
 
 One engine serves every run count: a nominal run is a batch of one, FOSM a batch
-of 2n+1, Monte Carlo a batch of N. Each step:
+of 2n+1, Monte Carlo a batch of N. Its parts, each a module of its own:
 
-1. `sepmj.sim.kinematics` gives positions, force sites and tendon lengths in closed
-   form from qpos;
-2. events fire: clamp release, bag ejection, line stretch (disreef is on the
-   parachute's clock);
-3. `sepmj.sim.stepforces` evaluates every world's aerodynamic, thrust, gravity,
-   Earth-rotation, parachute and riser-damping loads in one compiled pass, with
-   the force modules' own kernels, and writes them to `xfrc_applied` at each
-   body's CoM;
-4. `mujoco.batch.Batch.step` advances all live worlds in C on a thread pool.
+* `sepmj.sim.setup`: per-world parameters and model values, the initial state;
+* `sepmj.sim.events`: clamp release, bag ejection, line stretch;
+* `sepmj.sim.stepforces`: every load of every world in one compiled pass;
+* `sepmj.sim.outputs`: what a run measures, and where the clearance sensor runs;
+* `sepmj.sim.screen`: divergence and MuJoCo warnings as per-world failures.
 
-Per-world numbers reach the simulation two ways: model fields (masses,
-inertias, spring and riser stiffness and length) through `Batch.expand`, read
-back afterwards; every other float of the scenario as an (N,) array in a
-batched copy of the Scenario tree.
+Each step:
+
+1. `sepmj.sim.kinematics` gives positions, force sites and tendon lengths in
+   closed form from qpos;
+2. events fire;
+3. the force pass writes the loads to `xfrc_applied` at each body's CoM;
+4. the outputs are measured;
+5. `mujoco.batch.Batch.step` advances all live worlds in C on a thread pool,
+   and the screen marks the worlds that failed.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 
 import mujoco
-import numba
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from sepmj.core.errors import SepmjError
-from sepmj.core.scenario import Scenario, get_path, replace_path, scalar_paths
-from sepmj.physics import atmosphere, earth, vec, wind
+from sepmj.core.scenario import Scenario, replace_path
+from sepmj.physics import vec
 from sepmj.physics.aero import AeroTable
-from sepmj.sim import kinematics, stepforces
-from sepmj.sim.model import Vehicle, build, split_payload
+from sepmj.sim import kinematics, setup, stepforces
+from sepmj.sim.events import Events
+from sepmj.sim.model import Vehicle, build
+from sepmj.sim.outputs import Outputs
+from sepmj.sim.results import RunResult, Trace
+from sepmj.sim.screen import after_step, mark_failures
+from sepmj.sim.setup import MODEL_PATHS, STRUCTURAL_PATHS
 from sepmj.sim.sims import BatchSim, LoopSim
-from sepmj.sim.stepforces import OUT
 
-# Paths whose per-world values go into the compiled model (read back afterwards).
-MODEL_PATHS = (
-    "booster.mass_kg",
-    "booster.ixx_kg_m2",
-    "booster.iyy_kg_m2",
-    "booster.izz_kg_m2",
-    "payload.mass_kg",
-    "payload.ixx_kg_m2",
-    "payload.iyy_kg_m2",
-    "payload.izz_kg_m2",
-    "parachute.mass_kg",
-    "spring.stiffness_n_m",
-    "spring.compression_m",
-    "parachute.riser_stiffness_n_m",
-    "parachute.riser_length_m",
-)
-# Paths that change geometry: one value for the whole batch.
-STRUCTURAL_PATHS = ("booster.x_cg_m", "payload.x_cg_m")
+__all__ = ["CLEARANCE_CUTOFF_M", "Engine", "RunResult", "Trace", "simulate"]
 
 # Clearance sensor cutoff when not tracing. Clearances above it read as the
 # cutoff, which cannot change the reported minima: the clearance at the end of
 # the spring stroke is about the 0.1 m spring stroke, far below the cutoff.
 CLEARANCE_CUTOFF_M = 2.0
-
-# MuJoCo's own bound on a sane state (mjMAXVAL): beyond it mj_step warns
-# (BADQPOS, BADQVEL, BADQACC). The engine applies the same bound itself, so a
-# diverging world fails at the same step, for the same reason, on the batch and
-# on the one-MjData loop, whichever warnings each path's MuJoCo reports.
-MAX_STATE = 1e10
-FAIL_NONFINITE = f"diverged state (non-finite, or |qpos|, |qvel| or |qacc| > {MAX_STATE:g})"
-FAIL_WARNING = "MuJoCo warning"
-
-# Trace series copied from the force pass's diagnostics: trace name -> column.
-TRACE_FROM_FORCE_PASS = {
-    "mach_booster": "mach_booster",
-    "mach_payload": "mach_payload",
-    "q_booster": "q_booster_pa",
-    "q_payload": "q_payload_pa",
-    "alpha_booster": "alpha_booster_rad",
-    "alpha_payload": "alpha_payload_rad",
-    "drag_booster": "axial_booster_n",
-    "drag_payload": "axial_payload_n",
-    "thrust": "thrust_n",
-    "chute_drag": "chute_drag_n",
-    "chute_cd_s": "chute_cd_s_m2",
-}
-FAIL_ERROR = "MuJoCo error"
-
-
-def batched_scenario(sc: Scenario, overrides: Mapping[str, np.ndarray], n: int) -> Scenario:
-    """A copy of sc whose every float leaf is an (n,) float array.
-
-    Args:
-        sc: the base scenario.
-        overrides: dotted path -> (n,) values; other leaves are broadcast.
-        n: number of worlds.
-    """
-    known = set(scalar_paths())
-    for p in overrides:
-        if p not in known:
-            raise SepmjError(f"'{p}' is not a numeric scenario parameter")
-    out = sc
-    for p in known:
-        v = overrides[p] if p in overrides else get_path(sc, p)
-        arr = np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
-        arr.flags.writeable = False
-        out = replace_path(out, p, arr)
-    return out
-
-
-@dataclass
-class Trace:
-    """Time series of a run, sampled every `Analysis.trace_interval_s`.
-
-    Every array has a leading (T, N, ...) layout: T samples of N worlds.
-    Positions are the bodies' frame origins (each stage's CG as in Table 2; the
-    parachute's point mass), world (launch-site) frame, m; quaternions w-first.
-    """
-
-    t_s: list = field(default_factory=list)
-    series: dict = field(default_factory=dict)
-
-    def add(self, t: float, **values: np.ndarray) -> None:
-        self.t_s.append(t)
-        for k, v in values.items():
-            self.series.setdefault(k, []).append(np.array(v, copy=True))
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        out = {k: np.stack(v) for k, v in self.series.items()}
-        out["t_s"] = np.asarray(self.t_s)
-        return out
-
-
-@dataclass(frozen=True)
-class RunResult:
-    """Outputs of a batch of N worlds.
-
-    Attributes:
-        analysis_times_s: (A,) analysis times after release, s.
-        d_rel_m: (N, A) CG-to-CG distance (Eq. 5.12) at the analysis times, m.
-        rel_pos_m: (N, A, 3) payload CG minus booster CG, launch-site frame, m.
-        min_clearance_m, min_clearance_time_s: (N,) smallest surface-to-surface
-            distance after release, and when (after release).
-        min_clearance_after_stroke_m: (N,) the same, after the spring stroke ends.
-        recontact: (N,) bool, clearance reached the recontact threshold.
-        stroke_end_s: (N,) spring stroke end after release, s (interpolated).
-        line_stretch_s: (N,) line stretch after release, s (inf if never).
-        mach_at_sep, payload_axial_n_at_sep: (N,) at clamp release.
-        grid_t_s: (G,) times after release of the d_rel grid; d_rel_grid_m (N, G).
-        failed: (N,) bool; fail_reason: list of str ('' for good worlds);
-        fail_time_s: (N,) s, nan for good worlds.
-        model_values: path -> (N,) values read back from the compiled models.
-        sensor_world_steps: world-steps that ran the clearance sensor (benchmarks).
-        trace: the time series, or None.
-    """
-
-    analysis_times_s: np.ndarray
-    d_rel_m: np.ndarray
-    rel_pos_m: np.ndarray
-    min_clearance_m: np.ndarray
-    min_clearance_time_s: np.ndarray
-    min_clearance_after_stroke_m: np.ndarray
-    recontact: np.ndarray
-    stroke_end_s: np.ndarray
-    line_stretch_s: np.ndarray
-    mach_at_sep: np.ndarray
-    payload_axial_n_at_sep: np.ndarray
-    grid_t_s: np.ndarray
-    d_rel_grid_m: np.ndarray
-    failed: np.ndarray
-    fail_reason: list
-    fail_time_s: np.ndarray
-    model_values: dict
-    sensor_world_steps: int = 0
-    trace: Trace | None = None
-
-
-@numba.njit(cache=True, nogil=True, error_model="numpy")
-def _after_step(qpos, qvel, qvel_before, dt, acc, warning, warn_count, failed, warned):
-    """The per-step screen after a step, in one pass over the batch.
-
-    acc = (qvel - qvel_before) / dt, in place (the step's qacc, semi-implicit
-    Euler). The state is sane when every qpos, qvel and acc entry is finite
-    and within MAX_STATE in magnitude. warn_count (N,) becomes each
-    world's total of MuJoCo warnings, and warned (N,) bool marks the live
-    worlds whose total grew.
-
-    Args:
-        qpos, qvel: (N, nq), (N, nv), the batch's (strided) views.
-        warning: (N, mjNWARNING, 2) the batch's warning counters.
-        failed: (N,) bool, worlds already failed (not screened for warnings).
-
-    Returns:
-        (every world's state sane, any world warned).
-    """
-    finite = True
-    new_warning = False
-    for w in range(qvel.shape[0]):
-        for i in range(qvel.shape[1]):
-            v = qvel[w, i]
-            a = (v - qvel_before[w, i]) / dt
-            acc[w, i] = a
-            finite = finite and abs(v) <= MAX_STATE and abs(a) <= MAX_STATE  # NaN: False
-        for i in range(qpos.shape[1]):
-            finite = finite and abs(qpos[w, i]) <= MAX_STATE
-        total = 0
-        for j in range(warning.shape[1]):
-            total += warning[w, j, 0]
-        warned[w] = total > warn_count[w] and not failed[w]
-        new_warning = new_warning or warned[w]
-        warn_count[w] = total
-    return finite, new_warning
-
-
-def _col(x: np.ndarray) -> np.ndarray:
-    return x[:, None]
-
-
-def _rotmat(gamma: np.ndarray, psi: np.ndarray) -> np.ndarray:
-    """Body-to-world rotation with x along (gamma, psi) and zero roll. (N, 3, 3)."""
-    return Rotation.from_euler("ZY", np.stack([psi, -gamma], axis=1)).as_matrix()
 
 
 class Engine:
@@ -260,238 +87,26 @@ class Engine:
         self._clearance_sensor = mujoco.mj_name2id(
             self.vehicle.model, mujoco.mjtObj.mjOBJ_SENSOR, "clearance"
         )
-        self.p = batched_scenario(sc, overrides, n)
+        self.p = setup.batched_scenario(sc, overrides, n)
         self.nthread = nthread
         self._model_overrides = {k: v for k, v in overrides.items() if k in MODEL_PATHS}
         self.aero_b = AeroTable.from_scenario(sc.aero.booster)
         self.aero_p = AeroTable.from_scenario(sc.aero.payload)
-        env = sc.environment
-        w = env.wind_profile
-        self.wind_tab = (
-            np.asarray(w.altitude_m),
-            np.asarray(w.speed_m_s),
-            np.asarray(w.direction_from_deg),
-        )
-        self.environment = stepforces.Environment(
-            switches=np.array(
-                [
-                    env.atmosphere,
-                    env.atmosphere_model == "us76",
-                    env.wind,
-                    env.gravity,
-                    env.earth_rotation,
-                ],
-                dtype=np.int64,
-            ),
-            const_t_k=float(env.constant_temperature_k),
-            const_rho_kg_m3=float(env.constant_density_kg_m3),
-            omega_rad_s=earth.earth_rate(env.latitude_deg, env.azimuth_deg),
-            wind_tab=np.ascontiguousarray(wind.wind_table(*self.wind_tab, env.azimuth_deg)),
+        self.wind_tab, self.environment = setup.environment(sc)
+
+    def apply_model_values(self, b) -> dict[str, np.ndarray]:
+        """Write the per-world model fields into sim b, and read every one back."""
+        return setup.apply_model_values(
+            b, self.vehicle, self.scenario, self.p, self._model_overrides
         )
 
-    # ------------------------------------------------------------------ setup
-
-    def _atm(self, alt_m: np.ndarray) -> atmosphere.Atmosphere:
-        env = self.scenario.environment
-        if env.atmosphere_model == "constant":
-            return atmosphere.isa_constant(
-                alt_m,
-                density_kg_m3=env.constant_density_kg_m3,
-                temperature_k=env.constant_temperature_k,
-            )
-        return atmosphere.us76(alt_m)
-
-    def _apply_model_values(self, b) -> dict[str, np.ndarray]:
-        """Write per-world model fields, and read every one back."""
-        v, p, n = self.vehicle, self.p, self.n
-        ib, ip, ic = (v.body[k] for k in ("booster", "payload", "chute"))
-        ts, tr = v.tendon["spring"], v.tendon["riser"]
-        ov = self._model_overrides
-        if any(k.startswith(("booster.", "payload.", "parachute.mass")) for k in ov):
-            mass = b.field("body_mass")
-            inertia = b.field("body_inertia")
-            ipos = b.field("body_ipos")
-            mass[:, ib] = p.booster.mass_kg
-            inertia[:, ib] = np.stack(
-                [p.booster.ixx_kg_m2, p.booster.iyy_kg_m2, p.booster.izz_kg_m2], axis=1
-            )
-            stow_x = float(v.model.eq_data[v.eq["stowage"], 0])
-            for i in range(n):
-                s = split_payload(
-                    float(p.payload.mass_kg[i]),
-                    (
-                        float(p.payload.ixx_kg_m2[i]),
-                        float(p.payload.iyy_kg_m2[i]),
-                        float(p.payload.izz_kg_m2[i]),
-                    ),
-                    float(p.parachute.mass_kg[i]),
-                    stow_x,
-                )
-                mass[i, ip] = s.struct_mass_kg
-                ipos[i, ip] = (s.struct_com_x_m, 0.0, 0.0)
-                inertia[i, ip] = s.struct_inertia_kg_m2
-            mass[:, ic] = p.parachute.mass_kg
-        if "spring.stiffness_n_m" in ov or "parachute.riser_stiffness_n_m" in ov:
-            k = b.field("tendon_stiffness")
-            k[:, ts] = p.spring.stiffness_n_m
-            k[:, tr] = p.parachute.riser_stiffness_n_m
-        if "spring.compression_m" in ov or "parachute.riser_length_m" in ov:
-            ls = b.field("tendon_lengthspring")
-            clamped = v.spring_free_length_m - self.scenario.spring.compression_m
-            ls[:, ts, 0] = clamped + p.spring.compression_m
-            ls[:, tr, 1] = p.parachute.riser_length_m
-        b.set_const()
-        return self.model_values(b)
-
-    def model_values(self, b) -> dict[str, np.ndarray]:
-        """Per-world parameter values as the compiled models hold them. (N,) each."""
-        v, m = self.vehicle, self.vehicle.model
-        field_ = b.field_values
-
-        mass, inertia = field_("body_mass"), field_("body_inertia")
-        ipos = field_("body_ipos")
-        k, ls = field_("tendon_stiffness"), field_("tendon_lengthspring")
-        ib, ip, ic = (v.body[x] for x in ("booster", "payload", "chute"))
-        ts, tr = v.tendon["spring"], v.tendon["riser"]
-        mp = mass[:, ip] + mass[:, ic]
-        # the stage's transverse inertia about its CG, undoing the split
-        stow_x = float(m.eq_data[v.eq["stowage"], 0])
-        xs = ipos[:, ip, 0]
-        transverse = mass[:, ic] * stow_x**2 + mass[:, ip] * xs**2
-        clamped = v.spring_free_length_m - self.scenario.spring.compression_m
-        return {
-            "booster.mass_kg": mass[:, ib].copy(),
-            "booster.ixx_kg_m2": inertia[:, ib, 0].copy(),
-            "booster.iyy_kg_m2": inertia[:, ib, 1].copy(),
-            "booster.izz_kg_m2": inertia[:, ib, 2].copy(),
-            "payload.mass_kg": mp.copy(),
-            "payload.ixx_kg_m2": inertia[:, ip, 0].copy(),
-            "payload.iyy_kg_m2": (inertia[:, ip, 1] + transverse).copy(),
-            "payload.izz_kg_m2": (inertia[:, ip, 2] + transverse).copy(),
-            "parachute.mass_kg": mass[:, ic].copy(),
-            "spring.stiffness_n_m": k[:, ts].copy(),
-            "spring.compression_m": (ls[:, ts, 0] - clamped).copy(),
-            "parachute.riser_stiffness_n_m": k[:, tr].copy(),
-            "parachute.riser_length_m": ls[:, tr, 1].copy(),
-        }
-
-    def _bounding_radii(self) -> float:
-        """Booster plus payload radius about their frame origins, m.
-
-        Clearance >= d_rel - r_sum by the triangle inequality, d_rel measured
-        between the frame origins.
-        """
-        m, v = self.vehicle.model, self.vehicle
-        r = 0.0
-        for name in ("booster", "payload"):
-            b = v.body[name]
-            sel = np.nonzero((m.geom_bodyid == b) & (m.geom_contype | m.geom_conaffinity > 0))[0]
-            r += float(np.max(np.linalg.norm(m.geom_pos[sel], axis=1) + m.geom_rbound[sel]))
-        return r
-
-    def _initial_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
-        """Place the clamped stack at the separation state, every world."""
-        v, s = self.vehicle, self.p.separation
-        gamma = np.radians(s.flight_path_angle_deg)
-        psi = np.radians(s.heading_deg)
-        e_v = np.stack(
-            [np.cos(gamma) * np.cos(psi), np.cos(gamma) * np.sin(psi), np.sin(gamma)], axis=1
-        )
-        rot = _rotmat(gamma + np.radians(s.angle_of_attack_deg), psi - np.radians(s.sideslip_deg))
-        p0 = np.stack([s.downrange_m, s.crossrange_m, s.altitude_m], axis=1)
-        sound = self._atm(s.altitude_m).speed_of_sound_m_s
-        v_air = _col(s.mach * sound) * e_v
-        env = self.scenario.environment
-        w = wind.wind_velocity(s.altitude_m, *self.wind_tab, env.azimuth_deg) if env.wind else 0.0
-        v0 = v_air + w
-        om_b = np.radians(
-            np.stack([s.roll_rate_deg_s, s.pitch_rate_deg_s, s.yaw_rate_deg_s], axis=1)
-        )
-        om_w = np.einsum("nij,nj->ni", rot, om_b)
-        local = v.qpos0_pos  # (3, 3): booster, payload, chute at qpos0
-        mb, mp = self.p.booster.mass_kg, self.p.payload.mass_kg
-        cg_local = (mb[:, None] * local[0] + mp[:, None] * local[1]) / (mb + mp)[:, None]
-        quat = Rotation.from_matrix(rot).as_quat(scalar_first=True)
-        for k, name in enumerate(("booster", "payload", "chute")):
-            r_local = local[k] - cg_local
-            pos = p0 + rot @ (local[k] - local[0])
-            vel = v0 + np.cross(om_w, np.einsum("nij,nj->ni", rot, r_local))
-            a, d = v.qpos_adr[name], v.qvel_adr[name]
-            if name == "chute":
-                qpos[:, a : a + 3] = pos - local[k]
-                qvel[:, d : d + 3] = vel
-            else:
-                qpos[:, a : a + 3] = pos
-                qpos[:, a + 3 : a + 7] = quat
-                qvel[:, d : d + 3] = vel
-                qvel[:, d + 3 : d + 6] = om_b
+    def initial_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        """Place the clamped stack at the separation state, every world, in place."""
+        setup.initial_state(qpos, qvel, self.vehicle, self.scenario, self.p, self.wind_tab)
 
     def force_inputs(self, model_values: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        """The force pass's per-world parameters and model ids.
-
-        Args:
-            model_values: path -> (N,) values read back from the compiled models.
-
-        Returns:
-            params (N, len(stepforces.PARAM_COLUMNS)) and idx (len(IDX_NAMES),) int64.
-        """
-        p, v, n = self.p, self.vehicle, self.n
-        k_riser = model_values["parachute.riser_stiffness_n_m"]
-        m_c = model_values["parachute.mass_kg"]
-        t_disreef = p.clamp.release_time_s + (
-            p.parachute.full_start_launch_s - p.parachute.launch_clock_at_release_s
-        )
-        prm = stepforces.pack_params(
-            {
-                "mass_booster_kg": model_values["booster.mass_kg"],
-                "mass_payload_struct_kg": model_values["payload.mass_kg"] - m_c,
-                "mass_chute_kg": m_c,
-                "area_booster_m2": p.aero.booster.ref_area_m2,
-                "length_booster_m": p.aero.booster.ref_length_m,
-                "ca_scale_booster": p.aero.booster.ca_scale,
-                "ca_factor_clamped_booster": p.clamp.booster_ca_factor_clamped,
-                "area_payload_m2": p.aero.payload.ref_area_m2,
-                "length_payload_m": p.aero.payload.ref_length_m,
-                "ca_scale_payload": p.aero.payload.ca_scale,
-                "thrust_level_n": p.thrust.level_n,
-                "thrust_tail_off_start_s": p.thrust.tail_off_start_s,
-                "thrust_tail_off_tau_s": p.thrust.tail_off_time_constant_s,
-                "thrust_cutoff_s": p.thrust.cutoff_time_s,
-                "bag_cd_s_m2": p.parachute.bag_cd_s_m2,
-                "reefed_cd_s_m2": p.parachute.reefed_cd_s_m2,
-                "full_cd_s_m2": p.parachute.full_cd_s_m2,
-                "reefed_fill_time_s": p.parachute.reefed_fill_time_s,
-                "full_fill_time_s": p.parachute.full_fill_time_s,
-                "fill_exponent": p.parachute.fill_exponent,
-                "cd_s_scale": p.parachute.cd_s_scale,
-                "disreef_time_s": t_disreef,
-                "riser_damping_n_s_m": 2.0
-                * p.parachute.riser_damping_ratio
-                * np.sqrt(k_riser * m_c),
-                "riser_stiffness_n_m": k_riser,
-                "riser_length_m": model_values["parachute.riser_length_m"],
-            },
-            n,
-        )
-        idx = np.array(
-            [v.body[x] for x in ("booster", "payload", "chute")]
-            + [v.qvel_adr[x] for x in ("booster", "payload", "chute")]
-            + [
-                v.site[x]
-                for x in (
-                    "booster_aero_ref",
-                    "payload_aero_ref",
-                    "booster_nozzle",
-                    "payload_riser_attach",
-                    "chute_apex",
-                )
-            ]
-            + [v.tendon["riser"]],
-            dtype=np.int64,
-        )
-        return prm, idx
-
-    # ------------------------------------------------------------------ run
+        """The force pass's per-world parameters (N, ncol) and model ids."""
+        return setup.force_inputs(self.vehicle, self.p, model_values)
 
     # diverging worlds overflow before they are caught and marked failed
     @np.errstate(over="ignore", invalid="ignore")
@@ -515,11 +130,11 @@ class Engine:
         Returns:
             The run's outputs.
         """
-        sc, p, v, n = self.scenario, self.p, self.vehicle, self.n
+        sc, v, n = self.scenario, self.vehicle, self.n
         m = v.model
         dt = float(m.opt.timestep)
         sim = (LoopSim if reference else BatchSim)(m, n, self.nthread)
-        model_values = self._apply_model_values(sim)
+        model_values = self.apply_model_values(sim)
         if not trace:
             # Readings above the cutoff come back as the cutoff; MuJoCo skips the
             # geom pairs whose bounding spheres are farther apart, the bulk of
@@ -527,7 +142,7 @@ class Engine:
             sim.field("sensor_cutoff")[:, self._clearance_sensor] = CLEARANCE_CUTOFF_M
         qpos, qvel = sim.qpos, sim.qvel
         eq, xfrc = sim.eq_active, sim.xfrc_applied
-        self._initial_state(qpos, qvel)
+        self.initial_state(qpos, qvel)
         eq[:, v.eq["clamp"]] = 1.0
         eq[:, v.eq["stowage"]] = 1.0
         sens = sim.sensordata
@@ -536,58 +151,27 @@ class Engine:
         )
         kin_buf = kinematics.empty(self._layout, n)
         kin = kinematics.kinematics(self._layout, qpos, body_ipos)
-        ten_len = kin.ten_length
         warn = sim.warning
-        r_sum = self._bounding_radii()
+        r_sum = setup.bounding_radii(v)
         half_dt = 0.5 * dt
         acc_prev = np.zeros(qvel.shape)
         qvel_before = np.zeros(qvel.shape)
-        sensor_on = np.ones(n, bool)
         sensor_world_steps = 0
-
-        t_rel0 = sc.clamp.release_time_s
-        t_release = p.clamp.release_time_s
-        t_eject = t_release + (
-            p.parachute.reefed_start_launch_s - p.parachute.launch_clock_at_release_s
-        )
-        t_end = t_rel0 + sc.analysis.end_after_release_s
+        t_end = sc.clamp.release_time_s + sc.analysis.end_after_release_s
         nsteps = int(math.ceil(t_end / dt - 1e-9))
-        k_release = np.rint(t_release / dt).astype(np.int64)
-        k_eject = np.rint(t_eject / dt).astype(np.int64)
 
-        times = np.asarray(sc.analysis.times_after_release_s) + t_rel0
-        grid_t = np.arange(0.0, sc.analysis.end_after_release_s + 1e-9, grid_interval_s)
-        trace_every = max(1, int(round(sc.analysis.trace_interval_s / dt)))
-        tr = Trace() if trace else None
-
-        ib, ip, ic = (v.body[k] for k in ("booster", "payload", "chute"))
-        ts, trz = v.tendon["spring"], v.tendon["riser"]
-        sid = v.site
-        qv_b, qv_p, qv_c = (v.qvel_adr[k] for k in ("booster", "payload", "chute"))
-        L_free = model_values["spring.compression_m"] + (
-            v.spring_free_length_m - sc.spring.compression_m
+        ib, ip = v.body["booster"], v.body["payload"]
+        ev = Events.start(v, self.p, model_values, dt, kin.ten_length[:, v.tendon["riser"]])
+        out = Outputs(
+            sc,
+            v,
+            model_values,
+            dt,
+            kin.ten_length[:, v.tendon["spring"]],
+            nsteps,
+            trace=trace,
+            grid_interval_s=grid_interval_s,
         )
-        k_spring = model_values["spring.stiffness_n_m"]
-        k_riser = model_values["parachute.riser_stiffness_n_m"]
-        L_riser = model_values["parachute.riser_length_m"]
-        m_c = model_values["parachute.mass_kg"]
-        m_s = model_values["payload.mass_kg"] - m_c
-
-        released = np.zeros(n, bool)
-        ejected = np.zeros(n, bool)
-        t_ls = np.full(n, np.inf)
-        stroke_end = np.full(n, np.nan)
-        prev_spring = ten_len[:, ts].copy()
-        prev_riser = ten_len[:, trz].copy()
-        min_clear = np.full(n, np.inf)
-        min_clear_t = np.full(n, np.nan)
-        min_clear_after = np.full(n, np.inf)
-        recontact = np.zeros(n, bool)
-        mach_sep = np.full(n, np.nan)
-        axial_sep = np.full(n, np.nan)
-        d_at = np.full((n, len(times)), np.nan)
-        rel_at = np.full((n, len(times), 3), np.nan)
-        d_grid = np.full((n, len(grid_t)), np.nan)
         failed = np.zeros(n, bool)
         fail_reason = [""] * n
         fail_time = np.full(n, np.nan)
@@ -596,62 +180,25 @@ class Engine:
         prm, idx = self.force_inputs(model_values)
         envk = self.environment
         diag = np.zeros((n, len(stepforces.OUT_COLUMNS)))
-        prev_rel = None
 
-        done_stroke = np.zeros(n, bool)
-        grid_k = np.rint((grid_t + t_rel0) / dt).astype(np.int64)
         for k in range(nsteps + 1):
             t = k * dt
             kin = kinematics.kinematics(self._layout, qpos, body_ipos, kin_buf)
-            xpos, xmat = kin.xpos, kin.xmat
-            site, ten_len = kin.site_xpos, kin.ten_length
-            # The clearance sensor (a convex distance per geom pair, the dearest
-            # part of a step) runs only where it can matter: while clamped or in
-            # the spring stroke, when tracing, or where the bounding-sphere bound
-            # d - r_sum reaches the smallest clearance since the stroke. Elsewhere
-            # the true clearance provably exceeds that minimum, so both minima
-            # and the recontact flag stay exact.
-            d_now = vec.norm(xpos[:, ip] - xpos[:, ib])
-            if trace:
-                sensor_on = ~failed
-            else:
-                ref = np.where(done_stroke, min_clear_after, np.inf)
-                sensor_on = ~failed & (~released | (d_now - r_sum <= ref))
+            d_now = vec.norm(kin.xpos[:, ip] - kin.xpos[:, ib])
+            sensor_on = out.sensor_mask(d_now, r_sum, ev.released, failed)
             sensed = np.nonzero(sensor_on)[0]
             if sensed.size:
                 sim.sense(sensed)
             sensor_world_steps += sensed.size
-            # ---------------------------------------------------- events
-            rel_now = k == k_release
-            if rel_now.any():
-                eq[rel_now, v.eq["clamp"]] = 0.0
-                released |= rel_now
-            ej_now = (k == k_eject) & ~failed
-            if ej_now.any():
-                ax_p = xmat[ej_now, ip].reshape(-1, 3, 3)[:, :, 0]
-                vm = p.parachute.mortar_speed_m_s[ej_now]
-                eq[ej_now, v.eq["stowage"]] = 0.0
-                qvel[ej_now, qv_c : qv_c + 3] -= vm[:, None] * ax_p
-                qvel[ej_now, qv_p : qv_p + 3] += ((m_c[ej_now] / m_s[ej_now]) * vm)[:, None] * ax_p
-                ejected |= ej_now
-            riser_len = ten_len[:, trz]
-            stretch_now = ejected & np.isinf(t_ls) & (riser_len >= L_riser)
-            if stretch_now.any():
-                # the crossing, interpolated within the step, so that the filling
-                # clock does not jitter by a step
-                grow = riser_len - prev_riser
-                frac = (L_riser - prev_riser) / np.where(grow > 0, grow, 1.0)
-                t_ls = np.where(stretch_now, t - dt + np.clip(frac, 0.0, 1.0) * dt, t_ls)
-            prev_riser = riser_len.copy()
+            ev.fire(k, t, dt, eq, qvel, kin.xmat, kin.ten_length[:, v.tendon["riser"]], failed)
 
-            # ---------------------------------------------------- loads
             # Leapfrog reading of MuJoCo's semi-implicit Euler: the stored qvel
             # is the half-step velocity v(t - dt/2), so the velocity at t is
             # qvel + a dt/2, with a the last step's acceleration. Forces use it,
             # which makes positions second-order accurate (see the half kick).
             qv = qvel + half_dt * acc_prev
             stepforces.loads(
-                t, qv, kin, released, ejected, t_ls, prm, idx, envk,
+                t, qv, kin, ev.released, ev.ejected, ev.t_ls, prm, idx, envk,
                 self.aero_b, self.aero_p, xfrc, diag,
             )  # fmt: skip
             if k == 0:
@@ -663,135 +210,27 @@ class Engine:
                 qvel -= half_dt * a0
                 acc_prev[:] = a0
 
-            # ---------------------------------------------------- outputs
-            rel = xpos[:, ip] - xpos[:, ib]
-            d = vec.norm(rel)
             clear = np.where(sensor_on, sens[:, v.clearance_adr], np.inf)
-            tr_rel = t - t_release
-            after = released & (tr_rel > 0)
-            better = after & (clear < min_clear)
-            min_clear = np.where(better, clear, min_clear)
-            min_clear_t = np.where(better, tr_rel, min_clear_t)
-            recontact |= after & (clear <= sc.analysis.recontact_threshold_m)
-            sl = ten_len[:, ts]
-            crossed = released & np.isnan(stroke_end) & (sl >= L_free)
-            if crossed.any():
-                frac = (L_free - prev_spring) / np.where(sl > prev_spring, sl - prev_spring, 1.0)
-                stroke_end = np.where(
-                    crossed, (k - 1 + np.clip(frac, 0.0, 1.0)) * dt - t_release, stroke_end
-                )
-            prev_spring = sl.copy()
-            done_stroke = ~np.isnan(stroke_end)
-            min_clear_after = np.where(
-                done_stroke, np.minimum(min_clear_after, clear), min_clear_after
-            )
-            at_sep = k == k_release
-            if at_sep.any():
-                mach_sep = np.where(at_sep, diag[:, OUT["mach_payload"]], mach_sep)
-                axial_sep = np.where(at_sep, diag[:, OUT["axial_payload_n"]], axial_sep)
-            for j, ta in enumerate(times):
-                s = ta / dt
-                k0 = int(math.floor(s + 1e-9))
-                w1 = s - k0
-                if k == k0 and w1 < 1e-9:
-                    d_at[:, j], rel_at[:, j] = d, rel
-                elif k == k0 + 1 and prev_rel is not None:
-                    r = (1 - w1) * prev_rel + w1 * rel
-                    rel_at[:, j] = r
-                    d_at[:, j] = np.linalg.norm(r, axis=1)
-            hit = np.nonzero(grid_k == k)[0]
-            if hit.size:
-                d_grid[:, hit[0]] = d
-            prev_rel = rel
-            if tr is not None and (k % trace_every == 0 or k == nsteps):
-                spring_f = np.where(sl < L_free, k_spring * (L_free - sl), 0.0)
-                riser_len = ten_len[:, trz]
-                taut = riser_len > L_riser
-                f_damp = diag[:, OUT["riser_damping_force_n"]]
-                riser_t = np.where(taut, k_riser * (riser_len - L_riser) + f_damp, 0.0)
-                tr.add(
-                    t - t_rel0,
-                    booster_pos=xpos[:, ib],
-                    booster_quat=kin.xquat[:, ib],
-                    payload_pos=xpos[:, ip],
-                    payload_quat=kin.xquat[:, ip],
-                    chute_pos=xpos[:, ic],
-                    riser_attach=site[:, sid["payload_riser_attach"]],
-                    **{
-                        f"{b}_vel": diag[:, OUT[f"vel_{b}_x"] : OUT[f"vel_{b}_z"] + 1]
-                        for b in ("booster", "payload", "chute")
-                    },
-                    **{name: diag[:, OUT[col]] for name, col in TRACE_FROM_FORCE_PASS.items()},
-                    d_rel=d,
-                    rel_pos=rel,
-                    clearance=clear,
-                    spring_force=spring_f,
-                    riser_tension=riser_t,
-                    phase=diag[:, OUT["phase"]].astype(np.int64),
-                    released=released,
-                    ejected=ejected,
-                )
+            out.record(k, t, kin, clear, ev, diag)
             if k == nsteps:
                 break
 
-            # ---------------------------------------------------- step
             live = np.nonzero(~failed)[0]
             if live.size == 0:
                 break
             qvel_before[:] = qvel
             errors = sim.step(None if live.size == n else live)
-            finite, new_warning = _after_step(
+            finite, new_warning = after_step(
                 qpos, qvel, qvel_before, dt, acc_prev, warn, warn_prev, failed, warned
             )
-            for i, msg in errors.items():
-                failed[i], fail_reason[i], fail_time[i] = True, f"{FAIL_ERROR}: {msg}", t
-                warned[i] = False  # the error is the reason
-            if not finite or new_warning:  # the compiled screen tripped: find the worlds
-                sane = (
-                    (np.abs(qpos) <= MAX_STATE).all(axis=1)
-                    & (np.abs(qvel) <= MAX_STATE).all(axis=1)
-                    & (np.abs(acc_prev) <= MAX_STATE).all(axis=1)
-                )
-                bad = ~failed & ~sane
-                for i in np.nonzero(bad | warned)[0]:
-                    failed[i] = True
-                    fail_time[i] = t + dt
-                    if bad[i]:
-                        fail_reason[i] = FAIL_NONFINITE
-                    else:
-                        kinds = [
-                            mujoco.mjtWarning(j).name
-                            for j in range(warn.shape[1])
-                            if warn[i, j, 0] > 0
-                        ]
-                        fail_reason[i] = f"{FAIL_WARNING}: {', '.join(kinds)}"
+            mark_failures(
+                errors, finite, new_warning, qpos, qvel, acc_prev, warn,
+                failed, warned, fail_reason, fail_time, t, dt,
+            )  # fmt: skip
             if step_callback is not None:
                 step_callback(k + 1, nsteps)
 
-        for arr in (d_at, d_grid, min_clear, min_clear_after, stroke_end):
-            arr[failed] = np.nan
-        rel_at[failed] = np.nan
-        return RunResult(
-            analysis_times_s=np.asarray(sc.analysis.times_after_release_s),
-            d_rel_m=d_at,
-            rel_pos_m=rel_at,
-            min_clearance_m=min_clear,
-            min_clearance_time_s=min_clear_t,
-            min_clearance_after_stroke_m=min_clear_after,
-            recontact=recontact,
-            stroke_end_s=stroke_end,
-            line_stretch_s=t_ls - t_release,
-            mach_at_sep=mach_sep,
-            payload_axial_n_at_sep=axial_sep,
-            grid_t_s=grid_t,
-            d_rel_grid_m=d_grid,
-            failed=failed,
-            fail_reason=fail_reason,
-            fail_time_s=fail_time,
-            model_values=model_values,
-            sensor_world_steps=sensor_world_steps,
-            trace=tr,
-        )
+        return out.result(ev, failed, fail_reason, fail_time, model_values, sensor_world_steps)
 
 
 def simulate(sc: Scenario, *, trace: bool = True, nthread: int = 1) -> RunResult:

@@ -1,0 +1,127 @@
+"""The events of a separation, per world: clamp release, bag ejection, line stretch.
+
+A small explicit state machine, outside the force code. Each step `fire`
+releases the clamp weld at its step, ejects the bag (the stowage equality off,
+the mortar's momentum-conserving velocity kick), and detects line stretch,
+interpolated within the step so that the filling clock does not jitter by a
+step. Disreef is on the parachute's own clock (`stepforces`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sepmj.core.scenario import Scenario
+from sepmj.sim.model import Vehicle
+
+
+@dataclass
+class Events:
+    """Event state of N worlds.
+
+    Attributes:
+        k_release, k_eject: (N,) int, the steps of clamp release and bag ejection.
+        released, ejected: (N,) bool, whether each has happened.
+        t_ls: (N,) s on the run's clock, line stretch (inf until it happens).
+        prev_riser: (N,) m, riser length at the previous step.
+        t_release_s: (N,) s, clamp release on the run's clock.
+    """
+
+    k_release: np.ndarray
+    k_eject: np.ndarray
+    released: np.ndarray
+    ejected: np.ndarray
+    t_ls: np.ndarray
+    prev_riser: np.ndarray
+    t_release_s: np.ndarray
+    _vehicle: Vehicle
+    _mortar_speed_m_s: np.ndarray
+    _m_chute_kg: np.ndarray
+    _m_struct_kg: np.ndarray
+    _riser_length_m: np.ndarray
+
+    @classmethod
+    def start(
+        cls,
+        vehicle: Vehicle,
+        p: Scenario,
+        model_values: dict[str, np.ndarray],
+        dt: float,
+        riser_length_now_m: np.ndarray,
+    ) -> Events:
+        """The clamped state before the first step.
+
+        Args:
+            vehicle: the compiled vehicle; p: the batched scenario.
+            model_values: path -> (N,) values read back from the compiled models.
+            dt: the timestep, s.
+            riser_length_now_m: (N,) the riser tendon's length at t = 0, m.
+        """
+        n = len(riser_length_now_m)
+        t_release = p.clamp.release_time_s
+        t_eject = t_release + (
+            p.parachute.reefed_start_launch_s - p.parachute.launch_clock_at_release_s
+        )
+        m_c = model_values["parachute.mass_kg"]
+        return cls(
+            k_release=np.rint(t_release / dt).astype(np.int64),
+            k_eject=np.rint(t_eject / dt).astype(np.int64),
+            released=np.zeros(n, bool),
+            ejected=np.zeros(n, bool),
+            t_ls=np.full(n, np.inf),
+            prev_riser=riser_length_now_m.copy(),
+            t_release_s=t_release,
+            _vehicle=vehicle,
+            _mortar_speed_m_s=p.parachute.mortar_speed_m_s,
+            _m_chute_kg=m_c,
+            _m_struct_kg=model_values["payload.mass_kg"] - m_c,
+            _riser_length_m=model_values["parachute.riser_length_m"],
+        )
+
+    def fire(
+        self,
+        k: int,
+        t: float,
+        dt: float,
+        eq: np.ndarray,
+        qvel: np.ndarray,
+        xmat: np.ndarray,
+        riser_len: np.ndarray,
+        failed: np.ndarray,
+    ) -> None:
+        """Fire the events of step k (time t, s) in place.
+
+        Args:
+            eq: (N, neq) the sims' equality switches.
+            qvel: (N, nv) the stored velocities (the mortar kick acts on them).
+            xmat: (N, nbody, 9) body orientations at t.
+            riser_len: (N,) riser tendon length at t, m.
+            failed: (N,) bool, worlds no longer stepped.
+        """
+        v = self._vehicle
+        ip = v.body["payload"]
+        qv_p, qv_c = v.qvel_adr["payload"], v.qvel_adr["chute"]
+        rel_now = k == self.k_release
+        if rel_now.any():
+            eq[rel_now, v.eq["clamp"]] = 0.0
+            self.released |= rel_now
+        ej_now = (k == self.k_eject) & ~failed
+        if ej_now.any():
+            ax_p = xmat[ej_now, ip].reshape(-1, 3, 3)[:, :, 0]
+            vm = self._mortar_speed_m_s[ej_now]
+            m_c, m_s = self._m_chute_kg[ej_now], self._m_struct_kg[ej_now]
+            eq[ej_now, v.eq["stowage"]] = 0.0
+            qvel[ej_now, qv_c : qv_c + 3] -= vm[:, None] * ax_p
+            qvel[ej_now, qv_p : qv_p + 3] += ((m_c / m_s) * vm)[:, None] * ax_p
+            self.ejected |= ej_now
+        L = self._riser_length_m
+        stretch_now = self.ejected & np.isinf(self.t_ls) & (riser_len >= L)
+        if stretch_now.any():
+            # the crossing, interpolated within the step, so that the filling
+            # clock does not jitter by a step
+            grow = riser_len - self.prev_riser
+            frac = (L - self.prev_riser) / np.where(grow > 0, grow, 1.0)
+            self.t_ls = np.where(stretch_now, t - dt + np.clip(frac, 0.0, 1.0) * dt, self.t_ls)
+        self.prev_riser = riser_len.copy()
