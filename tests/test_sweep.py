@@ -11,7 +11,7 @@ import pytest
 
 from sepmj.cli.main import main
 from sepmj.core.errors import SepmjError
-from sepmj.uq import store, sweep
+from sepmj.uq import store, sweep, sweeptable
 from tests.test_campaign import SHORT
 
 SETS = [a for s in SHORT for a in ("--set", s)]
@@ -196,8 +196,8 @@ def test_target_is_checked_on_the_mc_upper_bound_and_the_fosm_estimate():
             q["ci95_failed_as_unsafe"] = ci
         return {"p_unsafe": {"0.6": q, "3": q}, "p_recontact": q}
 
-    assert sweep.meets(row(0.005), 0.01)  # FOSM: the normal estimate
-    assert not sweep.meets(row(0.02), 0.01)
-    assert not sweep.meets(row(0.0, [0.0, 0.036]), 0.01)  # 0 of 100: not shown at 95%
-    assert sweep.meets(row(0.0, [0.0, 0.0018]), 0.01)  # 0 of 2000: shown
-    assert not sweep.meets(row(None), 0.01)
+    assert sweeptable.meets(row(0.005), 0.01)  # FOSM: the normal estimate
+    assert not sweeptable.meets(row(0.02), 0.01)
+    assert not sweeptable.meets(row(0.0, [0.0, 0.036]), 0.01)  # 0 of 100: not shown at 95%
+    assert sweeptable.meets(row(0.0, [0.0, 0.0018]), 0.01)  # 0 of 2000: shown
+    assert not sweeptable.meets(row(None), 0.01)

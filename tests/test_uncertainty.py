@@ -85,7 +85,7 @@ def test_mc_sampling_moments_within_confidence_intervals():
 
 
 def test_mc_uniform_and_truncated_laws():
-    from sepmj.core.scenario import Dispersion
+    from sepmj.core.schema import Dispersion
     from sepmj.uq.uncertainty import _resolve_one
     from tests.conftest import variant
 

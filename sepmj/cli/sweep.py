@@ -74,7 +74,7 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sepmj.uq import sweep
+    from sepmj.uq import sweep, sweeptable
     from sepmj.views import sweepplots, uqplots
 
     if args.target is not None and not 0 < args.target < 1:
@@ -130,8 +130,8 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
-    result = sweep.summarize(out, stats, args.target)
-    sweep.write_outputs(out, result)
+    result = sweeptable.summarize(out, stats, args.target)
+    sweeptable.write_outputs(out, result)
     sweepplots.write_p_unsafe(out / sweep.FIGURE, result)
     if not args.quiet:
         _print_sweep(result)

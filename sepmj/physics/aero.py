@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from sepmj.core.scenario import Aero
+from sepmj.core.schema import Aero
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,7 @@ import mujoco
 import numpy as np
 
 from sepmj.core.errors import SepmjError
-from sepmj.core.scenario import Scenario, replace_path
+from sepmj.core.schema import Scenario, replace_path
 from sepmj.physics import vec
 from sepmj.physics.aero import AeroTable
 from sepmj.sim import kinematics, setup, stepforces

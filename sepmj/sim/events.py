@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sepmj.core.scenario import Scenario
+from sepmj.core.schema import Scenario
 from sepmj.sim.model import Vehicle
 
 

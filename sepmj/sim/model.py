@@ -15,7 +15,7 @@ import numpy as np
 
 from sepmj.core.errors import SepmjError
 from sepmj.core.paths import mjcf_path
-from sepmj.core.scenario import Scenario
+from sepmj.core.schema import Scenario
 
 INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from sepmj.core.scenario import Scenario
+from sepmj.core.schema import Scenario
 from sepmj.physics import vec
 from sepmj.sim.events import Events
 from sepmj.sim.kinematics import Kinematics

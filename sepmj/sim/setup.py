@@ -14,7 +14,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from sepmj.core.errors import SepmjError
-from sepmj.core.scenario import Scenario, get_path, replace_path, scalar_paths
+from sepmj.core.schema import Scenario, get_path, replace_path, scalar_paths
 from sepmj.physics import atmosphere, earth, wind
 from sepmj.sim import stepforces
 from sepmj.sim.model import Vehicle, split_payload

@@ -7,7 +7,7 @@ from dataclasses import asdict
 import numpy as np
 
 from sepmj.core.errors import SepmjError
-from sepmj.core.scenario import Scenario
+from sepmj.core.schema import Scenario
 from sepmj.exec import worker
 from sepmj.uq import uncertainty
 from sepmj.uq.mc import run_samples, sample_columns

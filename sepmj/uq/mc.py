@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from sepmj.core.scenario import Scenario
+from sepmj.core.schema import Scenario
 from sepmj.exec import worker
 from sepmj.sim.engine import Engine, RunResult
 from sepmj.uq import uncertainty

@@ -6,7 +6,7 @@ from dataclasses import asdict
 
 import numpy as np
 
-from sepmj.core.scenario import Scenario
+from sepmj.core.schema import Scenario
 from sepmj.uq import stats
 from sepmj.uq.store import CampaignConfig
 

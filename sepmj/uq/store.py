@@ -18,7 +18,7 @@ import numpy as np
 from sepmj.core import scenario as scn
 from sepmj.core.errors import SepmjError
 from sepmj.core.files import atomic_savez, read_config, write_config
-from sepmj.core.scenario import Scenario
+from sepmj.core.schema import Scenario
 from sepmj.uq import uncertainty
 
 CONFIG = "campaign.json"

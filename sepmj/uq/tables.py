@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sepmj.core.scenario import Scenario
+from sepmj.core.schema import Scenario
 
 
 def write_csv(path: Path, table: dict, params, sc: Scenario) -> None:

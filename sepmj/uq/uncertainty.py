@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats as st
 
-from sepmj.core.scenario import Dispersion, Scenario, get_path
+from sepmj.core.schema import Dispersion, Scenario, get_path
 
 # FOSM step: +-1 sigma. Central differences are exact for quadratics at any
 # step, and a step of one sigma measures the curvature over the bulk of the

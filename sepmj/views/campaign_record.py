@@ -52,7 +52,8 @@ import rerun.blueprint as rrb
 from sepmj.core.errors import SepmjError
 from sepmj.sim.engine import Engine
 from sepmj.uq import store, uncertainty
-from sepmj.views.record import STAGES, TIMELINE, _durations, write_recording
+from sepmj.views.campaign_summary import summary_markdown
+from sepmj.views.record import STAGES, TIMELINE, durations, write_recording
 
 ENVELOPE = "plots/envelope"
 MEAN_PATH = f"{ENVELOPE}/mean"
@@ -159,81 +160,6 @@ def campaign_blueprint(
     )
 
 
-def _fmt(x, spec: str = ".4g") -> str:
-    return "–" if x is None or (isinstance(x, float) and not np.isfinite(x)) else format(x, spec)
-
-
-def _summary_markdown(
-    st: dict,
-    campaign_dir: Path,
-    safe_m: float,
-    params: list[uncertainty.Param],
-    shown: np.ndarray,
-    n_good: int,
-    worst: dict | None,
-) -> str:
-    times = st["analysis_times_s"]
-    lines = [
-        f"# Monte Carlo campaign: {st.get('scenario', '')}",
-        "",
-        f"- directory: `{campaign_dir}`",
-        f"- runs: {st['runs']}, failed: {st['failed']}, seed: {st['seed']}",
-    ]
-    disp = [q for q in params if q.path == "analysis.safe_distance_m"]
-    if disp:
-        lines.append(
-            f"- safe distance: nominal {safe_m:g} m, dispersed (σ = {disp[0].sigma:.4g} m); "
-            "P(d_rel < safe) compares each sample with its own draw; the plotted line is "
-            "the nominal"
-        )
-    else:
-        lines.append(f"- safe distance: {safe_m:g} m")
-    lines += [
-        "",
-        "## d_rel at the analysis times",
-        "",
-        "| t after release [s] | n | mean [m] | std [m] | E−3σ [m] | E+3σ [m] | min [m] "
-        "| max [m] | P(d_rel < safe) | 95 % CI | count |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for t in times:
-        key = f"{t:g}"
-        m = st["outputs"]["d_rel_m"].get(key, {})
-        p = st.get("p_unsafe", {}).get(key, {})
-        ci = p.get("ci95") or [None, None]
-        lines.append(
-            f"| {key} | {m.get('n', 0)} | {_fmt(m.get('mean'))} | {_fmt(m.get('std'))} "
-            f"| {_fmt(m.get('minus3sigma'))} | {_fmt(m.get('plus3sigma'))} "
-            f"| {_fmt(m.get('min'))} | {_fmt(m.get('max'))} | {_fmt(p.get('p'))} "
-            f"| [{_fmt(ci[0])}, {_fmt(ci[1])}] | {p.get('count', '–')} |"
-        )
-    pr = st.get("p_recontact")
-    if pr:
-        lines += ["", f"P(recontact) = {_fmt(pr.get('p'))} ({pr.get('count')} of {pr.get('n')})"]
-    lines += ["", "## Worst-clearance sample", ""]
-    if worst is None:
-        lines.append("none: every sample failed")
-    else:
-        lines += [
-            f"- sample {worst['index']} (`worst/...`; replay with "
-            f"`sepmj simulate --from {campaign_dir} --worst`)",
-            f"- min clearance after the spring stroke: {_fmt(worst['min_clearance_m'])} m",
-            "- re-run reproduces the stored outputs exactly: "
-            + ("yes" if worst["reproduces"] else "NO"),
-            "- inputs: " + ", ".join(f"`{k}` = {v:.6g}" for k, v in worst["inputs"].items()),
-        ]
-    lines += [
-        "",
-        "## Plotted curves",
-        "",
-        f"{len(shown)} of {n_good} good samples (`plots/trajectories`, chosen with "
-        f"numpy default_rng({st['seed']})); E and E±3σ over all {n_good} "
-        "(`plots/envelope/...`), on the 50 ms grid.",
-        "",
-    ]
-    return "\n".join(lines)
-
-
 def _read_stats(campaign_dir: Path) -> dict:
     p = campaign_dir / store.STATS
     try:
@@ -338,7 +264,7 @@ def write_campaign_recording(
     rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
     rec.save(path, default_blueprint=campaign_blueprint(times_s))
     try:
-        grid_times = [rr.TimeColumn(TIMELINE, duration=_durations(t_grid))]
+        grid_times = [rr.TimeColumn(TIMELINE, duration=durations(t_grid))]
 
         # ------------------------------------------------ envelope and safe line
         mean = np.asarray(grid["mean"], dtype=float)
@@ -360,7 +286,7 @@ def write_campaign_recording(
             )
             rec.send_columns(
                 SAFE_PATH,
-                indexes=[rr.TimeColumn(TIMELINE, duration=_durations(t_grid[[0, -1]]))],
+                indexes=[rr.TimeColumn(TIMELINE, duration=durations(t_grid[[0, -1]]))],
                 columns=rr.Scalars.columns(scalars=[safe, safe]),
             )
 
@@ -413,7 +339,7 @@ def write_campaign_recording(
                 worst = _log_worst(rec, sc, params, table, int(k), Path(tmp))
 
         # ------------------------------------------------ summary
-        text = _summary_markdown(st, campaign_dir, safe, params, shown, int(ok.sum()), worst)
+        text = summary_markdown(st, campaign_dir, safe, params, shown, int(ok.sum()), worst)
         rec.log(SUMMARY_PATH, rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
     finally:
         rec.flush()

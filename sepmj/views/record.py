@@ -32,20 +32,17 @@ from __future__ import annotations
 import uuid
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from sepmj.core.scenario import Scenario
+from sepmj.core.schema import Scenario
 from sepmj.physics import parachute
 from sepmj.sim.engine import RunResult
 from sepmj.sim.model import Vehicle
+from sepmj.views.rrgeometry import STAGES, log_geometry, xyzw
 
 TIMELINE = "sim_time"
-STAGES = ("booster", "payload")
-VISUAL_GROUP_MAX = 2  # geom groups 0..2 are drawn; group 3 holds collision geoms
-COLLISION_GROUP = 3
 
 # Scalar series: entity path -> (trace key, legend name, RGB colour, scale to plot units).
 SERIES: dict[str, tuple[str, str, tuple[int, int, int], float]] = {
@@ -71,122 +68,9 @@ CHUTE_RGB = (240, 200, 30)
 CHUTE_MIN_RADIUS_M = 0.12  # the stowed bag's drawn radius
 
 
-def _xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
-    """MuJoCo w-first quaternions (..., 4) as Rerun's x, y, z, w order."""
-    q = np.asarray(quat_wxyz, dtype=float)
-    return np.concatenate([q[..., 1:], q[..., :1]], axis=-1)
-
-
-def _durations(t_s: np.ndarray) -> np.ndarray:
+def durations(t_s: np.ndarray) -> np.ndarray:
     """Times in s as timedelta64[ns], rounded (not truncated) to the nanosecond."""
     return np.rint(np.asarray(t_s, dtype=float) * 1e9).astype(np.int64).astype("timedelta64[ns]")
-
-
-def _rgba8(rgba: np.ndarray, alpha: float | None = None) -> np.ndarray:
-    """MuJoCo float RGBA (4,) in [0, 1] as uint8, optionally with a new alpha."""
-    c = np.clip(np.asarray(rgba, dtype=float), 0.0, 1.0).copy()
-    if alpha is not None:
-        c[3] = alpha
-    return np.rint(c * 255).astype(np.uint8)
-
-
-def _geom_archetype(
-    m: mujoco.MjModel, g: int, color: np.ndarray, fill: rr.components.FillMode
-) -> rr.AsComponents | None:
-    """One MjModel geom as a Rerun primitive in its body's frame, or None if unsupported.
-
-    Args:
-        m: the model.
-        g: geom id.
-        color: (4,) uint8 RGBA.
-        fill: the primitive's fill mode.
-    """
-    gtype = mujoco.mjtGeom(int(m.geom_type[g]))
-    size = np.asarray(m.geom_size[g], dtype=float)
-    center = np.asarray(m.geom_pos[g], dtype=float)[None]
-    quat = _xyzw(m.geom_quat[g])[None]
-    if gtype == mujoco.mjtGeom.mjGEOM_CYLINDER:
-        # MuJoCo: size = (radius, half-length), axis along geom z, as Rerun's cylinders.
-        return rr.Cylinders3D(
-            lengths=[2.0 * size[1]],
-            radii=[size[0]],
-            centers=center,
-            quaternions=quat,
-            colors=[color],
-            fill_mode=fill,
-        )
-    if gtype == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
-        return rr.Ellipsoids3D(
-            half_sizes=[size[:3]],
-            centers=center,
-            quaternions=quat,
-            colors=[color],
-            fill_mode=fill,
-        )
-    if gtype == mujoco.mjtGeom.mjGEOM_SPHERE:
-        return rr.Ellipsoids3D(
-            half_sizes=[np.full(3, size[0])],
-            centers=center,
-            quaternions=quat,
-            colors=[color],
-            fill_mode=fill,
-        )
-    if gtype == mujoco.mjtGeom.mjGEOM_BOX:
-        return rr.Boxes3D(
-            half_sizes=[size[:3]],
-            centers=center,
-            quaternions=quat,
-            colors=[color],
-            fill_mode=fill,
-        )
-    return None
-
-
-def _same_shape(m: mujoco.MjModel, a: int, b: int) -> bool:
-    """Whether geoms a and b have the same type, size and local pose."""
-    return bool(
-        m.geom_type[a] == m.geom_type[b]
-        and np.allclose(m.geom_size[a], m.geom_size[b])
-        and np.allclose(m.geom_pos[a], m.geom_pos[b])
-        and np.allclose(m.geom_quat[a], m.geom_quat[b])
-    )
-
-
-def _log_geometry(rec: rr.RecordingStream, vehicle: Vehicle) -> list[str]:
-    """Log each stage's geoms, static, in the stage's frame.
-
-    Visual geoms (groups 0..2) go to `world/<stage>/geom/<name>`, solid; so do
-    collision geoms (group 3) that no visual geom duplicates (e.g. fins), opaque.
-    Every collision geom also goes to `world/<stage>/collision/<name>` as a
-    wireframe, which `default_blueprint` hides.
-
-    Returns:
-        The entity paths logged.
-    """
-    m = vehicle.model
-    solid, wire = rr.components.FillMode.Solid, rr.components.FillMode.DenseWireframe
-    paths = []
-    for stage in STAGES:
-        bid = vehicle.body[stage]
-        geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == bid]
-        visual = [g for g in geoms if m.geom_group[g] <= VISUAL_GROUP_MAX]
-        collision = [g for g in geoms if m.geom_group[g] == COLLISION_GROUP]
-        drawn = [(g, "geom", _rgba8(m.geom_rgba[g]), solid) for g in visual]
-        drawn += [
-            (g, "geom", _rgba8(m.geom_rgba[g], alpha=1.0), solid)
-            for g in collision
-            if not any(_same_shape(m, g, v) for v in visual)
-        ]
-        drawn += [(g, "collision", _rgba8(m.geom_rgba[g]), wire) for g in collision]
-        for g, kind, color, fill in drawn:
-            arch = _geom_archetype(m, g, color, fill)
-            if arch is None:
-                continue
-            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom_{g}"
-            path = f"world/{stage}/{kind}/{name}"
-            rec.log(path, arch, static=True)
-            paths.append(path)
-    return paths
 
 
 def _events(
@@ -331,7 +215,7 @@ def write_recording(
         raise ValueError(f"world {world} is out of range: the run has {n_world} worlds")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    times = [rr.TimeColumn(TIMELINE, duration=_durations(t))]
+    times = [rr.TimeColumn(TIMELINE, duration=durations(t))]
     origin = np.asarray(tr["booster_pos"][0, world], dtype=float)
 
     rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
@@ -343,7 +227,7 @@ def write_recording(
         # ---------------------------------------------------- static scene
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         rec.log("world", rr.AnyValues(origin_m=origin), static=True)
-        _log_geometry(rec, vehicle)
+        log_geometry(rec, vehicle)
         for stage in STAGES:
             pos = tr[f"{stage}_pos"][:, world] - origin
             rec.log(
@@ -359,7 +243,7 @@ def write_recording(
                 indexes=times,
                 columns=rr.Transform3D.columns(
                     translation=tr[f"{stage}_pos"][:, world] - origin,
-                    quaternion=_xyzw(tr[f"{stage}_quat"][:, world]),
+                    quaternion=xyzw(tr[f"{stage}_quat"][:, world]),
                 ),
             )
         chute = tr["chute_pos"][:, world] - origin
@@ -401,7 +285,7 @@ def write_recording(
         )
         rec.send_columns(
             SAFE_PATH,
-            indexes=[rr.TimeColumn(TIMELINE, duration=_durations(t[[0, -1]]))],
+            indexes=[rr.TimeColumn(TIMELINE, duration=durations(t[[0, -1]]))],
             columns=rr.Scalars.columns(scalars=[safe, safe]),
         )
 
@@ -412,7 +296,7 @@ def write_recording(
             rec.send_columns(
                 "events",
                 indexes=[
-                    rr.TimeColumn(TIMELINE, duration=_durations(np.array([e[0] for e in events])))
+                    rr.TimeColumn(TIMELINE, duration=durations(np.array([e[0] for e in events])))
                 ],
                 columns=rr.TextLog.columns(
                     text=[e[1] for e in events], level=[str(e[2]) for e in events]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from sepmj.core.scenario import Scenario
+from sepmj.core.schema import Scenario
 from sepmj.sim.engine import RunResult
 
 

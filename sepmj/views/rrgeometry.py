@@ -1,0 +1,126 @@
+"""The vehicle's MuJoCo geometry as static Rerun archetypes (for `sepmj.views.record`)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import rerun as rr
+
+from sepmj.sim.model import Vehicle
+
+STAGES = ("booster", "payload")
+VISUAL_GROUP_MAX = 2  # geom groups 0..2 are drawn; group 3 holds collision geoms
+COLLISION_GROUP = 3
+
+
+def xyzw(quat_wxyz: np.ndarray) -> np.ndarray:
+    """MuJoCo w-first quaternions (..., 4) as Rerun's x, y, z, w order."""
+    q = np.asarray(quat_wxyz, dtype=float)
+    return np.concatenate([q[..., 1:], q[..., :1]], axis=-1)
+
+
+def _rgba8(rgba: np.ndarray, alpha: float | None = None) -> np.ndarray:
+    """MuJoCo float RGBA (4,) in [0, 1] as uint8, optionally with a new alpha."""
+    c = np.clip(np.asarray(rgba, dtype=float), 0.0, 1.0).copy()
+    if alpha is not None:
+        c[3] = alpha
+    return np.rint(c * 255).astype(np.uint8)
+
+
+def _geom_archetype(
+    m: mujoco.MjModel, g: int, color: np.ndarray, fill: rr.components.FillMode
+) -> rr.AsComponents | None:
+    """One MjModel geom as a Rerun primitive in its body's frame, or None if unsupported.
+
+    Args:
+        m: the model.
+        g: geom id.
+        color: (4,) uint8 RGBA.
+        fill: the primitive's fill mode.
+    """
+    gtype = mujoco.mjtGeom(int(m.geom_type[g]))
+    size = np.asarray(m.geom_size[g], dtype=float)
+    center = np.asarray(m.geom_pos[g], dtype=float)[None]
+    quat = xyzw(m.geom_quat[g])[None]
+    if gtype == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        # MuJoCo: size = (radius, half-length), axis along geom z, as Rerun's cylinders.
+        return rr.Cylinders3D(
+            lengths=[2.0 * size[1]],
+            radii=[size[0]],
+            centers=center,
+            quaternions=quat,
+            colors=[color],
+            fill_mode=fill,
+        )
+    if gtype == mujoco.mjtGeom.mjGEOM_ELLIPSOID:
+        return rr.Ellipsoids3D(
+            half_sizes=[size[:3]],
+            centers=center,
+            quaternions=quat,
+            colors=[color],
+            fill_mode=fill,
+        )
+    if gtype == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return rr.Ellipsoids3D(
+            half_sizes=[np.full(3, size[0])],
+            centers=center,
+            quaternions=quat,
+            colors=[color],
+            fill_mode=fill,
+        )
+    if gtype == mujoco.mjtGeom.mjGEOM_BOX:
+        return rr.Boxes3D(
+            half_sizes=[size[:3]],
+            centers=center,
+            quaternions=quat,
+            colors=[color],
+            fill_mode=fill,
+        )
+    return None
+
+
+def _same_shape(m: mujoco.MjModel, a: int, b: int) -> bool:
+    """Whether geoms a and b have the same type, size and local pose."""
+    return bool(
+        m.geom_type[a] == m.geom_type[b]
+        and np.allclose(m.geom_size[a], m.geom_size[b])
+        and np.allclose(m.geom_pos[a], m.geom_pos[b])
+        and np.allclose(m.geom_quat[a], m.geom_quat[b])
+    )
+
+
+def log_geometry(rec: rr.RecordingStream, vehicle: Vehicle) -> list[str]:
+    """Log each stage's geoms, static, in the stage's frame.
+
+    Visual geoms (groups 0..2) go to `world/<stage>/geom/<name>`, solid; so do
+    collision geoms (group 3) that no visual geom duplicates (e.g. fins), opaque.
+    Every collision geom also goes to `world/<stage>/collision/<name>` as a
+    wireframe, which `default_blueprint` hides.
+
+    Returns:
+        The entity paths logged.
+    """
+    m = vehicle.model
+    solid, wire = rr.components.FillMode.Solid, rr.components.FillMode.DenseWireframe
+    paths = []
+    for stage in STAGES:
+        bid = vehicle.body[stage]
+        geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == bid]
+        visual = [g for g in geoms if m.geom_group[g] <= VISUAL_GROUP_MAX]
+        collision = [g for g in geoms if m.geom_group[g] == COLLISION_GROUP]
+        drawn = [(g, "geom", _rgba8(m.geom_rgba[g]), solid) for g in visual]
+        drawn += [
+            (g, "geom", _rgba8(m.geom_rgba[g], alpha=1.0), solid)
+            for g in collision
+            if not any(_same_shape(m, g, v) for v in visual)
+        ]
+        drawn += [(g, "collision", _rgba8(m.geom_rgba[g]), wire) for g in collision]
+        for g, kind, color, fill in drawn:
+            arch = _geom_archetype(m, g, color, fill)
+            if arch is None:
+                continue
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom_{g}"
+            path = f"world/{stage}/{kind}/{name}"
+            rec.log(path, arch, static=True)
+            paths.append(path)
+    return paths
