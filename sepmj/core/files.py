@@ -14,6 +14,9 @@ import numpy as np
 
 from sepmj.core.errors import SepmjError
 
+# The scenario copy a campaign or sweep directory keeps.
+SCENARIO_COPY = "scenario.toml"
+
 
 def _replace_from(tmp: Path, path: Path, write) -> None:
     """write(tmp), then rename tmp to path; an interrupted write (Ctrl-C
@@ -58,3 +61,26 @@ def read_config(out: Path, name: str, kind: str, version: int) -> dict:
     if raw.get("format_version") != version:
         raise SepmjError(f"{p}: unsupported {kind} format {raw.get('format_version')}")
     return raw
+
+
+def create_run_dir(out: Path, kind: str, subdir: str, scenario_src: Path, save) -> None:
+    """Create a campaign or sweep directory: `subdir`, the scenario copy, then
+    the config (last, so that a directory with a config has its scenario).
+
+    Args:
+        out: the directory; kind: "campaign" or "sweep", for the message.
+        subdir: the folder of its parts ("chunks", "points").
+        scenario_src: the scenario file to copy to out/scenario.toml.
+        save: writes the config, save(out).
+
+    Raises:
+        SepmjError: the directory cannot be written.
+    """
+    import shutil
+
+    try:
+        (out / subdir).mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(scenario_src, out / SCENARIO_COPY)
+        save(out)
+    except OSError as e:
+        raise SepmjError(f"cannot write {kind} directory {out}: {e.strerror}") from None

@@ -9,7 +9,6 @@ interrupted campaign resumes from its finished chunks: none is redone or lost.
 
 from __future__ import annotations
 
-import shutil
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -17,12 +16,11 @@ import numpy as np
 
 from sepmj.core import scenario as scn
 from sepmj.core.errors import SepmjError
-from sepmj.core.files import atomic_savez, read_config, write_config
+from sepmj.core.files import SCENARIO_COPY, atomic_savez, create_run_dir, read_config, write_config
 from sepmj.core.schema import Scenario
 from sepmj.uq import uncertainty
 
 CONFIG = "campaign.json"
-SCENARIO_COPY = "scenario.toml"
 CHUNKS = "chunks"
 SAMPLES_NPZ = "samples.npz"
 SAMPLES_CSV = "samples.csv"
@@ -81,12 +79,7 @@ def prepare(
     check_new(out, sc, runs, chunk_size)
     src, ov = scn.copy_inputs(scenario_path, sc, overrides)
     cfg = CampaignConfig(method, runs, seed, chunk_size, ov)
-    try:
-        (out / CHUNKS).mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(src, out / SCENARIO_COPY)
-        cfg.save(out)
-    except OSError as e:
-        raise SepmjError(f"cannot write campaign directory {out}: {e.strerror}") from None
+    create_run_dir(out, "campaign", CHUNKS, src, cfg.save)
     return sc, cfg
 
 

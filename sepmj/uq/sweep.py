@@ -30,21 +30,25 @@ import difflib
 import itertools
 import json
 import math
-import shutil
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from sepmj.core import scenario as scn
 from sepmj.core.errors import SepmjError
-from sepmj.core.files import atomic_write_text, read_config, write_config
+from sepmj.core.files import (
+    SCENARIO_COPY,
+    atomic_write_text,
+    create_run_dir,
+    read_config,
+    write_config,
+)
 from sepmj.exec.base import make_executor
 from sepmj.exec.progress import Progress
 from sepmj.uq import runner, store
 from sepmj.uq.fosm import fosm_task
 
 CONFIG = "sweep_config.json"
-SCENARIO_COPY = "scenario.toml"
 POINTS = "points"
 RESULT_JSON = "sweep.json"
 RESULT_CSV = "sweep.csv"
@@ -194,12 +198,7 @@ def prepare(out: Path, scenario_path: str | None, cfg: SweepConfig) -> SweepConf
     base = check_new(out, scenario_path, cfg)
     src, ov = scn.copy_inputs(scenario_path, base, cfg.overrides)
     cfg = SweepConfig(cfg.method, cfg.axes, ov, cfg.runs, cfg.seed, cfg.chunk_size)
-    try:
-        (out / POINTS).mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(src, out / SCENARIO_COPY)
-        cfg.save(out)
-    except OSError as e:
-        raise SepmjError(f"cannot write sweep directory {out}: {e.strerror}") from None
+    create_run_dir(out, "sweep", POINTS, src, cfg.save)
     if cfg.method == "mc":
         for k, values in enumerate(cfg.points()):
             store.prepare(
