@@ -142,3 +142,12 @@ def test_the_circle_finder_finds_a_circle(tmp_path):
     f.write_text(f.read_text() + "\n\ndef _late():\n    from sepmj.core.scenario import load\n")
     found = circles(import_graph(root / "sepmj"))
     assert any({"sepmj.core.errors", "sepmj.core.scenario"} <= set(c) for c in found), found
+
+
+def test_the_command_line_loads_without_mujoco():
+    """MuJoCo binds its OpenGL backend when imported, and `sepmj render` picks
+    that backend after parsing: building the parser must not import MuJoCo."""
+    code = "import sys, sepmj.cli.main as m; m.build_parser(); print('mujoco' in sys.modules)"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "False"

@@ -138,12 +138,12 @@ def test_killed_campaign_resumes_to_identical_table(tmp_path):
     proc = subprocess.Popen(_mc_cmd(*common, "--out", str(out)), stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
-        if len(list((out / "chunks").glob("*.npz"))) >= 2:
+        if len(list((out / "chunks").glob("[0-9]*.npz"))) >= 2:
             break
         time.sleep(0.02)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    done = sorted(p.name for p in (out / "chunks").glob("*.npz"))
+    done = sorted(p.name for p in (out / "chunks").glob("[0-9]*.npz"))
     assert 2 <= len(done) < 20, f"the kill must land mid-campaign ({len(done)} of 20 done)"
     before = {n: (out / "chunks" / n).read_bytes() for n in done}
     r = subprocess.run(_mc_cmd("--resume", str(out)), capture_output=True, text=True, timeout=300)
@@ -167,14 +167,14 @@ def test_ctrl_c_stops_at_chunk_boundary_and_says_how_to_resume(tmp_path):
         text=True,
     )
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not list((out / "chunks").glob("*.npz")):
+    while time.monotonic() < deadline and not list((out / "chunks").glob("[0-9]*.npz")):
         time.sleep(0.02)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130
     assert f"sepmj mc --resume {out}" in err and "Traceback" not in err
     assert not (out / "samples.npz").exists()
-    for p in (out / "chunks").glob("*.npz"):  # every kept chunk is complete
+    for p in (out / "chunks").glob("[0-9]*.npz"):  # every kept chunk is complete
         with np.load(p) as z:
             assert len(z["index"]) == 4
     assert not list((out / "chunks").glob(".*"))

@@ -71,7 +71,7 @@ def test_resume_across_a_client_restart(tmp_path, local_cluster, reference):
     _prepare(out)
     with Client(address, timeout=10) as first:  # this client goes away mid-campaign
         assert not runner.run_mc(out, client=first, progress=False, max_chunks=3)
-    kept = {p.name: p.read_bytes() for p in (out / "chunks").glob("*.npz")}
+    kept = {p.name: p.read_bytes() for p in (out / "chunks").glob("[0-9]*.npz")}
     assert len(kept) == 3 and not (out / store.SAMPLES_NPZ).exists()
     rc = main(["mc", "--resume", str(out), "--scheduler", address, "--quiet"])
     assert rc == 0
@@ -158,14 +158,14 @@ def test_ctrl_c_on_the_cluster_exits_130_and_keeps_whole_chunks(tmp_path):
         text=True,
     )
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not list((out / "chunks").glob("*.npz")):
+    while time.monotonic() < deadline and not list((out / "chunks").glob("[0-9]*.npz")):
         time.sleep(0.02)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert f"sepmj mc --resume {out}" in err and "Traceback" not in err
     assert not (out / "samples.npz").exists()
-    chunks = list((out / "chunks").glob("*.npz"))
+    chunks = list((out / "chunks").glob("[0-9]*.npz"))
     assert 1 <= len(chunks) < 100
     for p in chunks:  # every kept chunk is complete
         with np.load(p) as z:

@@ -168,7 +168,7 @@ def test_mc_sweep_on_a_cluster_equals_local_and_resumes(tmp_path, capsys):
     kept = (local / "points" / "000" / "samples.npz").read_bytes()
     for name in ("stats.json", "samples.npz", "sweep.json"):
         (last / name if name != "sweep.json" else local / name).unlink()
-    sorted((last / "chunks").glob("*.npz"))[-1].unlink()
+    sorted((last / "chunks").glob("[0-9]*.npz"))[-1].unlink()
     assert main(["sweep", "--resume", str(local), "--quiet", "--target", "0.5"]) == 0
     assert (local / "sweep.csv").read_text() == (dist / "sweep.csv").read_text()
     assert (local / "points" / "000" / "samples.npz").read_bytes() == kept

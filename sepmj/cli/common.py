@@ -85,6 +85,14 @@ def replay(args: argparse.Namespace):
 
 def print_stats(st: dict) -> None:
     print(f"{st['method'].upper()} of {st['scenario']}: {st['runs']} runs, {st['failed']} failed")
+    if "stopping" in st:
+        s = st["stopping"]
+        verdict = "all targets met" if s["all_met"] else "cap reached, not every target met"
+        print(f"  stopped at {s['runs_used']} of at most {s['cap']} runs: {verdict}")
+        for e in s["targets"]:
+            rel = "-" if e["rel_halfwidth"] is None else f"{100 * e['rel_halfwidth']:.3g}%"
+            met = "met" if e["met"] else "NOT met"
+            print(f"    {e['target']}: relative 95% half-width {rel}, {met}")
     print(f"  {'output':10s} {'t':>6s} {'E-3s':>9s} {'E':>9s} {'E+3s':>9s} {'sigma':>8s}")
     for name, per_t in st["outputs"].items():
         for t, o in per_t.items():

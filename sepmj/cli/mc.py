@@ -33,7 +33,25 @@ def add_parser(sub) -> None:
         "--runs",
         type=int,
         metavar="N",
-        help="number of samples (default: the scenario's uncertainty.mc_runs)",
+        help="number of samples, or with --until the most to run (default: the scenario's "
+        "uncertainty.mc_runs)",
+    )
+    p.add_argument(
+        "--until",
+        action="append",
+        default=[],
+        metavar="TARGET",
+        help="stop as soon as this relative 95%% CI half-width is reached (repeatable: all of "
+        "them): mean:OUTPUT@T=REL, std:OUTPUT@T=REL, p_unsafe@T=REL or p_recontact=REL, "
+        "OUTPUT one of d_rel_m, rel_x_m, rel_y_m, rel_z_m, T an analysis time in s, REL "
+        "e.g. 1%% or 0.01. Looked at after --min-runs samples, then at each doubling, and at "
+        "--runs; the same seed stops at the same count whatever the workers or chunking",
+    )
+    p.add_argument(
+        "--min-runs",
+        type=int,
+        metavar="N",
+        help="with --until: the first look, and the fewest runs a stop may use (default 1000)",
     )
     p.add_argument(
         "--seed",
@@ -66,6 +84,8 @@ def run(args: argparse.Namespace) -> int:
     if args.resume:
         if args.scenario or args.set or args.out != DEFAULT_MC_OUT:
             raise SepmjError("--resume DIR continues a campaign: give no SCENARIO, --set or --out")
+        if args.until or args.min_runs is not None:
+            raise SepmjError("--resume DIR continues a campaign: its --until targets are kept")
         out = Path(args.resume)
         store.CampaignConfig.load(out)
     else:
@@ -76,20 +96,32 @@ def run(args: argparse.Namespace) -> int:
         runs = args.runs if args.runs is not None else u.mc_runs
         seed = args.seed if args.seed is not None else u.seed
         chunk = args.chunk_size if args.chunk_size is not None else u.chunk_size
-        store.check_new(out, base, runs, chunk)
+        store.check_new(out, base, runs, chunk, tuple(args.until), args.min_runs)
     progress = not (args.no_progress or args.quiet)
     try:
         # Connect first: an unreachable scheduler must leave nothing behind.
         with open_cluster(args) as client:
             if not args.resume:
-                store.prepare(out, args.scenario, args.set, "mc", runs, seed, chunk)
-            runner.run_mc(
+                store.prepare(
+                    out,
+                    args.scenario,
+                    args.set,
+                    "mc",
+                    runs,
+                    seed,
+                    chunk,
+                    until=tuple(args.until),
+                    min_runs=args.min_runs,
+                )
+            complete = runner.run_mc(
                 out,
                 threads=args.threads,
                 progress=progress,
                 client=client,
                 on_complete=uqplots.mc_figures,
             )
+        if not complete:  # every chunk was handed out, so this is a defect, said plainly
+            raise SepmjError(f"campaign {out} ended incomplete; resume it: sepmj mc --resume {out}")
     except KeyboardInterrupt:
         if not (out / store.CONFIG).exists():
             raise

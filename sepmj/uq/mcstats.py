@@ -11,7 +11,7 @@ from sepmj.uq import stats
 from sepmj.uq.store import CampaignConfig
 
 
-def _safe_distance(table: dict, params, sc: Scenario) -> np.ndarray:
+def safe_distance(table: dict, params, sc: Scenario) -> np.ndarray:
     paths = [q.path for q in params]
     if "analysis.safe_distance_m" in paths:
         return table["inputs"][:, paths.index("analysis.safe_distance_m")]
@@ -35,7 +35,7 @@ def mc_stats(table: dict, params, sc: Scenario, cfg: CampaignConfig) -> dict:
     failed = table["failed"].astype(bool)
     ok = ~failed
     times = sc.analysis.times_after_release_s
-    safe = _safe_distance(table, params, sc)
+    safe = safe_distance(table, params, sc)
     outputs: dict = {k: {} for k in OUTPUT_NAMES}
     p_unsafe = {}
     for j, t in enumerate(times):
@@ -53,7 +53,7 @@ def mc_stats(table: dict, params, sc: Scenario, cfg: CampaignConfig) -> dict:
     return {
         "method": "mc",
         "scenario": sc.name,
-        "runs": int(cfg.runs),
+        "runs": len(table["index"]),
         "failed": int(failed.sum()),
         "failed_samples": [
             {

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, CancelledError, Future, wait
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +22,7 @@ from sepmj.core.errors import SepmjError
 from sepmj.core.files import atomic_savez, atomic_write_text
 from sepmj.exec.base import make_executor
 from sepmj.exec.progress import Progress
-from sepmj.uq import mc, mcstats, store, tables
+from sepmj.uq import mc, mcstats, stopping, store, tables
 
 # How often the loop wakes to redraw progress while tasks run, s.
 POLL_S = 0.5
@@ -37,6 +38,7 @@ def run_tasks(
     on_done: Callable[[object, Future], None],
     *,
     on_poll: Callable[[], None] | None = None,
+    drop: Callable[[object], bool] | None = None,
 ) -> None:
     """Run (key, fn, args) tasks on the executor, at most `executor.window` in flight.
 
@@ -46,6 +48,8 @@ def run_tasks(
         on_done: called as on_done(key, future) as each task finishes, in
             completion order; it reads `future.result()` and checkpoints.
         on_poll: called every POLL_S while tasks run (progress).
+        drop: tasks whose key it returns True for are no longer wanted: those
+            queued are cancelled (a running one finishes and is handed over).
 
     Raises:
         KeyboardInterrupt, or whatever on_done raises: after asking running
@@ -69,6 +73,10 @@ def run_tasks(
             finished, _ = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
             for f in finished:
                 on_done(pending.pop(f), f)
+            if drop is not None and finished:
+                for f in [f for f, key in pending.items() if drop(key)]:
+                    if f.cancel():
+                        del pending[f]
             fill()
             if on_poll is not None:
                 on_poll()
@@ -106,7 +114,7 @@ def finish_mc(out: Path, cfg: store.CampaignConfig, sc, params) -> tuple[dict, d
     Returns:
         (the samples table, the stats.json content).
     """
-    table = store.load_samples(out)
+    table = store.load_samples(out, store.runs_used(out, cfg))
     atomic_savez(
         out / store.SAMPLES_NPZ,
         **table,
@@ -114,6 +122,8 @@ def finish_mc(out: Path, cfg: store.CampaignConfig, sc, params) -> tuple[dict, d
     )
     tables.write_csv(out / store.SAMPLES_CSV, table, params, sc)
     st = mcstats.mc_stats(table, params, sc, cfg)
+    if (out / store.STOP).exists():
+        st["stopping"] = json.loads((out / store.STOP).read_text())
     atomic_write_text(out / store.STATS, json.dumps(st, indent=2) + "\n")
     return table, st
 
@@ -126,6 +136,67 @@ def finish_if_complete(p: store.Plan, on_complete: OnComplete | None = None) -> 
         if on_complete is not None:
             on_complete(p.out, table, p.params, p.sc, st)
     return complete
+
+
+class Stopper:
+    """Sequential stopping of one campaign: looks at its check points as the
+    contiguous prefix of finished samples reaches them.
+
+    The looks use exactly the first n samples of the table, so the decision is
+    the same whatever the order chunks finish in; on resume the looks are
+    replayed from the chunks on disk.
+    """
+
+    def __init__(self, p: store.Plan) -> None:
+        self.p = p
+        cfg, sc = p.cfg, p.sc
+        self.times = tuple(sc.analysis.times_after_release_s)
+        self.targets = [stopping.parse_target(x, self.times) for x in cfg.until]
+        self.points = stopping.check_points(cfg.min_runs or 1, cfg.runs) if cfg.until else []
+        self.decided = (p.out / store.STOP).exists()  # stopped by its targets
+        self.ends = {
+            a: b
+            for a, b in store.chunk_ranges(cfg.runs, cfg.chunk_size)
+            if store.chunk_path(p.out, a, b).exists()
+        }
+        self.looks: list[dict] = []
+
+    def prefix(self) -> int:
+        """Samples 0 .. n - 1 all on disk: n."""
+        n = 0
+        while n in self.ends:
+            n = self.ends[n]
+        return n
+
+    def saved(self, a: int, b: int) -> None:
+        """Chunk [a, b) is on disk: look at every check point it completes."""
+        self.ends[a] = b
+        if self.decided or not self.targets:
+            return
+        have = self.prefix()
+        while self.points and self.points[0] <= have:
+            n = self.points.pop(0)
+            table = store.load_samples(self.p.out, n)
+            safe = mcstats.safe_distance(table, self.p.params, self.p.sc)
+            ev = [stopping.evaluate(t, table, safe, self.times) for t in self.targets]
+            self.looks.append({"runs": n, "met": stopping.decide(ev)})
+            if stopping.decide(ev) or n >= self.p.cfg.runs:
+                self._stop(n, ev)
+                return
+
+    def _stop(self, n: int, ev: list) -> None:
+        cfg = self.p.cfg
+        doc = {
+            "runs_used": n,
+            "cap": cfg.runs,
+            "min_runs": cfg.min_runs,
+            "all_met": stopping.decide(ev),
+            "targets": [asdict(e) for e in ev],
+            "looks": self.looks,
+            "rule": stopping.RULE,
+        }
+        atomic_write_text(self.p.out / store.STOP, json.dumps(doc, indent=2) + "\n")
+        self.decided = True
 
 
 def run_campaigns(
@@ -166,19 +237,34 @@ def run_campaigns(
         steps = executor.live_steps()
         bar.set(base + max(saved[0], steps or 0))
 
+    stoppers = {p.out: Stopper(p) for p in plans}
+
     def on_done(key, f: Future) -> None:
         p, a, b = key
         store.save_chunk(p.out, a, b, _chunk_result(f, p.out, a, b))
         saved[0] += (b - a) * p.nsteps
+        stoppers[p.out].saved(a, b)
         live()
         if on_chunk is not None:
             on_chunk(p.out, a, b)
 
     if hasattr(executor, "on_steps"):
         executor.on_steps(lambda steps: bar.set(base + steps))
-    tasks = (((p, a, b), mc.chunk_task, (p.sc, p.cfg.seed, a, b)) for p in plans for a, b in p.todo)
+    for s in stoppers.values():  # a resumed campaign replays its looks first
+        for a in sorted(s.ends):
+            s.saved(a, s.ends[a])
+    tasks = (
+        ((p, a, b), mc.chunk_task, (p.sc, p.cfg.seed, a, b))
+        for p in plans
+        for a, b in p.todo
+        if not stoppers[p.out].decided
+    )
+
+    def drop(key) -> bool:
+        return stoppers[key[0].out].decided
+
     try:
-        run_tasks(executor, tasks, on_done, on_poll=live)
+        run_tasks(executor, tasks, on_done, on_poll=live, drop=drop)
     finally:
         bar.close()
     return [finish_if_complete(p, on_complete) for p in plans]

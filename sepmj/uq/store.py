@@ -9,6 +9,7 @@ interrupted campaign resumes from its finished chunks: none is redone or lost.
 
 from __future__ import annotations
 
+import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -18,19 +19,26 @@ from sepmj.core import scenario as scn
 from sepmj.core.errors import SepmjError
 from sepmj.core.files import SCENARIO_COPY, atomic_savez, create_run_dir, read_config, write_config
 from sepmj.core.schema import Scenario
-from sepmj.uq import uncertainty
+from sepmj.uq import stopping, uncertainty
 
 CONFIG = "campaign.json"
 CHUNKS = "chunks"
 SAMPLES_NPZ = "samples.npz"
 SAMPLES_CSV = "samples.csv"
 STATS = "stats.json"
+STOP = "stop.json"
 FORMAT_VERSION = 1
 
 
 @dataclass(frozen=True)
 class CampaignConfig:
-    """What a campaign runs; enough to resume it or replay any sample."""
+    """What a campaign runs; enough to resume it or replay any sample.
+
+    Attributes:
+        runs: the number of samples, or with `until` the cap.
+        until: sequential-stopping targets (`sepmj.uq.stopping`), as given.
+        min_runs: with `until`, the first check point.
+    """
 
     method: str
     runs: int
@@ -38,6 +46,8 @@ class CampaignConfig:
     chunk_size: int
     overrides: tuple[str, ...]
     format_version: int = FORMAT_VERSION
+    until: tuple[str, ...] = ()
+    min_runs: int | None = None
 
     def save(self, out: Path) -> None:
         write_config(out / CONFIG, asdict(self))
@@ -46,6 +56,7 @@ class CampaignConfig:
     def load(cls, out: Path) -> CampaignConfig:
         raw = read_config(out, CONFIG, "campaign", FORMAT_VERSION)
         raw["overrides"] = tuple(raw["overrides"])
+        raw["until"] = tuple(raw.get("until", ()))
         return cls(**raw)
 
 
@@ -54,13 +65,26 @@ def campaign_scenario(out: Path, cfg: CampaignConfig) -> Scenario:
     return scn.load(out / SCENARIO_COPY, cfg.overrides)
 
 
-def check_new(out: Path, sc: Scenario, runs: int, chunk_size: int) -> None:
+def check_new(
+    out: Path,
+    sc: Scenario,
+    runs: int,
+    chunk_size: int,
+    until: tuple[str, ...] = (),
+    min_runs: int | None = None,
+) -> None:
     """The checks `prepare` makes before writing anything, for callers that
     must fail early (before connecting to a cluster)."""
     if not sc.dispersions:
         raise SepmjError("the scenario has no [[dispersions]]: nothing to disperse")
     if runs < 1 or chunk_size < 1:
         raise SepmjError("--runs and --chunk-size must be >= 1")
+    if min_runs is not None and not until:
+        raise SepmjError("--min-runs applies to --until only")
+    if min_runs is not None and min_runs < 1:
+        raise SepmjError("--min-runs must be >= 1")
+    for text in until:
+        stopping.parse_target(text, tuple(sc.analysis.times_after_release_s))
     if (out / CONFIG).exists():
         raise SepmjError(f"{out} already holds a campaign: use --resume {out}, or another --out")
 
@@ -73,12 +97,22 @@ def prepare(
     runs: int,
     seed: int,
     chunk_size: int,
+    *,
+    until: tuple[str, ...] = (),
+    min_runs: int | None = None,
 ) -> tuple[Scenario, CampaignConfig]:
-    """Validate inputs, then create the campaign directory. Nothing is written on error."""
+    """Validate inputs, then create the campaign directory. Nothing is written on error.
+
+    Args:
+        until: sequential-stopping targets (`sepmj.uq.stopping`); runs is then the cap.
+        min_runs: the first check point (default `stopping.DEFAULT_MIN_RUNS`).
+    """
     sc = scn.load(scenario_path, overrides)
-    check_new(out, sc, runs, chunk_size)
+    check_new(out, sc, runs, chunk_size, tuple(until), min_runs)
     src, ov = scn.copy_inputs(scenario_path, sc, overrides)
-    cfg = CampaignConfig(method, runs, seed, chunk_size, ov)
+    if until and min_runs is None:
+        min_runs = stopping.DEFAULT_MIN_RUNS
+    cfg = CampaignConfig(method, runs, seed, chunk_size, ov, until=tuple(until), min_runs=min_runs)
     create_run_dir(out, "campaign", CHUNKS, src, cfg.save)
     return sc, cfg
 
@@ -126,6 +160,8 @@ def plan(out: Path, max_chunks: int | None = None) -> Plan:
     cfg = CampaignConfig.load(out)
     sc = campaign_scenario(out, cfg)
     todo = [r for r in chunk_ranges(cfg.runs, cfg.chunk_size) if not chunk_path(out, *r).exists()]
+    if (out / STOP).exists():
+        todo = []
     done_samples = cfg.runs - sum(b - a for a, b in todo)
     nsteps = int(
         np.ceil(
@@ -137,19 +173,31 @@ def plan(out: Path, max_chunks: int | None = None) -> Plan:
     return Plan(out, cfg, sc, uncertainty.resolve(sc), todo, done_samples, nsteps)
 
 
-def load_samples(out: Path) -> dict[str, np.ndarray]:
-    """The assembled samples table of a complete campaign (from its chunks)."""
+def runs_used(out: Path, cfg: CampaignConfig) -> int:
+    """The campaign's sample count: where sequential stopping stopped, else runs."""
+    if (out / STOP).exists():
+        return int(json.loads((out / STOP).read_text())["runs_used"])
+    return cfg.runs
+
+
+def load_samples(out: Path, n: int | None = None) -> dict[str, np.ndarray]:
+    """The samples table of the first n samples (default: the campaign's), from its chunks."""
     cfg = CampaignConfig.load(out)
+    n = runs_used(out, cfg) if n is None else n
     parts = []
-    for r in chunk_ranges(cfg.runs, cfg.chunk_size):
-        p = chunk_path(out, *r)
+    for a, b in chunk_ranges(cfg.runs, cfg.chunk_size):
+        if a >= n:
+            break
+        p = chunk_path(out, a, b)
         if not p.exists():
-            raise SepmjError(f"campaign {out} is incomplete: chunk {r} missing (use --resume)")
+            raise SepmjError(f"campaign {out} is incomplete: chunk {(a, b)} missing (use --resume)")
         with np.load(p) as z:
-            parts.append({k: z[k] for k in z.files})
+            parts.append({k: z[k][: n - a] for k in z.files})
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
 def is_complete(out: Path, cfg: CampaignConfig) -> bool:
-    """Whether every chunk of the campaign is on disk."""
+    """Whether the campaign is done: stopped by its targets, or every chunk on disk."""
+    if (out / STOP).exists():
+        return True
     return all(chunk_path(out, *r).exists() for r in chunk_ranges(cfg.runs, cfg.chunk_size))

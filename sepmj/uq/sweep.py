@@ -33,6 +33,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from sepmj.core import scenario as scn
 from sepmj.core.errors import SepmjError
@@ -45,8 +46,10 @@ from sepmj.core.files import (
 )
 from sepmj.exec.base import make_executor
 from sepmj.exec.progress import Progress
-from sepmj.uq import runner, store
-from sepmj.uq.fosm import fosm_task
+from sepmj.uq import store
+
+if TYPE_CHECKING:  # the engine, and so MuJoCo, loads only when a sweep runs
+    from sepmj.uq.runner import OnComplete
 
 CONFIG = "sweep_config.json"
 POINTS = "points"
@@ -223,7 +226,7 @@ def run(
     client=None,
     threads: int = 0,
     progress: bool = True,
-    on_complete: runner.OnComplete | None = None,
+    on_complete: OnComplete | None = None,
 ) -> list[dict]:
     """Run (or resume) every point of the sweep in `out`, on one executor.
 
@@ -240,6 +243,8 @@ def run(
         each point's stats.json content, or {"error": reason} for a FOSM point
         that diverged, in grid order.
     """
+    from sepmj.uq import runner
+
     cfg = SweepConfig.load(out)
     n = len(cfg.points())
     if cfg.method == "fosm":
@@ -287,6 +292,9 @@ def _run_fosm_points(out: Path, cfg: SweepConfig, client, threads: int, progress
             st, err = None, str(e)
         _save_fosm_point(point_dir(out, k), st, err)
         bar.add(1)
+
+    from sepmj.uq import runner
+    from sepmj.uq.fosm import fosm_task
 
     tasks = ((k, fosm_task, (point_scenario(out, cfg, k), nthread)) for k in todo)
     try:
