@@ -61,6 +61,36 @@ class Param:
         b = (self.hi - self.nominal) / self.scale
         return st.truncnorm.ppf(u, a, b, loc=self.nominal, scale=self.scale)
 
+    def isf(self, q: np.ndarray) -> np.ndarray:
+        """Upper-tail quantile: the value exceeded with probability q (exact near q = 0)."""
+        if self.law == "normal":
+            return self.nominal + self.scale * st.norm.isf(q)
+        if self.law == "uniform":
+            return self.hi - (self.hi - self.lo) * q
+        a, b = self._ab()
+        return st.truncnorm.isf(q, a, b, loc=self.nominal, scale=self.scale)
+
+    def cdf(self, x: np.ndarray) -> np.ndarray:
+        """P(X <= x), the inverse of `ppf`."""
+        if self.law == "normal":
+            return st.norm.cdf((x - self.nominal) / self.scale)
+        if self.law == "uniform":
+            return np.clip((x - self.lo) / (self.hi - self.lo), 0.0, 1.0)
+        a, b = self._ab()
+        return st.truncnorm.cdf(x, a, b, loc=self.nominal, scale=self.scale)
+
+    def sf(self, x: np.ndarray) -> np.ndarray:
+        """P(X > x), exact in the upper tail where 1 - cdf would round to 0."""
+        if self.law == "normal":
+            return st.norm.sf((x - self.nominal) / self.scale)
+        if self.law == "uniform":
+            return np.clip((self.hi - x) / (self.hi - self.lo), 0.0, 1.0)
+        a, b = self._ab()
+        return st.truncnorm.sf(x, a, b, loc=self.nominal, scale=self.scale)
+
+    def _ab(self) -> tuple[float, float]:
+        return (self.lo - self.nominal) / self.scale, (self.hi - self.nominal) / self.scale
+
 
 def resolve(sc: Scenario) -> list[Param]:
     """The scenario's dispersions as resolved parameters, in file order."""
@@ -106,24 +136,85 @@ def correlation_matrix(sc: Scenario) -> np.ndarray:
     return r
 
 
+# Uniform draws are kept off 0 and 1, where the normal quantile is infinite.
+U_FLOOR = np.finfo(float).tiny
+U_CEIL = 1 - 1e-16
+
+
+def _cholesky(corr: np.ndarray) -> np.ndarray:
+    p = len(corr)
+    return np.linalg.cholesky(corr) if p else np.zeros((0, 0))
+
+
+def normal_to_physical(params: list[Param], corr: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Independent standard normals z (n, P) to physical inputs x (n, P).
+
+    The one transform of every method: z is correlated by the Cholesky factor
+    of `corr` (the Gaussian copula), mapped to uniforms by the normal CDF and
+    to each marginal by its quantile function. Where the CDF rounds to 1 (z
+    beyond ~8.3) the upper-tail quantile of the survival function is used, so
+    a far-tail point stays finite.
+    """
+    z = np.asarray(z, dtype=float)
+    p = len(params)
+    if not p:
+        return z
+    zc = z @ _cholesky(corr).T
+    uc = st.norm.cdf(zc)
+    cols = []
+    for k in range(p):
+        x = params[k].ppf(uc[:, k])
+        top = uc[:, k] >= 1.0
+        if top.any():
+            x = np.where(top, params[k].isf(st.norm.sf(zc[:, k])), x)
+        cols.append(x)
+    return np.stack(cols, axis=1)
+
+
+def uniform_to_physical(params: list[Param], corr: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Independent uniforms u (n, P) in (0, 1) to physical inputs x (n, P)."""
+    u = np.asarray(u, dtype=float)
+    if not len(params):
+        return u
+    return normal_to_physical(params, corr, st.norm.ppf(np.clip(u, U_FLOOR, U_CEIL)))
+
+
+def physical_to_normal(params: list[Param], corr: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The inverse of `normal_to_physical`: physical x (n, P) to independent normals (n, P).
+
+    Uses the survival function above the median, so upper-tail points keep
+    their precision.
+    """
+    x = np.asarray(x, dtype=float)
+    p = len(params)
+    if not p:
+        return x
+    zc = np.empty_like(x)
+    for k in range(p):
+        c = params[k].cdf(x[:, k])
+        zc[:, k] = np.where(c < 0.5, st.norm.ppf(c), st.norm.isf(params[k].sf(x[:, k])))
+    from scipy.linalg import solve_triangular
+
+    return solve_triangular(_cholesky(corr), zc.T, lower=True).T
+
+
+def philox_uniforms(seed: int, index: np.ndarray, dim: int) -> np.ndarray:
+    """(len(index), dim) uniforms; row r from its own Philox keyed by (seed, index[r])."""
+    index = np.asarray(index, dtype=np.int64)
+    u = np.empty((len(index), dim))
+    for r, i in enumerate(index):
+        g = np.random.Generator(np.random.Philox(key=[int(seed), int(i)]))
+        u[r] = g.random(dim)
+    return u
+
+
 def sample(params: list[Param], corr: np.ndarray, seed: int, index: np.ndarray) -> np.ndarray:
     """Monte Carlo inputs of the samples `index`, (len(index), P).
 
     Sample i uses its own generator, Philox keyed by (seed, i): the same
     inputs whatever the batch, chunk or machine it is computed in.
     """
-    index = np.asarray(index, dtype=np.int64)
-    p = len(params)
-    chol = np.linalg.cholesky(corr) if p else np.zeros((0, 0))
-    u = np.empty((len(index), p))
-    for r, i in enumerate(index):
-        g = np.random.Generator(np.random.Philox(key=[int(seed), int(i)]))
-        u[r] = g.random(p)
-    # uniform draws -> normal scores -> correlated scores -> uniform -> marginals
-    eps = np.finfo(float).tiny
-    z = st.norm.ppf(np.clip(u, eps, 1 - 1e-16)) @ chol.T
-    uc = st.norm.cdf(z)
-    return np.stack([params[k].ppf(uc[:, k]) for k in range(p)], axis=1) if p else u
+    return uniform_to_physical(params, corr, philox_uniforms(seed, index, len(params)))
 
 
 def fosm_points(params: list[Param], h: float = FOSM_STEP_SIGMA) -> np.ndarray:
