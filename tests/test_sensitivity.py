@@ -77,3 +77,20 @@ def test_failed_runs_and_bad_sizes_are_refused():
     assert r.failed > 0 and np.all(np.isnan(r.first_order)) and "failed" in r.message
     with pytest.raises(ValueError, match="power of 2"):
         sensitivity.sobol_points(2, n=100, seed=0)
+
+
+def test_sensitivity_command_writes_json_and_figure(tmp_path):
+    import json
+
+    from sepmj.cli.main import main
+
+    out = tmp_path / "sens"
+    short = ["--set", "analysis.times_after_release_s=[0.6]"]
+    short += ["--set", "analysis.end_after_release_s=0.6"]
+    assert main(["sensitivity", "--runs", "64", *short, "--out", str(out), "--quiet"]) == 0
+    r = json.loads((out / "sensitivity.json").read_text())
+    assert (out / "sobol.png").stat().st_size > 0
+    assert r["n_base"] == 8 and r["runs"] == 8 * (len(r["parameters"]) + 2)
+    o = r["outputs"]["d_rel_m@0.6"]
+    assert set(o["first_order"]) == set(r["parameters"]) == set(o["fosm_importance"])
+    assert r["outputs"]["min_clearance_after_stroke_m"]["fosm_importance"] is None

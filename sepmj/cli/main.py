@@ -12,11 +12,22 @@ import argparse
 import os
 import sys
 
-from sepmj.cli import compare, fosm, init, mc, record, render, simulate, sweep
+from sepmj.cli import (
+    compare,
+    fosm,
+    init,
+    mc,
+    record,
+    reliability,
+    render,
+    sensitivity,
+    simulate,
+    sweep,
+)
 from sepmj.core.errors import SepmjError
 from sepmj.sim.mjlog import quiet_mujoco
 
-COMMANDS = (simulate, fosm, mc, sweep, record, render, compare, init)
+COMMANDS = (simulate, fosm, mc, sweep, reliability, sensitivity, record, render, compare, init)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -156,3 +156,72 @@ def sobol_physical(
         return f(uncertainty.normal_to_physical(params, corr, u))
 
     return sobol_normal(g, len(params), n=n, seed=seed, n_resamples=n_resamples)
+
+
+# The batch engine on the paper case: outputs and chunking of a study.
+STUDY_CHUNK = 1024  # worlds per engine batch: bounds memory, results do not depend on it
+
+
+def run_sensitivity(sc, *, runs: int, seed: int, nthread: int = 0) -> dict:
+    """Sobol' indices of d_rel at every analysis time and of the minimum clearance after
+    the stroke, beside FOSM's importance factors; the sensitivity.json content.
+
+    Args:
+        sc: the scenario (a `sepmj.core.scenario.Scenario`).
+        runs: world budget; the base size n is the largest power of 2 with n (P + 2) <= runs.
+        seed: seeds the Sobol' design and the bootstrap.
+        nthread: batch threads (0: all CPUs).
+    """
+    from sepmj.core.errors import SepmjError
+    from sepmj.uq import campaign
+
+    params = uncertainty.resolve(sc)
+    p = len(params)
+    if not p:
+        raise SepmjError("the scenario has no [[dispersions]]: nothing to disperse")
+    n = 1 << max(0, int(np.floor(np.log2(max(runs, 1) / (p + 2)))))
+    if n < 2:
+        raise SepmjError(f"--runs must be at least {2 * (p + 2)} (2 (P + 2)), got {runs}")
+    corr = uncertainty.correlation_matrix(sc)
+    u = sobol_points(p, n=n, seed=seed)
+    x = uncertainty.normal_to_physical(params, corr, u)
+    times = list(sc.analysis.times_after_release_s)
+    names = [f"d_rel_m@{t:g}" for t in times] + ["min_clearance_after_stroke_m"]
+    y = np.empty((len(x), len(names)))
+    for a in range(0, len(x), STUDY_CHUNK):
+        res = campaign.run_samples(sc, params, x[a : a + STUDY_CHUNK], nthread=nthread)
+        cols = np.column_stack([res.d_rel_m, res.min_clearance_after_stroke_m])
+        y[a : a + STUDY_CHUNK] = np.where(res.failed[:, None], np.nan, cols)
+    si = sobol_from_values(y, p, n=n, seed=seed)
+    fosm = campaign.run_fosm(sc, nthread=nthread)
+    fosm_imp = {f"d_rel_m@{t:g}": fosm["outputs"]["d_rel_m"][f"{t:g}"]["importance"] for t in times}
+    outputs = {}
+    for k, name in enumerate(names):
+        outputs[name] = {
+            "first_order": {q.path: float(si.first_order[i, k]) for i, q in enumerate(params)},
+            "first_order_ci95": {
+                q.path: [float(si.first_order_ci95[0, i, k]), float(si.first_order_ci95[1, i, k])]
+                for i, q in enumerate(params)
+            },
+            "total_order": {q.path: float(si.total_order[i, k]) for i, q in enumerate(params)},
+            "total_order_ci95": {
+                q.path: [float(si.total_order_ci95[0, i, k]), float(si.total_order_ci95[1, i, k])]
+                for i, q in enumerate(params)
+            },
+            "fosm_importance": fosm_imp.get(name),
+        }
+    return {
+        "method": "sobol",
+        "estimator": "saltelli_2010 (scipy.stats.sobol_indices), percentile bootstrap 95%",
+        "scenario": sc.name,
+        "runs": int(si.runs),
+        "fosm_runs": int(fosm["runs"]),
+        "n_base": int(n),
+        "seed": int(seed),
+        "failed": int(si.failed),
+        "message": si.message,
+        "parameters": [q.path for q in params],
+        "labels": {q.path: q.label for q in params},
+        "inputs_correlated": bool(np.any(corr != np.eye(p))),
+        "outputs": outputs,
+    }
