@@ -204,13 +204,16 @@ def test_is_interval_coverage(target):
     beta = _beta_for(target, kappa, m)
     g = paraboloid(beta, kappa)
     fr = form(g, m + 1)
-    hits, covs = 0, []
+    hits, covs, ps = 0, [], []
     for seed in range(100):
         r = importance_sampling(g, fr.u, runs=1000, seed=seed)
         hits += r.ci95[0] <= target <= r.ci95[1]
         covs.append(r.cov)
+        ps.append(r.p)
     print(f"IS P={target:g}: 95% CI covered in {hits}/100 seeds, median CoV {np.median(covs):.3f}")
     assert hits >= COVERAGE_MIN * 100
+    # unbiased: the mean of 100 independent estimates is within 4 standard errors of P
+    assert abs(np.mean(ps) - target) < 4 * np.std(ps, ddof=1) / np.sqrt(len(ps))
 
 
 def test_is_is_chunk_and_start_independent():

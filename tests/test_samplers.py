@@ -101,6 +101,7 @@ def test_transform_gives_the_laws_and_the_correlation():
 
 A = np.array([0.3, -0.2, 0.25, 0.1])
 EXACT_MEAN = float(np.exp(0.5 * A @ A))  # E exp(a.z), z ~ N(0, I)
+EXACT_VAR = float(np.exp(2 * A @ A) - np.exp(A @ A))  # Var exp(a.z)
 
 
 def f_exp(z):
@@ -142,9 +143,12 @@ def test_rqmc_error_decays_faster_than_monte_carlo():
         means = _replicates("sobol", 7, 16, int(n)).mean(axis=1)
         rmse.append(np.sqrt(np.mean((means - EXACT_MEAN) ** 2)))
     slope = np.polyfit(np.log(ns), np.log(rmse), 1)[0]
-    print(f"scrambled Sobol' RMSE slope vs N: {slope:.2f} (plain MC: -0.5)")
+    gain = EXACT_VAR / ns[-1] / rmse[-1] ** 2  # plain-MC variance of the mean over RQMC's
+    print(f"scrambled Sobol' RMSE slope vs N: {slope:.2f} (plain MC: -0.5); "
+          f"variance reduction at N = {ns[-1]}: {gain:.0f}x")  # fmt: skip
     # smooth integrand: theory gives about -1.5; -0.8 leaves room for the noise of 16 replicates
     assert slope < -0.8
+    assert gain > 100  # measured ~4000 (about N): 100 fails any plain-MC-like design
 
 
 def test_rqmc_mean_refuses_bad_input():

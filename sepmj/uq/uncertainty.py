@@ -9,6 +9,11 @@ by both methods:
   normal marginals);
 * FOSM evaluates the 2P + 1 central-difference points x0, x0 +- h sigma_i e_i.
 
+`normal_to_physical` (with `uniform_to_physical` and the inverse
+`physical_to_normal`) is the one map from independent standard normals to x
+that Monte Carlo, the QMC designs (`sepmj.uq.samplers`), FORM, SORM,
+importance sampling and Sobol' indices share.
+
 Pure numpy/scipy; no simulation here.
 """
 
