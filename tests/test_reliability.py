@@ -248,6 +248,16 @@ def test_is_failed_samples_counted_both_ways():
     assert "failed (NaN)" in r.message
 
 
+def test_infinite_margins_are_values_not_failures():
+    def g(u):
+        return np.where(u[:, 1] > 0.5, np.inf, 3.0 - u[:, 0])
+
+    r = importance_sampling(g, np.array([3.0, 0.0]), runs=500, seed=2)
+    assert r.failed == 0 and r.p == r.p_failed_as_failure > 0
+    fr = form(g, 2)
+    assert fr.converged and fr.failed == 0
+
+
 def test_is_without_failures_says_so():
     r = importance_sampling(linear(3.0, [1.0]), np.array([-5.0]), runs=50, seed=0)
     assert r.p == 0.0 and r.failures == 0 and "no estimate" in r.message

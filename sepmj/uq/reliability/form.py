@@ -87,7 +87,7 @@ class FormResult:
         g_value: G(u). grad: (P,) grad G(u).
         iterations: accepted HL-RF steps of the search that gave u.
         runs: limit-state evaluations (worlds), every search and probe included.
-        failed: evaluations that returned NaN.
+        failed: evaluations that returned NaN (an infinite margin is a value, not a failure).
         design_points: every distinct converged design point, nearest first.
         warnings: what the probability does not account for (several design points).
     """
@@ -133,12 +133,13 @@ class _Counter:
         if v.shape != (len(pts),):
             raise ValueError(f"the limit state returned shape {v.shape} for {len(pts)} points")
         self.runs += len(pts)
-        self.failed += int(np.count_nonzero(~np.isfinite(v)))
+        self.failed += int(np.count_nonzero(np.isnan(v)))
         return v
 
     def value_grad(self, u: np.ndarray, h: float) -> tuple[float, np.ndarray]:
         v = self(stencil(u, h))
-        return float(v[0]), (v[1::2] - v[2::2]) / (2 * h)
+        with np.errstate(invalid="ignore"):  # inf - inf: no gradient, rejected by the caller
+            return float(v[0]), (v[1::2] - v[2::2]) / (2 * h)
 
 
 @dataclass(frozen=True)

@@ -109,7 +109,7 @@ def importance_sampling(
         gv[a:b] = v
         logw[a:b] = -u @ c + 0.5 * c @ c
     w = np.exp(logw)
-    bad = ~np.isfinite(gv)
+    bad = np.isnan(gv)  # an infinite margin (e.g. a clearance never sensed) is a value
     fail = np.where(bad, False, gv < 0)
     p, ci, cov, se = _estimate(w * fail)
     pf, cif, covf, _ = _estimate(w * (fail | bad))
