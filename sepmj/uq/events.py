@@ -27,7 +27,7 @@ import numpy as np
 from sepmj.core.errors import SepmjError
 from sepmj.core.scenario import Scenario
 from sepmj.sim.engine import RunResult
-from sepmj.uq import campaign, uncertainty
+from sepmj.uq import mc, uncertainty
 from sepmj.uq.uncertainty import Param
 
 SAFE_PATH = "analysis.safe_distance_m"
@@ -135,7 +135,7 @@ class EngineLimitState:
     def __call__(self, u: np.ndarray) -> np.ndarray:
         u = np.atleast_2d(np.asarray(u, dtype=float))
         x = uncertainty.normal_to_physical(self.params, self.corr, u)
-        res = campaign.run_samples(self.sc, self.params, x, nthread=self.nthread)
+        res = mc.run_samples(self.sc, self.params, x, nthread=self.nthread)
         self.runs += len(u)
         self.failed += int(np.count_nonzero(res.failed))
         return margin(self.ev, res, x)

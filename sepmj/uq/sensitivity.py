@@ -173,7 +173,8 @@ def run_sensitivity(sc, *, runs: int, seed: int, nthread: int = 0) -> dict:
         nthread: batch threads (0: all CPUs).
     """
     from sepmj.core.errors import SepmjError
-    from sepmj.uq import campaign
+    from sepmj.uq import fosm as fosm_method
+    from sepmj.uq import mc
 
     params = uncertainty.resolve(sc)
     p = len(params)
@@ -189,11 +190,11 @@ def run_sensitivity(sc, *, runs: int, seed: int, nthread: int = 0) -> dict:
     names = [f"d_rel_m@{t:g}" for t in times] + ["min_clearance_after_stroke_m"]
     y = np.empty((len(x), len(names)))
     for a in range(0, len(x), STUDY_CHUNK):
-        res = campaign.run_samples(sc, params, x[a : a + STUDY_CHUNK], nthread=nthread)
+        res = mc.run_samples(sc, params, x[a : a + STUDY_CHUNK], nthread=nthread)
         cols = np.column_stack([res.d_rel_m, res.min_clearance_after_stroke_m])
         y[a : a + STUDY_CHUNK] = np.where(res.failed[:, None], np.nan, cols)
     si = sobol_from_values(y, p, n=n, seed=seed)
-    fosm = campaign.run_fosm(sc, nthread=nthread)
+    fosm = fosm_method.run_fosm(sc, nthread=nthread)
     fosm_imp = {f"d_rel_m@{t:g}": fosm["outputs"]["d_rel_m"][f"{t:g}"]["importance"] for t in times}
     outputs = {}
     for k, name in enumerate(names):
