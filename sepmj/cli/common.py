@@ -101,13 +101,13 @@ def print_stats(st: dict) -> None:
                 f"{o['plus3sigma']:9.3f} {o['std']:8.3f}"
             )
     for t, p in st["p_unsafe"].items():
-        ci = f" [{p['ci95'][0]:.3g}, {p['ci95'][1]:.3g}]" if "ci95" in p else ""
+        ci = f" [{p['ci95'][0]:.3g}, {p['ci95'][1]:.3g}]" if p.get("ci95") else ""
         print(f"  P(d_rel < safe distance) at +{t} s: {p['p']:.3g}{ci}")
     if "p_recontact" in st:
         p = st["p_recontact"]
         if p["p"] is None:
             print("  P(recontact): not measured")
-        elif "ci95" in p:
+        elif p.get("ci95"):
             print(f"  P(recontact): {p['p']:.3g} [{p['ci95'][0]:.3g}, {p['ci95'][1]:.3g}]")
         else:
             print(f"  P(recontact): {p['p']:.3g} (normal approximation)")

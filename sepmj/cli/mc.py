@@ -17,6 +17,10 @@ from sepmj.cli.common import (
 )
 from sepmj.core.errors import SepmjError
 
+# Replicates of a randomized-QMC design when --replicates is not given: enough
+# degrees of freedom (15) for a Student t interval within 6% of the normal one.
+DEFAULT_REPLICATES = 16
+
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
@@ -46,6 +50,21 @@ def add_parser(sub) -> None:
         "OUTPUT one of d_rel_m, rel_x_m, rel_y_m, rel_z_m, T an analysis time in s, REL "
         "e.g. 1%% or 0.01. Looked at after --min-runs samples, then at each doubling, and at "
         "--runs; the same seed stops at the same count whatever the workers or chunking",
+    )
+    p.add_argument(
+        "--sampler",
+        choices=("random", "sobol", "lhs"),
+        default="random",
+        help="how inputs are drawn: random (independent, sample i from Philox(seed, i); the "
+        "default), sobol (scrambled Sobol' points) or lhs (Latin hypercube); sobol and lhs "
+        "are randomized QMC, whose intervals come from --replicates independent scramblings",
+    )
+    p.add_argument(
+        "--replicates",
+        type=int,
+        metavar="R",
+        help="independent replicates of a sobol or lhs design (default 16; --runs must be a "
+        "multiple, ideally R x a power of two for sobol)",
     )
     p.add_argument(
         "--min-runs",
@@ -84,8 +103,10 @@ def run(args: argparse.Namespace) -> int:
     if args.resume:
         if args.scenario or args.set or args.out != DEFAULT_MC_OUT:
             raise SepmjError("--resume DIR continues a campaign: give no SCENARIO, --set or --out")
-        if args.until or args.min_runs is not None:
-            raise SepmjError("--resume DIR continues a campaign: its --until targets are kept")
+        if args.until or args.min_runs is not None or args.sampler != "random" or args.replicates:
+            raise SepmjError(
+                "--resume DIR continues a campaign: it keeps its --until, --sampler, --replicates"
+            )
         out = Path(args.resume)
         store.CampaignConfig.load(out)
     else:
@@ -96,7 +117,12 @@ def run(args: argparse.Namespace) -> int:
         runs = args.runs if args.runs is not None else u.mc_runs
         seed = args.seed if args.seed is not None else u.seed
         chunk = args.chunk_size if args.chunk_size is not None else u.chunk_size
-        store.check_new(out, base, runs, chunk, tuple(args.until), args.min_runs)
+        replicates = args.replicates
+        if args.sampler != "random" and replicates is None:
+            replicates = DEFAULT_REPLICATES
+        store.check_new(
+            out, base, runs, chunk, tuple(args.until), args.min_runs, args.sampler, replicates
+        )
     progress = not (args.no_progress or args.quiet)
     try:
         # Connect first: an unreachable scheduler must leave nothing behind.
@@ -112,6 +138,8 @@ def run(args: argparse.Namespace) -> int:
                     chunk,
                     until=tuple(args.until),
                     min_runs=args.min_runs,
+                    sampler=args.sampler,
+                    replicates=replicates,
                 )
             complete = runner.run_mc(
                 out,

@@ -9,16 +9,62 @@ order chunks finish in.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
 from sepmj.core.schema import Scenario
 from sepmj.exec import worker
 from sepmj.sim.engine import Engine, RunResult
-from sepmj.uq import uncertainty
+from sepmj.uq import samplers, uncertainty
 
 # A running chunk reports its progress every this many steps.
 REPORT_EVERY_STEPS = 25
+
+
+@dataclass(frozen=True)
+class Design:
+    """How a campaign's inputs are drawn (`sepmj.uq.samplers`).
+
+    Attributes:
+        sampler: "random" (independent, Philox (seed, i)), "sobol" (scrambled
+            Sobol') or "lhs" (Latin hypercube).
+        replicates: R independent randomized-QMC replicates (sobol, lhs):
+            sample i is point i // R of replicate i % R. None for random.
+        runs: the campaign's size (an LHS replicate is a design of runs / R points).
+    """
+
+    sampler: str = "random"
+    replicates: int | None = None
+    runs: int | None = None
+
+
+RANDOM = Design()
+
+
+def draw_inputs(
+    params: list[uncertainty.Param],
+    corr: np.ndarray,
+    seed: int,
+    index: np.ndarray,
+    design: Design = RANDOM,
+) -> np.ndarray:
+    """Physical inputs (len(index), P) of the samples `index`: a function of
+    (seed, i) and, for QMC, of its replicate, whatever the chunk."""
+    index = np.asarray(index, dtype=np.int64)
+    if design.sampler == "random":
+        return uncertainty.sample(params, corr, seed, index)
+    r_count = int(design.replicates)
+    n_per = design.runs // r_count if design.sampler == "lhs" else None
+    x = np.empty((len(index), len(params)))
+    for r in range(r_count):
+        rows = np.nonzero(index % r_count == r)[0]
+        if rows.size:
+            x[rows] = samplers.physical(
+                design.sampler, params, corr, seed=seed, index=index[rows] // r_count,
+                replicate=r, n_per_replicate=n_per,
+            )  # fmt: skip
+    return x
 
 
 def sample_columns(res: RunResult) -> dict[str, np.ndarray]:
@@ -68,6 +114,7 @@ def compute_chunk(
     stop_: int,
     *,
     step_callback: Callable | None = None,
+    design: Design = RANDOM,
 ) -> dict[str, np.ndarray]:
     """The chunk of samples [start, stop_): a pure function of its arguments.
 
@@ -77,7 +124,7 @@ def compute_chunk(
     Returns:
         The chunk's columns: "index" (n,), "inputs" (n, P) and `sample_columns`.
     """
-    x = uncertainty.sample(params, corr, seed, np.arange(start, stop_))
+    x = draw_inputs(params, corr, seed, np.arange(start, stop_), design)
     res = run_samples(sc, params, x, nthread=1, step_callback=step_callback)
     return {"index": np.arange(start, stop_), "inputs": x, **sample_columns(res)}
 
@@ -95,7 +142,9 @@ def _chunk_callback(n: int) -> Callable[[int, int], None]:
     return cb
 
 
-def chunk_task(sc: Scenario, seed: int, start: int, stop: int) -> dict[str, np.ndarray]:
+def chunk_task(
+    sc: Scenario, seed: int, start: int, stop: int, design: Design = RANDOM
+) -> dict[str, np.ndarray]:
     """The task an executor runs: the chunk [start, stop) of scenario sc, in a
     worker process (a local pool, a Dask worker) or in process.
 
@@ -106,4 +155,4 @@ def chunk_task(sc: Scenario, seed: int, start: int, stop: int) -> dict[str, np.n
     params = uncertainty.resolve(sc)
     corr = uncertainty.correlation_matrix(sc)
     cb = _chunk_callback(stop - start)
-    return compute_chunk(sc, params, corr, seed, start, stop, step_callback=cb)
+    return compute_chunk(sc, params, corr, seed, start, stop, step_callback=cb, design=design)

@@ -38,17 +38,27 @@ def mc_stats(table: dict, params, sc: Scenario, cfg: CampaignConfig) -> dict:
     safe = safe_distance(table, params, sc)
     outputs: dict = {k: {} for k in OUTPUT_NAMES}
     p_unsafe = {}
+    rqmc = cfg.sampler != "random"
+    rep = table["index"] % cfg.replicates if rqmc else None
     for j, t in enumerate(times):
         key = f"{t:g}"
         for name, x in outputs_at(table, j).items():
             m = stats.moments(x[ok])
-            m["order_statistic_bounds"] = {
-                "upper_99.865_at_90": stats.order_statistic_bound(x[ok], upper=True),
-                "lower_0.135_at_90": stats.order_statistic_bound(x[ok], upper=False),
-            }
+            if rqmc:  # replicate intervals; i.i.d. formulas do not hold for QMC points
+                m |= _rqmc_moments(x, ok, rep, cfg.replicates)
+            else:
+                m["ci95_mean"] = list(stats.mean_ci(x[ok])) if ok.sum() > 1 else None
+                m["order_statistic_bounds"] = {
+                    "upper_99.865_at_90": stats.order_statistic_bound(x[ok], upper=True),
+                    "lower_0.135_at_90": stats.order_statistic_bound(x[ok], upper=False),
+                }
             outputs[name][key] = m
         d = table["d_rel_m"][:, j]
-        p_unsafe[key] = stats.probability(d < safe, ok)
+        p_unsafe[key] = (
+            _rqmc_probability(d < safe, ok, rep, cfg.replicates)
+            if rqmc
+            else stats.probability(d < safe, ok)
+        )
     grid = table["d_rel_grid_m"][ok]
     return {
         "method": "mc",
@@ -70,7 +80,20 @@ def mc_stats(table: dict, params, sc: Scenario, cfg: CampaignConfig) -> dict:
         "parameters": [asdict(q) for q in params],
         "outputs": outputs,
         "p_unsafe": p_unsafe,
-        "p_recontact": stats.probability(table["recontact"].astype(bool), ok),
+        "p_recontact": (
+            _rqmc_probability(table["recontact"].astype(bool), ok, rep, cfg.replicates)
+            if rqmc
+            else stats.probability(table["recontact"].astype(bool), ok)
+        ),
+        "design": {
+            "sampler": cfg.sampler,
+            "replicates": cfg.replicates,
+            "intervals": (
+                "Student t over the R independent replicate estimates (randomized QMC)"
+                if rqmc
+                else "i.i.d.: Student t for means, Clopper-Pearson for probabilities"
+            ),
+        },
         "min_clearance_after_stroke_m": stats.moments(table["min_clearance_after_stroke_m"][ok]),
         "worst_clearance_sample": worst_sample(table),
         "grid": {
@@ -92,3 +115,50 @@ def worst_sample(table: dict) -> int | None:
         return None
     c = np.where(ok, table["min_clearance_after_stroke_m"], np.inf)
     return int(table["index"][int(np.argmin(c))])
+
+
+def _replicate_estimates(x: np.ndarray, rep: np.ndarray, r_count: int, f) -> np.ndarray:
+    return np.array([f(x[rep == r]) for r in range(r_count)])
+
+
+def _t_interval(v: np.ndarray) -> list[float] | None:
+    from scipy import stats as st
+
+    v = v[np.isfinite(v)]
+    if len(v) < 2:
+        return None
+    h = float(st.t.ppf(0.975, len(v) - 1)) * float(v.std(ddof=1)) / np.sqrt(len(v))
+    m = float(v.mean())
+    return [m - h, m + h]
+
+
+def _rqmc_moments(x: np.ndarray, ok: np.ndarray, rep: np.ndarray, r_count: int) -> dict:
+    """95% intervals of the mean and std from R replicate estimates (failed excluded)."""
+    xo = np.where(ok, x, np.nan)
+    means = _replicate_estimates(xo, rep, r_count, lambda v: np.nanmean(v))
+    stds = _replicate_estimates(xo, rep, r_count, lambda v: np.nanstd(v, ddof=1))
+    return {"ci95_mean": _t_interval(means), "ci95_std": _t_interval(stds)}
+
+
+def _rqmc_probability(event: np.ndarray, ok: np.ndarray, rep: np.ndarray, r_count: int) -> dict:
+    """P(event) among good samples, its interval from the R replicate proportions,
+    and the same with every failed sample counted as an event."""
+    good = np.where(ok, event.astype(float), np.nan)
+    worst = np.where(ok, event.astype(float), 1.0)
+    p_r = _replicate_estimates(good, rep, r_count, lambda v: np.nanmean(v))
+    w_r = _replicate_estimates(worst, rep, r_count, np.mean)
+    n = int(ok.sum())
+    k = int((event & ok).sum())
+    # no event in any replicate: every replicate says 0 and the interval would
+    # be [0, 0], which bounds nothing (use importance sampling for that)
+    ci = _t_interval(p_r) if k else None
+    ci_w = _t_interval(w_r) if worst.sum() else None
+    clip = lambda c: None if c is None else [max(c[0], 0.0), min(c[1], 1.0)]  # noqa: E731
+    return {
+        "p": k / n if n else None,
+        "count": k,
+        "n": n,
+        "ci95": clip(ci),
+        "ci_method": f"Student t over {r_count} replicate proportions (randomized QMC)",
+        "failed_counted_as_event": {"p": float(worst.mean()), "ci95": clip(ci_w)},
+    }

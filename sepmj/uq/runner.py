@@ -152,7 +152,9 @@ class Stopper:
         cfg, sc = p.cfg, p.sc
         self.times = tuple(sc.analysis.times_after_release_s)
         self.targets = [stopping.parse_target(x, self.times) for x in cfg.until]
-        self.points = stopping.check_points(cfg.min_runs or 1, cfg.runs) if cfg.until else []
+        self.replicates = cfg.replicates  # RQMC: intervals from the replicates
+        block = cfg.replicates or 1
+        self.points = stopping.check_points(cfg.min_runs or 1, cfg.runs, block) if cfg.until else []
         self.decided = (p.out / store.STOP).exists()  # stopped by its targets
         self.ends = {
             a: b
@@ -178,7 +180,9 @@ class Stopper:
             n = self.points.pop(0)
             table = store.load_samples(self.p.out, n)
             safe = mcstats.safe_distance(table, self.p.params, self.p.sc)
-            ev = [stopping.evaluate(t, table, safe, self.times) for t in self.targets]
+            ev = [
+                stopping.evaluate(t, table, safe, self.times, self.replicates) for t in self.targets
+            ]
             self.looks.append({"runs": n, "met": stopping.decide(ev)})
             if stopping.decide(ev) or n >= self.p.cfg.runs:
                 self._stop(n, ev)
@@ -254,7 +258,7 @@ def run_campaigns(
         for a in sorted(s.ends):
             s.saved(a, s.ends[a])
     tasks = (
-        ((p, a, b), mc.chunk_task, (p.sc, p.cfg.seed, a, b))
+        ((p, a, b), mc.chunk_task, (p.sc, p.cfg.seed, a, b, p.cfg.design()))
         for p in plans
         for a, b in p.todo
         if not stoppers[p.out].decided

@@ -38,6 +38,8 @@ class CampaignConfig:
         runs: the number of samples, or with `until` the cap.
         until: sequential-stopping targets (`sepmj.uq.stopping`), as given.
         min_runs: with `until`, the first check point.
+        sampler: "random", "sobol" or "lhs" (`sepmj.uq.samplers`).
+        replicates: R independent randomized-QMC replicates (sobol, lhs).
     """
 
     method: str
@@ -48,6 +50,14 @@ class CampaignConfig:
     format_version: int = FORMAT_VERSION
     until: tuple[str, ...] = ()
     min_runs: int | None = None
+    sampler: str = "random"
+    replicates: int | None = None
+
+    def design(self):
+        """The `mc.Design` its chunks draw their inputs with."""
+        from sepmj.uq.mc import Design
+
+        return Design(self.sampler, self.replicates, self.runs)
 
     def save(self, out: Path) -> None:
         write_config(out / CONFIG, asdict(self))
@@ -72,6 +82,8 @@ def check_new(
     chunk_size: int,
     until: tuple[str, ...] = (),
     min_runs: int | None = None,
+    sampler: str = "random",
+    replicates: int | None = None,
 ) -> None:
     """The checks `prepare` makes before writing anything, for callers that
     must fail early (before connecting to a cluster)."""
@@ -85,8 +97,35 @@ def check_new(
         raise SepmjError("--min-runs must be >= 1")
     for text in until:
         stopping.parse_target(text, tuple(sc.analysis.times_after_release_s))
+    check_design(runs, sampler, replicates, bool(until))
     if (out / CONFIG).exists():
         raise SepmjError(f"{out} already holds a campaign: use --resume {out}, or another --out")
+
+
+def check_design(runs: int, sampler: str, replicates: int | None, until: bool) -> None:
+    """A sampler and replicate count a campaign of `runs` samples can use."""
+    from sepmj.uq.samplers import SAMPLERS
+
+    if sampler not in SAMPLERS:
+        raise SepmjError(f"--sampler {sampler}: choose one of {', '.join(SAMPLERS)}")
+    if sampler == "random":
+        if replicates is not None:
+            raise SepmjError("--replicates applies to --sampler sobol or lhs only")
+        return
+    if replicates is None or replicates < 2:
+        raise SepmjError(
+            f"--sampler {sampler} needs --replicates R >= 2: its confidence intervals come "
+            "from R independent scramblings"
+        )
+    if runs % replicates:
+        raise SepmjError(
+            f"--runs {runs} must be a multiple of --replicates {replicates} (equal replicates)"
+        )
+    if sampler == "lhs" and until:
+        raise SepmjError(
+            "--until needs a design that can grow: a Latin hypercube has a fixed size; "
+            "use --sampler sobol or random"
+        )
 
 
 def prepare(
@@ -100,19 +139,32 @@ def prepare(
     *,
     until: tuple[str, ...] = (),
     min_runs: int | None = None,
+    sampler: str = "random",
+    replicates: int | None = None,
 ) -> tuple[Scenario, CampaignConfig]:
     """Validate inputs, then create the campaign directory. Nothing is written on error.
 
     Args:
         until: sequential-stopping targets (`sepmj.uq.stopping`); runs is then the cap.
         min_runs: the first check point (default `stopping.DEFAULT_MIN_RUNS`).
+        sampler, replicates: the design of the inputs (`check_design`).
     """
     sc = scn.load(scenario_path, overrides)
-    check_new(out, sc, runs, chunk_size, tuple(until), min_runs)
+    check_new(out, sc, runs, chunk_size, tuple(until), min_runs, sampler, replicates)
     src, ov = scn.copy_inputs(scenario_path, sc, overrides)
     if until and min_runs is None:
         min_runs = stopping.DEFAULT_MIN_RUNS
-    cfg = CampaignConfig(method, runs, seed, chunk_size, ov, until=tuple(until), min_runs=min_runs)
+    cfg = CampaignConfig(
+        method,
+        runs,
+        seed,
+        chunk_size,
+        ov,
+        until=tuple(until),
+        min_runs=min_runs,
+        sampler=sampler,
+        replicates=replicates,
+    )
     create_run_dir(out, "campaign", CHUNKS, src, cfg.save)
     return sc, cfg
 

@@ -12,7 +12,7 @@ from sepmj.uq.sweep import POINTS, RESULT_CSV, RESULT_JSON, SweepConfig
 
 
 def _interval(p: dict) -> list[float] | None:
-    return list(p["ci95"]) if "ci95" in p else None
+    return list(p["ci95"]) if p.get("ci95") is not None else None
 
 
 def point_row(cfg: SweepConfig, k: int, st: dict, target: float | None) -> dict:

@@ -143,13 +143,13 @@ def markdown(c: dict, fosm: dict, mc: dict, figures: list[str]) -> str:
         pm = v["p_unsafe_mc"]
         L.append(
             f"| +{key} s | {v['p_unsafe_fosm']:.3g} | {pm['p']:.3g} "
-            f"[{pm['ci95'][0]:.3g}, {pm['ci95'][1]:.3g}] ({pm['count']}/{pm['n']}) |"
+            f"{_ci(pm)} ({pm['count']}/{pm['n']}) |"
         )
     pr = c["p_recontact_mc"]
     L.append("")
     L.append(
-        f"P(recontact) over the run, MC: {pr['p']:.3g} [{pr['ci95'][0]:.3g}, "
-        f"{pr['ci95'][1]:.3g}] ({pr['count']}/{pr['n']}, Clopper–Pearson 95%)."
+        f"P(recontact) over the run, MC: {pr['p']:.3g} {_ci(pr)} ({pr['count']}/{pr['n']}, "
+        f"{pr.get('ci_method', 'Clopper–Pearson 95%')})."
     )
     L += [
         "",
@@ -164,3 +164,10 @@ def markdown(c: dict, fosm: dict, mc: dict, figures: list[str]) -> str:
     if figures:
         L += ["", "## Figures", ""] + [f"![{f}]({f})" for f in figures]
     return "\n".join(L) + "\n"
+
+
+def _ci(p: dict) -> str:
+    """A probability's 95% interval as text; none where no sample saw the event
+    in a randomized-QMC campaign (its replicate interval would be [0, 0])."""
+    ci = p.get("ci95")
+    return "(no interval: no event)" if ci is None else f"[{ci[0]:.3g}, {ci[1]:.3g}]"
