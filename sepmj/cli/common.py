@@ -9,6 +9,7 @@ import tempfile
 from pathlib import Path
 
 from sepmj.core.errors import SepmjError
+from sepmj.core.files import SCENARIO_COPY
 from sepmj.exec.cluster import DEFAULT_CONNECT_TIMEOUT_S
 
 DEFAULT_OUT = "sepmj-out"
@@ -186,6 +187,12 @@ def sample_args(p: argparse.ArgumentParser, verb: str) -> None:
         action="store_true",
         help=f"{verb} the sample with the smallest clearance after the spring stroke",
     )
+    p.add_argument(
+        "--design-point",
+        action="store_true",
+        help=f"{verb} the design point of a `sepmj reliability` directory (--from DIR): the "
+        "most probable failure, in physical units",
+    )
 
 
 def run_inputs(args: argparse.Namespace):
@@ -193,6 +200,13 @@ def run_inputs(args: argparse.Namespace):
     the scenario (with --set), or one campaign sample (--from)."""
     from sepmj.core import scenario
 
+    if getattr(args, "design_point", False):
+        if not args.from_dir:
+            raise SepmjError("--design-point needs --from DIR, a `sepmj reliability` directory")
+        if args.scenario or args.set or args.sample is not None or args.worst:
+            raise SepmjError("--design-point replays a design point: give no SCENARIO, --set, "
+                             "--sample or --worst")  # fmt: skip
+        return design_point(Path(args.from_dir))
     if args.from_dir:
         if args.scenario or args.set:
             raise SepmjError("--from runs a campaign sample: give no SCENARIO or --set")
@@ -225,3 +239,30 @@ def common_args(p: argparse.ArgumentParser, out_default: str) -> None:
     p.add_argument(
         "--quiet", action="store_true", help="print nothing on success (no progress bar either)"
     )
+
+
+RELIABILITY_JSON = "reliability.json"
+
+
+def design_point(src: Path):
+    """Scenario and per-world overrides of the design point stored by `sepmj reliability`."""
+    import json
+
+    import numpy as np
+
+    from sepmj.core import scenario
+
+    f = src / RELIABILITY_JSON
+    try:
+        rel = json.loads(f.read_text())
+    except FileNotFoundError:
+        raise SepmjError(f"{src} is not a `sepmj reliability` directory (no {f.name})") from None
+    except (OSError, ValueError) as e:
+        raise SepmjError(f"cannot read {f}: {e}") from None
+    dp = rel.get("design_point")
+    if not dp:
+        raise SepmjError(f"{f}: no design point (the search did not converge: {rel.get('event')})")
+    if "overrides" not in rel or not (src / SCENARIO_COPY).exists():
+        raise SepmjError(f"{src} keeps no scenario copy: rerun `sepmj reliability` to replay it")
+    sc = scenario.load(src / SCENARIO_COPY, rel["overrides"])
+    return sc, {path: np.array([float(v)]) for path, v in dp.items()}, None, None

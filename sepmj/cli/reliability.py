@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 from pathlib import Path
 
 from sepmj.cli.common import Staging, check_writable, common_args
+from sepmj.core.files import SCENARIO_COPY
 
 DEFAULT_RELIABILITY_OUT = "sepmj-reliability"
 
@@ -61,11 +63,17 @@ def run(args: argparse.Namespace) -> int:
     res = study.run_reliability(
         sc, args.event, method=args.method, runs=args.runs, seed=args.seed, nthread=args.threads
     )
+    # the scenario copy lets `sepmj simulate --from DIR --design-point` replay it
+    src, ov = scenario.copy_inputs(args.scenario, sc, args.set)
+    res["overrides"] = list(ov)
     with Staging(out) as tmp:
+        shutil.copyfile(src, tmp / SCENARIO_COPY)
         (tmp / "reliability.json").write_text(json.dumps(res, indent=2) + "\n")
     if not args.quiet:
         print_reliability(res)
-        print(f"  wrote {out}/reliability.json")
+        print(f"  wrote {out}/: reliability.json, scenario.toml")
+        if res.get("design_point"):
+            print(f"  replay the design point: sepmj simulate --from {out} --design-point")
     return 0
 
 

@@ -57,6 +57,11 @@ def run(args: argparse.Namespace) -> int:
     eng = engine.Engine(sc, 1, ov, nthread=1)
     res = eng.run(trace=True)
     s = summary.summarize(res, sc)
+    if getattr(args, "design_point", False):
+        s["design_point"] = {
+            "from": str(args.from_dir),
+            "inputs": {path: float(v[0]) for path, v in ov.items()},
+        }
     if stored is not None:
         same = bool(
             np.array_equal(res.d_rel_m[0], stored["d_rel_m"], equal_nan=True)
@@ -87,6 +92,8 @@ def run(args: argparse.Namespace) -> int:
         plots.inertial_positions(tr, tmp / "inertial_positions.png")
     if not args.quiet:
         print(summary.format_text(s))
+        if "design_point" in s:
+            print(f"  replayed the design point of {s['design_point']['from']}")
         if "replay" in s:
             r = s["replay"]
             print(
