@@ -234,6 +234,21 @@ def test_fosm_and_compare_cli(tmp_path, capsys):
     ):
         assert (m / name).exists()
     assert (f / "envelope.png").exists() and (f / "importance.png").exists()
+    # a reliability result beside them
+    rel = tmp_path / "rel"
+    rel.mkdir()
+    r = {"event": "d_rel@3<safe", "method": "is", "p": 0.0197, "ci95": [0.0182, 0.0212],
+         "cov": 0.039, "beta": 2.0476, "runs": 1878, "failed": 0}  # fmt: skip
+    (rel / "reliability.json").write_text(json.dumps(r))
+    c2 = tmp_path / "cmp2"
+    assert main(["compare", str(f), str(m), "--reliability", str(rel), "--out", str(c2),
+                 "--quiet"]) == 0  # fmt: skip
+    text = (c2 / "report.md").read_text()
+    assert "| d_rel@3<safe | IS | 0.0197 | [0.0182, 0.0212] | 0.039 | 2.048 | 1878 | 0 |" in text
+    assert main(["compare", str(f), str(m), "--reliability", str(tmp_path / "none"),
+                 "--out", str(tmp_path / "cmp3")]) == 2  # fmt: skip
+    assert "no reliability.json" in capsys.readouterr().err
+    assert not (tmp_path / "cmp3").exists()
 
 
 def test_mc_bad_input(tmp_path, capsys):

@@ -22,6 +22,13 @@ def add_parser(sub) -> None:
     p.add_argument("fosm_dir", metavar="FOSM_DIR", help="output directory of `sepmj fosm`")
     p.add_argument("mc_dir", metavar="MC_DIR", help="output directory of `sepmj mc`")
     p.add_argument(
+        "--reliability",
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="also report a `sepmj reliability` directory's probability (repeatable)",
+    )
+    p.add_argument(
         "--out",
         default="sepmj-compare",
         metavar="DIR",
@@ -36,6 +43,8 @@ def run(args: argparse.Namespace) -> int:
 
     fosm, mc = report.load_stats(Path(args.fosm_dir)), report.load_stats(Path(args.mc_dir))
     c = report.compare(fosm, mc)
+    rel = [report.load_reliability(Path(d)) for d in args.reliability]
+    c["reliability"] = rel
     out = Path(args.out)
     check_writable(out)
     with Staging(out) as tmp:
@@ -48,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
             other_label="FOSM",
         )
         (tmp / "comparison.json").write_text(json.dumps(c, indent=2) + "\n")
-        (tmp / "report.md").write_text(report.markdown(c, fosm, mc, ["envelope_compare.png"]))
+        (tmp / "report.md").write_text(report.markdown(c, fosm, mc, ["envelope_compare.png"], rel))
     if not args.quiet:
         print((out / "report.md").read_text())
     return 0

@@ -75,7 +75,39 @@ def compare(fosm: dict, mc: dict) -> dict:
     return out
 
 
-def markdown(c: dict, fosm: dict, mc: dict, figures: list[str]) -> str:
+def load_reliability(d: Path) -> dict:
+    """A `sepmj reliability` directory's reliability.json."""
+    p = Path(d) / "reliability.json"
+    try:
+        return json.loads(p.read_text())
+    except FileNotFoundError:
+        raise SepmjError(f"{d} has no reliability.json: run `sepmj reliability` there") from None
+    except (OSError, json.JSONDecodeError) as e:
+        raise SepmjError(f"cannot read {p}: {e}") from None
+
+
+def reliability_rows(results: list[dict]) -> list[str]:
+    """Markdown rows of rare-event results beside the Monte Carlo ones."""
+    L = [
+        "",
+        "## Rare-event probabilities (`sepmj reliability`)",
+        "",
+        "| event | method | P | 95% CI | CoV | beta | runs | failed |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in results:
+        ci = "-" if r.get("ci95") is None else f"[{r['ci95'][0]:.3g}, {r['ci95'][1]:.3g}]"
+        cov = "-" if r.get("cov") is None else f"{r['cov']:.3f}"
+        beta = "-" if r.get("beta") is None else f"{r['beta']:.3f}"
+        p = "-" if r.get("p") is None else f"{r['p']:.4g}"
+        L.append(f"| {r['event']} | {r['method'].upper()} | {p} | {ci} | {cov} | {beta} | "
+                 f"{r['runs']} | {r['failed']} |")  # fmt: skip
+    return L
+
+
+def markdown(
+    c: dict, fosm: dict, mc: dict, figures: list[str], reliability: list[dict] = ()
+) -> str:
     """report.md text."""
     first = next(iter(c["times"]))
     L = ["# sepmj uncertainty report: FOSM (Eq. 7.1) against Monte Carlo", ""]
@@ -161,6 +193,8 @@ def markdown(c: dict, fosm: dict, mc: dict, figures: list[str]) -> str:
     for q in fosm["parameters"]:
         row = [f"{fosm['outputs']['d_rel_m'][k]['importance'][q['path']]:.3f}" for k in c["times"]]
         L.append(f"| {q['label']} | " + " | ".join(row) + " |")
+    if reliability:
+        L += reliability_rows(list(reliability))
     if figures:
         L += ["", "## Figures", ""] + [f"![{f}]({f})" for f in figures]
     return "\n".join(L) + "\n"
