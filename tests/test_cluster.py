@@ -206,3 +206,21 @@ def test_worker_killed_mid_chunk_gives_the_identical_table(tmp_path, local_clust
         assert ("processing", "memory") in [(a, b) for a, b, _ in story[lost[0] :]], story
     client.wait_for_workers(2, timeout=60)  # the nanny restarted the killed worker
     assert killed["pid"] not in client.run(os.getpid).values()
+
+
+def test_sequential_stop_on_the_cluster_is_the_in_process_one(tmp_path, local_cluster):
+    """`--until` stops at the same run count, with the same table, on Dask."""
+    import json
+
+    from tests.test_stopping import CAP, MIN_RUNS, SEED, UNTIL
+
+    outs = {}
+    for name, client, chunk in (("local", None, 8), ("dask", local_cluster, 12)):
+        out = tmp_path / name
+        store.prepare(out, None, list(SHORT), "mc", CAP, SEED, chunk, until=UNTIL,
+                      min_runs=MIN_RUNS)  # fmt: skip
+        assert runner.run_mc(out, threads=1, progress=False, client=client)
+        outs[name] = out
+    a, b = (json.loads((outs[k] / store.STOP).read_text()) for k in ("local", "dask"))
+    assert a["runs_used"] == b["runs_used"] < CAP and a["targets"] == b["targets"]
+    assert_tables_identical(_table(outs["local"]), _table(outs["dask"]))
