@@ -21,8 +21,10 @@ def add_parser(sub) -> None:
         "render",
         help="render the separation headless to MP4 or GIF (and PNG key frames)",
         description="Render one separation offline with MuJoCo's Renderer (MUJOCO_GL=egl, "
-        "falling back to osmesa; a MUJOCO_GL you set is used alone). A text overlay shows "
-        "time, d_rel, clearance and the current event. Exit code 2 if no GL backend works.",
+        "falling back to osmesa; a MUJOCO_GL you set is used alone): a wide view that "
+        "zooms with the separation, close-ups following the booster, the payload and the "
+        "parachute, and a HUD with time, event, d_rel, clearance, Mach, q and a d_rel strip "
+        "chart. Exit code 2 on bad input or if no GL backend works.",
     )
     scenario_arg(p)
     p.add_argument(
@@ -32,8 +34,8 @@ def add_parser(sub) -> None:
         help="video to write, .mp4 or .gif (default: ./separation.mp4)",
     )
     set_arg(p)
-    p.add_argument("--width", type=int, default=640, help="frame width in pixels (even)")
-    p.add_argument("--height", type=int, default=360, help="frame height in pixels (even)")
+    p.add_argument("--width", type=int, default=1280, help="frame width in pixels (even)")
+    p.add_argument("--height", type=int, default=720, help="frame height in pixels (even)")
     p.add_argument("--fps", type=float, default=30.0, help="frames per second of sim time")
     p.add_argument(
         "--start",
@@ -49,42 +51,64 @@ def add_parser(sub) -> None:
         metavar="S",
         help="window end, s after separation (default: the run's end)",
     )
-    p.add_argument(
-        "--camera",
-        choices=("chase", "side"),
-        default="chase",
-        help="chase: follows the stages and parachute; side: fixed MJCF camera",
-    )
     p.add_argument("--keyframes", metavar="DIR", help="also write one PNG per event to DIR")
     sample_args(p, "render")
+    p.add_argument(
+        "--compare-nominal",
+        action="store_true",
+        help="with --from: the sample (left) beside the campaign's nominal run (right), "
+        "on the same clock",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     p.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    from sepmj.sim import engine
-    from sepmj.views import render
-
-    if args.width % 2 or args.height % 2 or args.width < 16 or args.height < 16:
-        raise SepmjError("--width and --height must be even and >= 16 (H.264 needs even sizes)")
-    if args.fps <= 0:
-        raise SepmjError("--fps must be > 0")
+def _inputs(args: argparse.Namespace, spec) -> tuple:
+    """Check everything that can be wrong before any work: (scenario, overrides, k)."""
+    spec.check()
     out = Path(args.out)
     if out.suffix.lower() not in (".mp4", ".gif"):
         raise SepmjError(f"--out {out}: must end in .mp4 or .gif")
-    sc, ov, _k, _stored = run_inputs(args)
+    if args.compare_nominal and not args.from_dir:
+        raise SepmjError(
+            "--compare-nominal shows a Monte Carlo sample beside its campaign's nominal run: "
+            "give --from MC_DIR with --sample K or --worst"
+        )
+    sc, ov, k, _stored = run_inputs(args)
     check_writable(out.parent if str(out.parent) else Path("."))
     if args.keyframes:
         check_writable(Path(args.keyframes))
-    spec = render.RenderSpec(args.width, args.height, args.fps, args.start, args.end, args.camera)
+    return sc, ov, k
+
+
+def _traced(sc, ov):
+    from sepmj.sim import engine
+
     eng = engine.Engine(sc, 1, ov, nthread=1)
     res = eng.run(trace=True)
-    tr = res.trace.arrays()
+    return eng.vehicle, res.trace.arrays()
+
+
+def run(args: argparse.Namespace) -> int:
+    from sepmj.views import render
+
+    spec = render.RenderSpec(args.width, args.height, args.fps, args.start, args.end)
+    sc, ov, k = _inputs(args, spec)
+    out = Path(args.out)
+    safe = sc.analysis.safe_distance_m
+    vehicle, tr = _traced(sc, ov)
+    if args.compare_nominal:
+        label = f"SAMPLE {k}" + (" (worst clearance)" if args.worst else "")
+        rr = render.CompareRenderer(
+            (vehicle, tr, label), (*_traced(sc, {}), "NOMINAL"), spec, safe_distance_m=safe
+        )
+    else:
+        label = f"SAMPLE {k}" if k is not None else ""
+        rr = render.SeparationRenderer(vehicle, tr, spec, label=label, safe_distance_m=safe)
     times = render.frame_times(tr["t_s"], spec)
-    rr = render.SeparationRenderer(eng.vehicle, tr, spec)
     bar = None
     if not args.quiet:
-        from sepmj.uq.campaign import Progress
+        from sepmj.uq.campaign import Progress  # moving to sepmj.exec.progress
 
         bar = Progress(len(times), label="render")
     tmp = out.with_name(f".{out.stem}.partial{out.suffix}")
@@ -103,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
 
             kdir = Path(args.keyframes)
             kdir.mkdir(parents=True, exist_ok=True)
-            for name, t in render.event_times(tr, res).items():
+            for name, t in render.event_times(tr).items():
                 f = kdir / f"{t:07.3f}s_{name.replace(' ', '_')}.png"
                 Image.fromarray(rr.frame(t)).save(f)
                 written.append(f)
@@ -116,7 +140,9 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(
             f"rendered {n} frames at {spec.fps:g} fps ({n / spec.fps:.2f} s), "
-            f"{spec.width}x{spec.height}, {spec.camera} camera, "
-            f"MUJOCO_GL={os.environ.get('MUJOCO_GL')}: " + ", ".join(map(str, written))
+            f"{spec.width}x{spec.height}"
+            + (", sample beside nominal" if args.compare_nominal else "")
+            + f", MUJOCO_GL={os.environ.get('MUJOCO_GL')}: "
+            + ", ".join(map(str, written))
         )
     return 0

@@ -1,0 +1,47 @@
+"""Where things go on the frame: the wide view, three close-ups, HUD and chart."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+Rect = tuple[int, int, int, int]  # x, y (top left), width, height; pixels
+INSETS = ("booster", "payload", "chute")
+INSET_TITLES = {"booster": "BOOSTER", "payload": "PAYLOAD", "chute": "PARACHUTE"}
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Pixel rectangles of one panel (the whole frame, or half of a compare frame).
+
+    Attributes:
+        width, height: panel size, px.
+        font_px: HUD text size, px.
+        insets: close-up rectangle per body (INSETS), right-hand column.
+        hud: text panel, top left; chart: d_rel strip chart, top, right of the HUD.
+        free: (left, top, right, bottom) fractions of the wide view not covered.
+    """
+
+    width: int
+    height: int
+    font_px: int
+    insets: dict
+    hud: Rect
+    chart: Rect
+    free: tuple[float, float, float, float]
+
+    @classmethod
+    def of(cls, width: int, height: int) -> Layout:
+        """The layout for a panel of width x height pixels (designed at 1280 x 720)."""
+        s = min(width / 1280, height / 720)
+        m = max(4, round(12 * s))
+        ih = (height - 4 * m) // 3 // 2 * 2
+        iw = min(int(ih * 16 / 9), width // 3) // 2 * 2
+        ih = min(ih, int(iw * 9 / 16)) // 2 * 2
+        x = width - m - iw
+        insets = {n: (x, m + i * (ih + m), iw, ih) for i, n in enumerate(INSETS)}
+        font_px = max(11, round(17 * s))
+        hud = (m, m, min(round(400 * s), x - 2 * m), round(font_px * 1.3 * 7 + 10))
+        cx = hud[0] + hud[2] + m
+        chart = (cx, m, max(60, x - m - cx), max(hud[3], round(170 * s)))
+        top = (chart[1] + chart[3] + m) / height
+        return cls(width, height, font_px, insets, hud, chart, (0.0, top, x / width, 1.0))
