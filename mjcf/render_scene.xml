@@ -19,8 +19,8 @@
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.36 0.58 0.88"
              rgb2="0.86 0.91 0.97" width="256" height="256"/>
     <!-- Fields 100 m square (a 2x2 checker per 200 m tile), with field edges. -->
-    <texture name="fields" type="2d" builtin="checker" rgb1="0.56 0.66 0.36"
-             rgb2="0.47 0.58 0.30" mark="edge" markrgb="0.80 0.76 0.62"
+    <texture name="fields" type="2d" builtin="checker" rgb1="0.64 0.72 0.44"
+             rgb2="0.55 0.64 0.37" mark="edge" markrgb="0.80 0.76 0.62"
              width="512" height="512"/>
     <material name="ground" texture="fields" texuniform="true" texrepeat="0.005 0.005"
               reflectance="0" specular="0" shininess="0"/>

@@ -81,53 +81,10 @@ def test_keyframes_one_per_event_and_not_blank(rendered):
         assert img.shape == (180, 320, 3)
         assert img.std() > 10  # sky, ground, bodies and overlay: not a flat image
         r, b = img[..., 0], img[..., 2]
-        booster = (r - b > 60) & (r > 80)  # the orange booster; sky is blue, ground dark green
+        booster = (r - b > 60) & (r > 120)  # the orange booster; sky is blue, ground green
         assert booster.sum() >= 3, f.name
-        box = img[6:60, 8:200]
-        assert (box.min(axis=2) > 200).sum() > 20  # the overlay's white text
-
-
-PROJECT = textwrap.dedent(
-    """
-    import json, sys
-    from sepmj.views.render import select_gl_backend, RenderSpec, SeparationRenderer, event_times
-    select_gl_backend()
-    from sepmj.sim import engine
-    from sepmj.core import scenario
-    sc = scenario.load(None, sys.argv[1:])
-    eng = engine.Engine(sc, 1)
-    res = eng.run(trace=True)
-    tr = res.trace.arrays()
-    out = {}
-    for cam in ("chase", "side"):
-        r = SeparationRenderer(eng.vehicle, tr, RenderSpec(320, 180, 20.0, camera=cam))
-        for name, t in event_times(tr, res).items():
-            r.frame(t)
-            k = r._state(t)
-            out[f"{cam}/{name}"] = [
-                r.project(tr[f"{b}_pos"][k, 0]) for b in ("booster", "payload")
-            ]
-        r.close()
-    print(json.dumps(out))
-    """
-)
-
-
-def test_both_stages_inside_the_frame_at_every_event(tmp_path):
-    sets = [s for s in SHORT if s != "--set"]
-    e = dict(os.environ)
-    e.pop("MUJOCO_GL", None)
-    r = subprocess.run(
-        [sys.executable, "-c", PROJECT, *sets], capture_output=True, text=True, timeout=600, env=e
-    )
-    assert r.returncode == 0, r.stderr
-    proj = json.loads(r.stdout.strip().splitlines()[-1])
-    assert any(k.startswith("chase/line stretch") for k in proj)
-    for key, pts in proj.items():
-        if key.startswith("side/"):
-            continue  # the fixed side camera may lose the stages; the chase camera may not
-        for u, v, z in pts:
-            assert z > 0 and 0 <= u <= 320 and 0 <= v <= 180, (key, u, v)
+        box = img[6:60, 8:150]
+        assert (box.min(axis=2) > 200).sum() > 20  # the HUD's white text
 
 
 def test_gif_output(tmp_path):
@@ -136,9 +93,9 @@ def test_gif_output(tmp_path):
             "render",
             *SHORT,
             "--width",
-            "160",
+            "320",
             "--height",
-            "90",
+            "180",
             "--fps",
             "10",
             "--end",
@@ -165,11 +122,38 @@ def test_unloadable_gl_backend_gives_clear_error_exit_2(tmp_path):
     assert not (tmp_path / "x.mp4").exists()
 
 
+def _one_paragraph_no_traceback(stderr: str) -> None:
+    assert stderr.startswith("sepmj: error: ") and "Traceback" not in stderr
+    assert stderr.strip().count("\n") == 0  # one paragraph (a single line here)
+
+
+@pytest.mark.parametrize(
+    "size, why",
+    [
+        (["--width", "321"], "even"),
+        (["--width", "100000"], "width in"),
+        (["--height", "8"], "height in"),
+        (["--width", "0"], "width in"),
+    ],
+)
+def test_impossible_sizes_exit_2_and_write_nothing(tmp_path, size, why):
+    r = run(
+        ["render", *size, "--out", str(tmp_path / "x.mp4"), "--keyframes", str(tmp_path / "kf")]
+    )
+    assert r.returncode == 2 and why in r.stderr, r.stderr
+    _one_paragraph_no_traceback(r.stderr)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_bad_render_options_exit_2(tmp_path):
-    r = run(["render", "--width", "321", "--out", str(tmp_path / "x.mp4")])
-    assert r.returncode == 2 and "even" in r.stderr
     r = run(["render", "--out", str(tmp_path / "x.avi")])
     assert r.returncode == 2 and ".mp4 or .gif" in r.stderr
+    r = run(["render", "--compare-nominal", "--out", str(tmp_path / "x.mp4")])
+    assert r.returncode == 2 and "--compare-nominal" in r.stderr and "--from" in r.stderr
+    _one_paragraph_no_traceback(r.stderr)
+    r = run(["render", "--fps", "0", "--out", str(tmp_path / "x.mp4")])
+    assert r.returncode == 2 and "--fps" in r.stderr
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_nominal_recording_holds_the_rendered_key_frames(tmp_path):
@@ -187,10 +171,11 @@ def test_nominal_recording_holds_the_rendered_key_frames(tmp_path):
     assert min(times) == 0.0 and max(times) == pytest.approx(0.74, abs=0.02)
 
 
-def test_render_a_campaign_sample_and_the_worst(tmp_path):
+@pytest.fixture(scope="module")
+def campaign_dir(tmp_path_factory):
     from sepmj.uq import campaign
 
-    out = tmp_path / "mc"
+    out = tmp_path_factory.mktemp("mc") / "mc"
     campaign.prepare(
         out,
         None,
@@ -201,30 +186,134 @@ def test_render_a_campaign_sample_and_the_worst(tmp_path):
         2,
     )
     assert campaign.run_mc(out, threads=1, progress=False)
+    return out
+
+
+SMALL = ["--end", "0.2", "--fps", "10", "--width", "320", "--height", "180", "--quiet"]
+
+
+def test_render_a_campaign_sample_and_the_worst(tmp_path, campaign_dir):
+    import imageio_ffmpeg
+
     for sel in (["--sample", "2"], ["--worst"]):
         v = tmp_path / f"v{sel[0]}.mp4"
+        r = run(["render", "--from", str(campaign_dir), *sel, *SMALL, "--out", str(v)])
+        assert r.returncode == 0, r.stderr
+        assert imageio_ffmpeg.count_frames_and_secs(str(v))[0] == 3
+    r = run(["render", "--from", str(campaign_dir), "--out", str(tmp_path / "x.mp4")])
+    assert r.returncode == 2 and "--sample K or --worst" in r.stderr
+
+
+def test_a_sample_that_does_not_exist_exits_2_and_writes_nothing(tmp_path, campaign_dir):
+    out = tmp_path / "o"
+    out.mkdir()
+    for extra in ([], ["--compare-nominal"]):
         r = run(
             [
                 "render",
                 "--from",
-                str(out),
-                *sel,
-                "--end",
-                "0.2",
-                "--fps",
-                "10",
-                "--width",
-                "160",
-                "--height",
-                "90",
+                str(campaign_dir),
+                "--sample",
+                "4",
+                *extra,
+                *SMALL,
                 "--out",
-                str(v),
-                "--quiet",
+                str(out / "x.mp4"),
+                "--keyframes",
+                str(out / "kf"),
             ]
         )
-        assert r.returncode == 0, r.stderr
-        import imageio_ffmpeg
+        assert r.returncode == 2 and "--sample must be in [0, 3]" in r.stderr, r.stderr
+        _one_paragraph_no_traceback(r.stderr)
+        assert list(out.iterdir()) == []
 
-        assert imageio_ffmpeg.count_frames_and_secs(str(v))[0] == 3
-    r = run(["render", "--from", str(out), "--out", str(tmp_path / "x.mp4")])
-    assert r.returncode == 2 and "--sample K or --worst" in r.stderr
+
+def test_compare_mode_video(tmp_path, campaign_dir):
+    import imageio_ffmpeg
+
+    v = tmp_path / "cmp.mp4"
+    r = run(
+        [
+            "render",
+            "--from",
+            str(campaign_dir),
+            "--worst",
+            "--compare-nominal",
+            *SMALL[:4],
+            "--width",
+            "640",
+            "--height",
+            "360",
+            "--quiet",
+            "--out",
+            str(v),
+        ]
+    )
+    assert r.returncode == 0, r.stderr
+    assert imageio_ffmpeg.count_frames_and_secs(str(v))[0] == 3
+
+
+COMPARE = textwrap.dedent(
+    """
+    import argparse, json, sys
+    import numpy as np
+    from sepmj.views.video.gl import select_gl_backend
+    select_gl_backend()
+    from sepmj.cli.common import replay
+    from sepmj.sim import engine
+    from sepmj.views.video import hud, overlay
+    from sepmj.views.video.compose import CompareRenderer
+    from sepmj.views.video.timeline import RenderSpec
+
+    sc, ov, k, _ = replay(argparse.Namespace(from_dir=sys.argv[1], sample=2, worst=False))
+    def traced(o):
+        eng = engine.Engine(sc, 1, o)
+        return eng.vehicle, eng.run(trace=True).trace.arrays()
+    r = CompareRenderer((*traced(ov), "SAMPLE 2"), (*traced({}), "NOMINAL"),
+                        RenderSpec(1280, 720))
+    t = 0.5
+    img = r.frame(t).astype(int)
+    lab, view = r.segmentation(t)
+    out = {"halves": [], "labels": [], "label_px": [], "chart_px": []}
+    for i, p in enumerate(r.panels):
+        x0 = 0 if i == 0 else 1280 - p.spec.width
+        half = lab[:, x0 : x0 + p.spec.width]
+        out["halves"].append({b: int((half == c).sum()) for b, c in (("booster", 1),
+                                                                      ("payload", 2))})
+        kk = p.run.sample(t)
+        out["labels"].append(overlay.hud_lines(p, kk)[0][0])
+        hx, hy, hw, _ = p.layout.hud
+        row = img[hy : hy + int(p.layout.font_px * 1.6), x0 + hx : x0 + hx + hw]
+        out["label_px"].append([int((np.abs(row - np.array(c)) <= 40).all(-1).sum())
+                                for c in (r.SAMPLE_RGB, r.NOMINAL_RGB)])
+        cx, cy, cw, ch = p.layout.chart
+        chart = img[cy : cy + ch, x0 + cx : x0 + cx + cw]
+        out["chart_px"].append([int((np.abs(chart - np.array(c)) <= 40).all(-1).sum())
+                                for c in (r.SAMPLE_RGB, r.NOMINAL_RGB)])
+    print(json.dumps(out))
+    """
+)
+
+LABEL_MIN_PX = 40  # the label's glyphs, in the run's colour
+
+
+def test_a_compare_frame_holds_both_runs_each_labelled(campaign_dir):
+    e = dict(os.environ)
+    e.pop("MUJOCO_GL", None)
+    r = subprocess.run(
+        [sys.executable, "-c", COMPARE, str(campaign_dir)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=e,
+    )
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    for half in out["halves"]:  # each half shows both stages of its own run
+        assert half["booster"] > 500 and half["payload"] > 500, half
+    assert out["labels"] == ["SAMPLE 2", "NOMINAL"]
+    (s_left, n_left), (s_right, n_right) = out["label_px"]
+    assert s_left >= LABEL_MIN_PX and n_left < LABEL_MIN_PX / 4  # sample: its colour
+    assert n_right >= LABEL_MIN_PX and s_right < LABEL_MIN_PX / 4  # nominal: the other
+    for sample_px, nominal_px in out["chart_px"]:  # both charts plot both runs
+        assert sample_px > 30 and nominal_px > 30

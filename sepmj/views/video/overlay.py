@@ -15,6 +15,8 @@ from sepmj.views.video.timeline import event_label, event_times
 BORDER_RGB = (235, 235, 235)
 LABEL_BG_RGB = (20, 24, 32)
 RUN_LABEL_RGB = (255, 210, 60)
+MARKER_RGB = {"booster": (255, 140, 50), "payload": (80, 150, 255)}
+MARKER_RADIUS_PX = 11
 
 
 class Canvas:
@@ -53,6 +55,14 @@ class Canvas:
             self.dr.text(xy, s, fill=rgb, font=f, stroke_width=sw, stroke_fill=(0, 0, 0))
         bb = self.md.textbbox(xy, s, font=f, stroke_width=sw)
         self.md.rectangle(bb, fill=255)
+
+    def marker(self, uv, rgb, radius: int) -> None:
+        """A ring of radius px about pixel uv: where a stage is when it is small."""
+        u, v = uv
+        box = [u - radius, v - radius, u + radius, v + radius]
+        if self.img is not None:
+            self.dr.ellipse(box, outline=rgb, width=3)
+        self.md.ellipse(box, outline=255, width=3)
 
     def outline(self, rect, rgb, width: int) -> None:
         x, y, w, h = rect
@@ -160,6 +170,7 @@ def draw(sr, img: np.ndarray | None, k: int, cams: dict):
     for name in ("booster", "payload"):
         u, v, _ = framing.project(main, run.at(f"{name}_pos", k), lay.width, lay.height)
         if np.isfinite(u):
+            cv.marker((float(u), float(v)), MARKER_RGB[name], MARKER_RADIUS_PX)
             cv.text((float(u) + 14, float(v) + 10), name, hud.TEXT_RGB, max(10, px - 3), True)
     c, _, e2 = sr.ring_plane(k, main)
     for i, r in enumerate(sr.rings_at(k)):
