@@ -69,7 +69,8 @@ class SeparationRenderer:
         self.opt.geomgroup[:] = [1, 1, 1, 0, 0, 0]
         self.cam = mujoco.MjvCamera()
         _, _, iw, ih = self.layout.insets["booster"]
-        self.main = _renderer(self.m, spec.height, spec.width)
+        _, _, mw, mh = self.layout.main
+        self.main = _renderer(self.m, mh, mw)
         self.inset = _renderer(self.m, ih, iw)
         self.labels = self.rm.body_of_geom()
         self.chart_runs: list = [(self.run, hud.CURVE_RGB)]  # (Run, rgb) the chart plots
@@ -211,7 +212,13 @@ class SeparationRenderer:
         r = self.main
         (r.enable_segmentation_rendering if segment else r.disable_segmentation_rendering)()
         self._draw(r, views["main"], k, wide=True)
-        out = r.render()
+        main = r.render()
+        if segment:
+            out = np.full((self.spec.height, self.spec.width, 2), -1, dtype=main.dtype)
+        else:
+            out = np.empty((self.spec.height, self.spec.width, 3), dtype=np.uint8)
+            out[:] = self.layout.sidebar_rgb
+        out[:, : main.shape[1]] = main
         cams = {"main": _glcam_copy(r.scene.camera[0])}
         ri = self.inset
         (ri.enable_segmentation_rendering if segment else ri.disable_segmentation_rendering)()
@@ -236,7 +243,8 @@ class SeparationRenderer:
         Returns:
             labels (H, W) int: 0 sky or nothing, 1 booster, 2 payload, 3 + i the
             extra scene.EXTRAS[i], -2 the ground, SEG_OVERLAY under the overlay;
-            view (H, W) int: 0 the wide view, 1 + i the close-up INSETS[i].
+            view (H, W) int: 0 the wide view, 1 + i the close-up INSETS[i], -1 the
+            sidebar around the close-ups.
         """
         k = self._state(t)
         seg, cams = self._render_all(k, segment=True)
@@ -244,12 +252,14 @@ class SeparationRenderer:
         labels = np.where(geom >= 0, self.labels[np.clip(geom, 0, None)], 0)
         labels[geom == self.rm.ground] = -2
         _, mask = overlay.draw(self, None, k, cams)
-        labels[mask] = SEG_OVERLAY
-        return labels, self.view_map()
+        view = self.view_map()
+        labels[mask | (view < 0)] = SEG_OVERLAY
+        return labels, view
 
     def view_map(self) -> np.ndarray:
         """(H, W) int: which view each pixel of a frame comes from (0 wide, 1+i inset i)."""
-        v = np.zeros((self.spec.height, self.spec.width), dtype=np.int64)
+        v = np.full((self.spec.height, self.spec.width), -1, dtype=np.int64)
+        v[:, : self.layout.main[2]] = 0
         for i, name in enumerate(INSETS):
             x, y, iw, ih = self.layout.insets[name]
             v[y : y + ih, x : x + iw] = 1 + i

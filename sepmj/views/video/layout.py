@@ -16,18 +16,22 @@ class Layout:
     Attributes:
         width, height: panel size, px.
         font_px: HUD text size, px.
-        insets: close-up rectangle per body (INSETS), right-hand column.
+        main: the wide view, left of the sidebar (x, y, w, h).
+        insets: close-up rectangle per body (INSETS), in the right-hand sidebar.
         hud: text panel, top left; chart: d_rel strip chart, top, right of the HUD.
         free: (left, top, right, bottom) fractions of the wide view not covered.
+        sidebar_rgb: the sidebar's colour around the close-ups.
     """
 
     width: int
     height: int
     font_px: int
+    main: Rect
     insets: dict
     hud: Rect
     chart: Rect
     free: tuple[float, float, float, float]
+    sidebar_rgb: tuple = (24, 28, 36)
 
     @classmethod
     def of(cls, width: int, height: int) -> Layout:
@@ -38,10 +42,11 @@ class Layout:
         iw = min(int(ih * 16 / 9), width // 3) // 2 * 2
         ih = min(ih, int(iw * 9 / 16)) // 2 * 2
         x = width - m - iw
+        main = (0, 0, (x - m) // 2 * 2, height)
         insets = {n: (x, m + i * (ih + m), iw, ih) for i, n in enumerate(INSETS)}
         font_px = max(11, round(17 * s))
         hud = (m, m, min(round(400 * s), x - 2 * m), round(font_px * 1.3 * 7 + 10))
         cx = hud[0] + hud[2] + m
         chart = (cx, m, max(60, x - m - cx), max(hud[3], round(170 * s)))
         top = (chart[1] + chart[3] + m) / height
-        return cls(width, height, font_px, insets, hud, chart, (0.0, top, x / width, 1.0))
+        return cls(width, height, font_px, main, insets, hud, chart, (0.0, top, 1.0, 1.0))

@@ -20,60 +20,93 @@ MARKER_RADIUS_PX = 11
 
 
 class Canvas:
-    """Pillow drawing that also records the covered pixels in a mask.
+    """Pillow drawing on a frame, or (img None) the mask of the pixels it would cover.
 
     Args:
         img: (H, W, 3) uint8 to paint on, or None to compute the mask only.
         size: (W, H) of the panel.
     """
 
+    _sprites: dict = {}  # (text, px, rgb) -> (fill mask, stroke mask): labels repeat
+
     def __init__(self, img: np.ndarray | None, size: tuple[int, int]) -> None:
         from PIL import Image, ImageDraw
 
         self.img = img
-        self.mask = Image.new("L", size, 0)
-        self.md = ImageDraw.Draw(self.mask)
-        self.pil = Image.fromarray(img) if img is not None else Image.new("RGB", (1, 1))
-        self.dr = ImageDraw.Draw(self.pil)
+        if img is None:
+            self.mask = Image.new("L", size, 0)
+            self.md = ImageDraw.Draw(self.mask)
+        else:
+            self.pil = Image.fromarray(img)
+            self.dr = ImageDraw.Draw(self.pil)
 
     def panel(self, rect) -> None:
         """A dimmed rectangle (x, y, w, h) to write on."""
         from PIL import Image
 
         x, y, w, h = rect
-        if self.img is not None:
-            sub = np.array(self.pil.crop((x, y, x + w, y + h)))
-            hud.dim(sub, (0, 0, w, h))
-            self.pil.paste(Image.fromarray(sub), (x, y))
-        self.md.rectangle([x, y, x + w - 1, y + h - 1], fill=255)
+        if self.img is None:
+            self.md.rectangle([x, y, x + w - 1, y + h - 1], fill=255)
+            return
+        sub = np.array(self.pil.crop((x, y, x + w, y + h)))
+        hud.dim(sub, (0, 0, w, h))
+        self.pil.paste(Image.fromarray(sub), (x, y))
 
     def text(self, xy, s: str, rgb, px: int, outlined: bool = False) -> None:
         """Text at xy (top left); outlined in black where it has no panel behind it."""
         f = hud.font(px)
         sw = 2 if outlined else 0
-        if self.img is not None:
-            self.dr.text(xy, s, fill=rgb, font=f, stroke_width=sw, stroke_fill=(0, 0, 0))
-        bb = self.md.textbbox(xy, s, font=f, stroke_width=sw)
-        self.md.rectangle(bb, fill=255)
+        if self.img is None:
+            self.md.rectangle(self.md.textbbox(xy, s, font=f, stroke_width=sw), fill=255)
+        elif not outlined:
+            self.dr.text(xy, s, fill=rgb, font=f)
+        else:  # stroked glyphs are slow to rasterise: keep each label's masks
+            key = (s, px)
+            if key not in self._sprites:
+                from PIL import Image, ImageDraw
+
+                x0, y0, x1, y1 = ImageDraw.Draw(Image.new("L", (1, 1))).textbbox(
+                    (0, 0), s, font=f, stroke_width=sw
+                )
+                masks = []
+                for width in (sw, 0):
+                    m = Image.new("L", (x1 - x0, y1 - y0), 0)
+                    ImageDraw.Draw(m).text(
+                        (-x0, -y0), s, fill=255, font=f, stroke_width=width, stroke_fill=255
+                    )
+                    masks.append(m)
+                self._sprites[key] = (masks, (x0, y0))
+            (stroke, fill), (x0, y0) = self._sprites[key]
+            at = (int(round(xy[0] + x0)), int(round(xy[1] + y0)))
+            self.pil.paste((0, 0, 0), at, stroke)
+            self.pil.paste(tuple(rgb), at, fill)
 
     def marker(self, uv, rgb, radius: int) -> None:
         """A ring of radius px about pixel uv: where a stage is when it is small."""
         u, v = uv
         box = [u - radius, v - radius, u + radius, v + radius]
-        if self.img is not None:
+        if self.img is None:
+            self.md.ellipse(box, outline=255, width=3)
+        else:
             self.dr.ellipse(box, outline=rgb, width=3)
-        self.md.ellipse(box, outline=255, width=3)
 
     def outline(self, rect, rgb, width: int) -> None:
         x, y, w, h = rect
         box = [x, y, x + w - 1, y + h - 1]
-        if self.img is not None:
+        if self.img is None:
+            self.md.rectangle(box, outline=255, width=width)
+        else:
             self.dr.rectangle(box, outline=rgb, width=width)
-        self.md.rectangle(box, outline=255, width=width)
 
-    def result(self) -> tuple[np.ndarray | None, np.ndarray]:
-        img = np.asarray(self.pil) if self.img is not None else None
-        return img, np.asarray(self.mask) > 0
+    def cover(self, box) -> None:
+        """Mark box [x0, y0, x1, y1] as covered (what the RGB path paints there itself)."""
+        if self.img is None:
+            self.md.rectangle(box, fill=255)
+
+    def result(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        if self.img is None:
+            return None, np.asarray(self.mask) > 0
+        return np.asarray(self.pil), None
 
 
 def _box(rect) -> list[int]:
@@ -131,7 +164,7 @@ def draw(sr, img: np.ndarray | None, k: int, cams: dict):
     for i, (s, rgb) in enumerate(lines):
         cv.text((x + 8, y + 6 + int(i * px * 1.3)), s, rgb, px)
     # strip chart
-    cv.md.rectangle(_box(lay.chart), fill=255)
+    cv.cover(_box(lay.chart))
     if img is not None:
         if sr.chart is None:
             ts = run.tr["t_s"]
@@ -161,21 +194,20 @@ def draw(sr, img: np.ndarray | None, k: int, cams: dict):
             ppm = framing.px_per_m(view.distance_m, hi, sr.fovy)
             if img is not None:
                 hud.scale_bar(cv.dr, (xi + 10, yi + hi - 10), ppm, wi // 3, max(10, px - 3))
-            cv.md.rectangle(
-                [xi + 6, yi + hi - 10 - px, xi + 10 + wi // 3 + 6 * px, yi + hi - 6], fill=255
-            )
+            cv.cover([xi + 6, yi + hi - 10 - px, xi + 10 + wi // 3 + 6 * px, yi + hi - 6])
         cv.outline(rect, BORDER_RGB, 2)
     # wide view: names beside the stages, ring radii
     main = cams["main"]
+    _, _, mw, mh = lay.main
     for name in ("booster", "payload"):
-        u, v, _ = framing.project(main, run.at(f"{name}_pos", k), lay.width, lay.height)
+        u, v, _ = framing.project(main, run.at(f"{name}_pos", k), mw, mh)
         if np.isfinite(u):
             cv.marker((float(u), float(v)), MARKER_RGB[name], MARKER_RADIUS_PX)
             cv.text((float(u) + 14, float(v) + 10), name, hud.TEXT_RGB, max(10, px - 3), True)
     c, _, e2 = sr.ring_plane(k, main)
     for i, r in enumerate(sr.rings_at(k)):
-        u, v, _ = framing.project(main, c - r * e2, lay.width, lay.height)
-        if np.isfinite(u) and 0 <= u < lay.width and 0 <= v < lay.height:
+        u, v, _ = framing.project(main, c - r * e2, mw, mh)
+        if np.isfinite(u) and 0 <= u < mw and 0 <= v < mh:
             s = f"{r:g} m safe" if i == 0 else f"{r:g} m"
             rgb = hud.SAFE_RGB if i == 0 else hud.TEXT_RGB
             cv.text((float(u) + 4, float(v) - px), s, rgb, max(10, px - 4), True)
