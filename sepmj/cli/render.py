@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 from pathlib import Path
 
@@ -52,6 +53,14 @@ def add_parser(sub) -> None:
         help="window end, s after separation (default: the run's end)",
     )
     p.add_argument("--keyframes", metavar="DIR", help="also write one PNG per event to DIR")
+    p.add_argument(
+        "--keyframe-at",
+        type=float,
+        action="append",
+        default=[],
+        metavar="S",
+        help="also write the frame at S s after separation to the --keyframes DIR (repeatable)",
+    )
     sample_args(p, "render")
     p.add_argument(
         "--compare-nominal",
@@ -74,6 +83,11 @@ def _inputs(args: argparse.Namespace, spec) -> tuple:
             "--compare-nominal shows a Monte Carlo sample beside its campaign's nominal run: "
             "give --from MC_DIR with --sample K or --worst"
         )
+    if args.keyframe_at and not args.keyframes:
+        raise SepmjError("--keyframe-at S writes into the --keyframes DIR: give --keyframes too")
+    for t in args.keyframe_at:
+        if not math.isfinite(t):
+            raise SepmjError(f"--keyframe-at {t}: must be a finite time in seconds")
     sc, ov, k, _stored = run_inputs(args)
     check_writable(out.parent if str(out.parent) else Path("."))
     if args.keyframes:
@@ -127,8 +141,13 @@ def run(args: argparse.Namespace) -> int:
 
             kdir = Path(args.keyframes)
             kdir.mkdir(parents=True, exist_ok=True)
-            for name, t in render.event_times(tr).items():
-                f = kdir / f"{t:07.3f}s_{name.replace(' ', '_')}.png"
+            stills = [
+                (t, f"{t:07.3f}s_{n.replace(' ', '_')}") for n, t in render.event_times(tr).items()
+            ]
+            t0, t1 = float(tr["t_s"][0]), float(tr["t_s"][-1])
+            stills += [(min(max(t, t0), t1), f"{t:07.3f}s") for t in args.keyframe_at]
+            for t, stem in stills:
+                f = kdir / f"{stem}.png"
                 Image.fromarray(rr.frame(t)).save(f)
                 written.append(f)
     finally:

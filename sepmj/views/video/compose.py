@@ -17,7 +17,7 @@ from sepmj.views.video.layout import INSETS, Layout
 from sepmj.views.video.timeline import RenderSpec, Run
 
 CLOSEUP_FIELD_M = {"booster": 5.0, "payload": 8.5}  # 2.0 m and 4.5 m stages, with room
-CHUTE_FIELD_MIN_M = 2.5
+CHUTE_FIELD_MIN_M = 1.5  # the bag (0.35 m) or a just-stretched canopy, large
 SEG_OVERLAY = -1  # segmentation label of pixels the overlay covers
 RINGS_M = (25.0, 50.0, 75.0, 100.0, 150.0, 200.0)
 
@@ -124,7 +124,9 @@ class SeparationRenderer:
             return apex, CHUTE_FIELD_MIN_M
         rig = extras.canopy.rigging(apex, attach, float(run.at("chute_cd_s", k)))
         reach = float(np.linalg.norm(rig["confluence"] - apex))
-        return apex + 0.45 * (rig["confluence"] - apex), max(CHUTE_FIELD_MIN_M, 1.3 * reach)
+        # the whole dome (radius dp/2 about the apex) and the lines to the confluence
+        field = max(CHUTE_FIELD_MIN_M, 1.5 * reach + rig["dp_m"])
+        return apex + 0.4 * (rig["confluence"] - apex), field
 
     def views(self, k: int) -> dict[str, framing.View]:
         """The wide view ("main") and each close-up at sample k."""

@@ -106,7 +106,7 @@ class StripChart:
         pil.paste(self.bg, (x, y))
         t0, t1 = self.t_range
         for t, d, rgb in curves:
-            sel = (t >= t0) & (t <= t_now_s + 1e-9)
+            sel = (t >= t0) & (t <= min(t_now_s, t1) + 1e-9)
             if sel.sum() >= 2:
                 xs, ys = x + self.X(t[sel]), y + self.Y(d[sel])
                 pts = list(zip(xs.tolist(), ys.tolist(), strict=True))

@@ -167,9 +167,8 @@ def draw(sr, img: np.ndarray | None, k: int, cams: dict):
     cv.cover(_box(lay.chart))
     if img is not None:
         if sr.chart is None:
-            ts = run.tr["t_s"]
-            t_end = ts[-1] if sr.spec.end_s is None else min(sr.spec.end_s, ts[-1])
-            t_start = ts[0] if sr.spec.start_s is None else max(sr.spec.start_s, ts[0])
+            ts = run.tr["t_s"]  # the whole run, whatever the window: key frames use it too
+            t_start, t_end = ts[0], ts[-1]
             top = max(float(np.nanmax(r.series("d_rel"))) for r, _ in sr.chart_runs)
             sr.chart = hud.StripChart(
                 lay.chart,
