@@ -99,7 +99,7 @@ class SeparationRenderer:
         ring = 1.05 * safe_distance_m * np.array([right, -right, up, -up])
         pts = np.concatenate([pts, pts[:, :1] + ring[None]], axis=1)  # the safe ring in view
         self.wide = framing.wide_views(
-            pts, spec.width / spec.height, self.fovy, self.layout.free, float(ts[1] - ts[0])
+            pts, mw / mh, self.fovy, self.layout.free, float(ts[1] - ts[0])
         )
         c = np.where(ts > 0, run.series("clearance"), np.inf)
         self.min_clear = np.minimum.accumulate(np.where(np.isfinite(c), c, np.inf))
