@@ -105,9 +105,10 @@ def test_layout_fits_the_frame_without_overlaps(size):
         for b in rects[i + 1 :]:
             sep = a[0] + a[2] <= b[0] or b[0] + b[2] <= a[0] or a[1] + a[3] <= b[1]
             assert sep or b[1] + b[3] <= a[1], (a, b)
-    for n in INSETS:  # the close-ups are beside the wide view, not on it
-        assert lay.insets[n][0] >= lay.main[2]
-    assert lay.main[2] % 2 == 0
+    for n in INSETS:  # the close-ups are beside or below the wide view, never on it
+        x, y, _, _ = lay.insets[n]
+        assert x >= lay.main[2] or y >= lay.main[3]
+    assert lay.main[2] % 2 == 0 and lay.main[3] % 2 == 0
 
 
 def test_wide_view_keeps_the_points_in_the_free_area():

@@ -220,7 +220,7 @@ class SeparationRenderer:
         else:
             out = np.empty((self.spec.height, self.spec.width, 3), dtype=np.uint8)
             out[:] = self.layout.sidebar_rgb
-        out[:, : main.shape[1]] = main
+        out[: main.shape[0], : main.shape[1]] = main
         cams = {"main": _glcam_copy(r.scene.camera[0])}
         ri = self.inset
         (ri.enable_segmentation_rendering if segment else ri.disable_segmentation_rendering)()
@@ -261,7 +261,7 @@ class SeparationRenderer:
     def view_map(self) -> np.ndarray:
         """(H, W) int: which view each pixel of a frame comes from (0 wide, 1+i inset i)."""
         v = np.full((self.spec.height, self.spec.width), -1, dtype=np.int64)
-        v[:, : self.layout.main[2]] = 0
+        v[: self.layout.main[3], : self.layout.main[2]] = 0
         for i, name in enumerate(INSETS):
             x, y, iw, ih = self.layout.insets[name]
             v[y : y + ih, x : x + iw] = 1 + i

@@ -16,11 +16,11 @@ class Layout:
     Attributes:
         width, height: panel size, px.
         font_px: HUD text size, px.
-        main: the wide view, left of the sidebar (x, y, w, h).
-        insets: close-up rectangle per body (INSETS), in the right-hand sidebar.
+        main: the wide view (x, y, w, h), beside or above the close-ups.
+        insets: close-up rectangle per body (INSETS).
         hud: text panel, top left; chart: d_rel strip chart, top, right of the HUD.
         free: (left, top, right, bottom) fractions of the wide view not covered.
-        sidebar_rgb: the sidebar's colour around the close-ups.
+        sidebar_rgb: the colour around the close-ups.
     """
 
     width: int
@@ -35,18 +35,30 @@ class Layout:
 
     @classmethod
     def of(cls, width: int, height: int) -> Layout:
-        """The layout for a panel of width x height pixels (designed at 1280 x 720)."""
+        """The layout for a panel of width x height pixels (designed at 1280 x 720).
+
+        Landscape panels put the close-ups in a sidebar on the right; narrow ones
+        (a compare frame's halves) in a row along the bottom.
+        """
         s = min(width / 1280, height / 720)
         m = max(4, round(12 * s))
-        ih = (height - 4 * m) // 3 // 2 * 2
-        iw = min(int(ih * 16 / 9), width // 3) // 2 * 2
-        ih = min(ih, int(iw * 9 / 16)) // 2 * 2
-        x = width - m - iw
-        main = (0, 0, (x - m) // 2 * 2, height)
-        insets = {n: (x, m + i * (ih + m), iw, ih) for i, n in enumerate(INSETS)}
         font_px = max(11, round(17 * s))
-        hud = (m, m, min(round(400 * s), x - 2 * m), round(font_px * 1.3 * 7 + 10))
+        if width / height >= 1.4:
+            ih = (height - 4 * m) // 3 // 2 * 2
+            iw = min(int(ih * 16 / 9), width // 3) // 2 * 2
+            ih = min(ih, int(iw * 9 / 16)) // 2 * 2
+            x = width - m - iw
+            main = (0, 0, (x - m) // 2 * 2, height)
+            insets = {n: (x, m + i * (ih + m), iw, ih) for i, n in enumerate(INSETS)}
+        else:
+            iw = (width - 4 * m) // 3 // 2 * 2
+            ih = int(iw * 9 / 16) // 2 * 2
+            y = height - m - ih
+            main = (0, 0, width, (y - m) // 2 * 2)
+            insets = {n: (m + i * (iw + m), y, iw, ih) for i, n in enumerate(INSETS)}
+        hud_w = min(max(round(400 * s), 22 * font_px), main[2] // 2)
+        hud = (m, m, hud_w, round(font_px * 1.3 * 7 + 10))
         cx = hud[0] + hud[2] + m
-        chart = (cx, m, max(60, x - m - cx), max(hud[3], round(170 * s)))
-        top = (chart[1] + chart[3] + m) / height
+        chart = (cx, m, max(60, main[2] - m - cx), max(hud[3], round(170 * s)))
+        top = (chart[1] + chart[3] + m) / main[3]
         return cls(width, height, font_px, main, insets, hud, chart, (0.0, top, 1.0, 1.0))

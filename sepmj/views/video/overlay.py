@@ -145,8 +145,7 @@ def hud_lines(sr, k: int) -> list[tuple[str, tuple]]:
     if int(run.at("phase", k)) >= 2:
         lines.append(
             (
-                f"canopy D0 {canopy.nominal_diameter_m(cds):.2f} m  "
-                f"(S·C_D {cds:.3f} m2, C_D0 {canopy.CD0_ASSUMED:g})",
+                f"canopy D0 {canopy.nominal_diameter_m(cds):.2f} m   S·C_D {cds:.3f} m2",
                 hud.TEXT_RGB,
             )
         )
