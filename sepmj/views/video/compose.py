@@ -20,6 +20,23 @@ CLOSEUP_FIELD_M = {"booster": 5.0, "payload": 8.5}  # 2.0 m and 4.5 m stages, wi
 CHUTE_FIELD_MIN_M = 1.5  # the bag (0.35 m) or a just-stretched canopy, large
 SEG_OVERLAY = -1  # segmentation label of pixels the overlay covers
 RINGS_M = (25.0, 50.0, 75.0, 100.0, 150.0, 200.0)
+SKY_ZENITH_RGB = np.array([92, 148, 224])  # daylight blue overhead
+SKY_HORIZON_RGB = np.array([219, 232, 247])  # hazy towards the horizon
+
+
+def sky_rows(height: int, elevation_deg: float, fovy_deg: float) -> np.ndarray:
+    """(height, 3) uint8 sky colour of each image row of a view at that elevation."""
+    f = height / (2 * np.tan(np.radians(fovy_deg) / 2))
+    up = np.arctan((height / 2 - 0.5 - np.arange(height)) / f) + np.radians(elevation_deg)
+    w = np.sqrt(np.clip(np.sin(up), 0, 1))[:, None]
+    return ((1 - w) * SKY_HORIZON_RGB + w * SKY_ZENITH_RGB).astype(np.uint8)
+
+
+def paint_sky(img: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Fill img's background (the GL clear colour, pure black) with the sky rows."""
+    bg = ~img.any(axis=2)
+    img[bg] = np.broadcast_to(rows[:, None, :], img.shape)[bg]
+    return img
 
 
 def _renderer(m, h: int, w: int):
@@ -73,6 +90,8 @@ class SeparationRenderer:
         self.main = _renderer(self.m, mh, mw)
         self.inset = _renderer(self.m, ih, iw)
         self.labels = self.rm.body_of_geom()
+        self.sky_main = sky_rows(mh, framing.WIDE_ELEVATION_DEG, self.fovy)
+        self.sky_inset = sky_rows(ih, framing.CLOSEUP_ELEVATION_DEG, self.fovy)
         self.chart_runs: list = [(self.run, hud.CURVE_RGB)]  # (Run, rgb) the chart plots
         self.label_rgb = hud.CURVE_RGB if label else overlay.RUN_LABEL_RGB
         self.views_cache: dict | None = None
@@ -215,6 +234,8 @@ class SeparationRenderer:
         (r.enable_segmentation_rendering if segment else r.disable_segmentation_rendering)()
         self._draw(r, views["main"], k, wide=True)
         main = r.render()
+        if not segment:
+            paint_sky(main, self.sky_main)
         if segment:
             out = np.full((self.spec.height, self.spec.width, 2), -1, dtype=main.dtype)
         else:
@@ -227,7 +248,8 @@ class SeparationRenderer:
         for name in INSETS:
             x, y, iw, ih = self.layout.insets[name]
             self._draw(ri, views[name], k, wide=False)
-            out[y : y + ih, x : x + iw] = ri.render()
+            sub = ri.render()
+            out[y : y + ih, x : x + iw] = sub if segment else paint_sky(sub, self.sky_inset)
             cams[name] = _glcam_copy(ri.scene.camera[0])
         return out, cams
 

@@ -205,7 +205,8 @@ def draw(sr, img: np.ndarray | None, k: int, cams: dict):
     c, _, e2 = sr.ring_plane(k, main)
     for i, r in enumerate(sr.rings_at(k)):
         u, v, _ = framing.project(main, c - r * e2, mw, mh)
-        if np.isfinite(u) and 0 <= u < mw and 0 <= v < mh:
+        below = lay.chart[1] + lay.chart[3] + px  # not under the HUD or the chart
+        if np.isfinite(u) and 0 <= u < mw and below <= v < mh:
             s = f"{r:g} m safe" if i == 0 else f"{r:g} m"
             rgb = hud.SAFE_RGB if i == 0 else hud.TEXT_RGB
             cv.text((float(u) + 4, float(v) - px), s, rgb, max(10, px - 4), True)

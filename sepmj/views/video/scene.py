@@ -1,6 +1,6 @@
 """The render-only model: the vehicle's look, without its physics.
 
-Built through MjSpec from mjcf/render_scene.xml (sky, ground, sun). The stages
+Built through MjSpec from mjcf/render/scene.xml (ground, sun). The stages
 are mocap bodies whose visual geoms are copied from the compiled vehicle, so
 a scenario that moves a CG draws the geometry where the physics has it, and
 the physics model itself is never touched. Extras that change every frame
@@ -36,7 +36,7 @@ EXTRAS = (
 def _scene_path():
     from sepmj.core.paths import mjcf_path
 
-    return mjcf_path("render_scene.xml")
+    return mjcf_path("render/scene.xml")
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,9 @@
 <!-- sepmj render-only scene: what the video draws around the vehicle, never the
-     physics. sepmj.views.video.scene adds the stages as mocap bodies (their
+     physics (in a subfolder, since every mjcf/*.xml is a vehicle scene). sepmj.views.video.scene adds the stages as mocap bodies (their
      visual geoms copied from the compiled vehicle), the canopy mesh and named
-     placeholder geoms for the drawn extras (group 5, never drawn themselves). -->
+     placeholder geoms for the drawn extras (group 5, never drawn themselves).
+     No skybox: software GL pays ~25% of a frame to texture it, so the renderer
+     paints the sky gradient into the background pixels itself. -->
 <mujoco model="sepmj-render">
   <compiler angle="radian"/>
   <!-- Extent 10 m sets the near plane (znear x extent = 5 cm) and fog distances. -->
@@ -16,8 +18,6 @@
     <headlight ambient="0.35 0.35 0.35" diffuse="0.45 0.45 0.45" specular="0.1 0.1 0.1"/>
   </visual>
   <asset>
-    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.36 0.58 0.88"
-             rgb2="0.86 0.91 0.97" width="256" height="256"/>
     <!-- Fields 100 m square (a 2x2 checker per 200 m tile), with field edges. -->
     <texture name="fields" type="2d" builtin="checker" rgb1="0.64 0.72 0.44"
              rgb2="0.55 0.64 0.37" mark="edge" markrgb="0.80 0.76 0.62"
