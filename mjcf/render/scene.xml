@@ -1,5 +1,6 @@
 <!-- sepmj render-only scene: what the video draws around the vehicle, never the
-     physics (in a subfolder, since every mjcf/*.xml is a vehicle scene). sepmj.views.video.scene adds the stages as mocap bodies (their
+     physics (in a subfolder, since every mjcf/*.xml is a vehicle scene).
+     sepmj.views.video.scene adds the stages as mocap bodies (their
      visual geoms copied from the compiled vehicle), the canopy mesh and named
      placeholder geoms for the drawn extras (group 5, never drawn themselves).
      No skybox: software GL pays ~25% of a frame to texture it, so the renderer
