@@ -24,19 +24,30 @@ SKY_ZENITH_RGB = np.array([92, 148, 224])  # daylight blue overhead
 SKY_HORIZON_RGB = np.array([219, 232, 247])  # hazy towards the horizon
 
 
-def sky_rows(height: int, elevation_deg: float, fovy_deg: float) -> np.ndarray:
-    """(height, 3) uint8 sky colour of each image row of a view at that elevation."""
-    f = height / (2 * np.tan(np.radians(fovy_deg) / 2))
-    up = np.arctan((height / 2 - 0.5 - np.arange(height)) / f) + np.radians(elevation_deg)
-    w = np.sqrt(np.clip(np.sin(up), 0, 1))[:, None]
-    return ((1 - w) * SKY_HORIZON_RGB + w * SKY_ZENITH_RGB).astype(np.uint8)
+class Sky:
+    """The sky of one view size and elevation: a colour per image row.
 
+    The GL background (no skybox: texturing it costs software GL a quarter of a
+    frame) is pure black; `paint` fills it, only in the rows above the ground
+    plane's edge, where background can show.
+    """
 
-def paint_sky(img: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """Fill img's background (the GL clear colour, pure black) with the sky rows."""
-    bg = ~img.any(axis=2)
-    img[bg] = np.broadcast_to(rows[:, None, :], img.shape)[bg]
-    return img
+    def __init__(self, height: int, width: int, elevation_deg: float, fovy_deg: float) -> None:
+        f = height / (2 * np.tan(np.radians(fovy_deg) / 2))
+        self.up = np.arctan((height / 2 - 0.5 - np.arange(height)) / f) + np.radians(elevation_deg)
+        w = np.sqrt(np.clip(np.sin(self.up), 0, 1))[:, None]
+        rows = ((1 - w) * SKY_HORIZON_RGB + w * SKY_ZENITH_RGB).astype(np.uint8)
+        self.img = np.ascontiguousarray(np.broadcast_to(rows[:, None, :], (height, width, 3)))
+
+    def paint(self, img: np.ndarray, cam_pos_m: np.ndarray, ground_half_m: float) -> np.ndarray:
+        """Fill img's black background with sky, for a camera at cam_pos_m (3,), m."""
+        reach = max(ground_half_m - float(np.abs(cam_pos_m[:2]).max()), 1.0)
+        edge = -np.arctan2(max(float(cam_pos_m[2]), 0.0), reach) - np.radians(1.0)
+        n = int(np.searchsorted(-self.up, -edge))  # rows above the plane's edge
+        top = img[:n]
+        bg = (top[..., 0] | top[..., 1] | top[..., 2]) == 0  # faster than any(axis=2)
+        top[bg] = self.img[:n][bg]
+        return img
 
 
 def _renderer(m, h: int, w: int):
@@ -90,8 +101,9 @@ class SeparationRenderer:
         self.main = _renderer(self.m, mh, mw)
         self.inset = _renderer(self.m, ih, iw)
         self.labels = self.rm.body_of_geom()
-        self.sky_main = sky_rows(mh, framing.WIDE_ELEVATION_DEG, self.fovy)
-        self.sky_inset = sky_rows(ih, framing.CLOSEUP_ELEVATION_DEG, self.fovy)
+        self.sky_main = Sky(mh, mw, framing.WIDE_ELEVATION_DEG, self.fovy)
+        self.sky_inset = Sky(ih, iw, framing.CLOSEUP_ELEVATION_DEG, self.fovy)
+        self.ground_half_m = float(self.m.geom_size[self.rm.ground, :2].min())
         self.chart_runs: list = [(self.run, hud.CURVE_RGB)]  # (Run, rgb) the chart plots
         self.label_rgb = hud.CURVE_RGB if label else overlay.RUN_LABEL_RGB
         self.views_cache: dict | None = None
@@ -235,7 +247,7 @@ class SeparationRenderer:
         self._draw(r, views["main"], k, wide=True)
         main = r.render()
         if not segment:
-            paint_sky(main, self.sky_main)
+            self.sky_main.paint(main, r.scene.camera[0].pos, self.ground_half_m)
         if segment:
             out = np.full((self.spec.height, self.spec.width, 2), -1, dtype=main.dtype)
         else:
@@ -249,7 +261,9 @@ class SeparationRenderer:
             x, y, iw, ih = self.layout.insets[name]
             self._draw(ri, views[name], k, wide=False)
             sub = ri.render()
-            out[y : y + ih, x : x + iw] = sub if segment else paint_sky(sub, self.sky_inset)
+            if not segment:
+                self.sky_inset.paint(sub, ri.scene.camera[0].pos, self.ground_half_m)
+            out[y : y + ih, x : x + iw] = sub
             cams[name] = _glcam_copy(ri.scene.camera[0])
         return out, cams
 
