@@ -20,8 +20,8 @@
   </visual>
   <asset>
     <!-- Fields 100 m square (a 2x2 checker per 200 m tile), with field edges. -->
-    <texture name="fields" type="2d" builtin="checker" rgb1="0.64 0.72 0.44"
-             rgb2="0.55 0.64 0.37" mark="edge" markrgb="0.80 0.76 0.62"
+    <texture name="fields" type="2d" builtin="checker" rgb1="0.70 0.78 0.48"
+             rgb2="0.61 0.70 0.41" mark="edge" markrgb="0.80 0.76 0.62"
              width="512" height="512"/>
     <material name="ground" texture="fields" texuniform="true" texrepeat="0.005 0.005"
               reflectance="0" specular="0" shininess="0"/>
