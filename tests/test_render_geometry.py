@@ -141,3 +141,12 @@ def test_frame_size_checks():
     ):
         with pytest.raises(SepmjError):
             bad.check()
+
+
+def test_the_cli_default_is_the_video_the_pixel_tests_count():
+    from sepmj.cli.main import build_parser
+
+    a = build_parser().parse_args(["render"])
+    spec = RenderSpec(a.width, a.height, a.fps, a.start, a.end)
+    assert spec == RenderSpec() == RenderSpec(1280, 720, 30.0)
+    assert a.out.endswith(".mp4")
