@@ -654,14 +654,22 @@ class Engine:
                 t, qv, kin, released, ejected, t_ls, prm, idx, envk,
                 self.aero_b, self.aero_p, xfrc, diag,
             )  # fmt: skip
-            if k == 0:
-                # The half kick: start the stored velocity at v(0) - a(0) dt/2,
-                # a(0) from mj_forward with the loads just written, so that
-                # the first step lands on v(dt/2).
-                sim.forward(acc=True)
-                a0 = np.where(np.isfinite(sim.qacc), sim.qacc, 0.0)
-                qvel -= half_dt * a0
-                acc_prev[:] = a0
+            restart = np.nonzero(ej_now)[0] if k else None
+            if k == 0 or restart.size:
+                # The half kick: start the stored velocity at v(t) - a(t+) dt/2,
+                # a(t+) from mj_forward with the loads just written, so that
+                # the step lands on v(t + dt/2). At t = 0 for every world; again
+                # at bag ejection, where the acceleration jumps (the stowage
+                # constraint goes, the bag's drag comes): leapfrog across a
+                # jump in a at a grid point without this restart leaves a
+                # velocity error dt/2 (a+ - a-), a first-order error in
+                # everything after.
+                sim.forward(acc=True, ids=restart)
+                rows = slice(None) if restart is None else restart
+                a0 = sim.qacc[rows]
+                a0 = np.where(np.isfinite(a0), a0, 0.0)
+                qvel[rows] = qv[rows] - half_dt * a0
+                acc_prev[rows] = a0
 
             # ---------------------------------------------------- outputs
             rel = xpos[:, ip] - xpos[:, ib]

@@ -75,9 +75,12 @@ class BatchSim:
             self._base_flags = int(self.model.opt.disableflags)
         self._flags[:] = np.where(on, self._base_flags, self._base_flags | SENSOR_OFF)
 
-    def forward(self, acc: bool = False) -> None:
-        """Recompute derived fields at the current state (acc: through mj_forward)."""
-        self.b.forward(stage=mujoco.mjtStage.mjSTAGE_ACC if acc else VEL)
+    def forward(self, acc: bool = False, ids: np.ndarray | None = None) -> None:
+        """Recompute derived fields at the current state (acc: through mj_forward).
+
+        ids: the worlds to recompute (None: all).
+        """
+        self.b.forward(ids=ids, stage=mujoco.mjtStage.mjSTAGE_ACC if acc else VEL)
 
     def sense(self, ids: np.ndarray) -> None:
         """Position stage and its sensors at the current state, worlds `ids` only."""
@@ -162,9 +165,10 @@ class LoopSim:
             for j, w in enumerate(d.warning):
                 self.warning[i, j] = (w.number, w.lastinfo)
 
-    def forward(self, acc: bool = False) -> None:
+    def forward(self, acc: bool = False, ids: np.ndarray | None = None) -> None:
         self._push()
-        for m, d in zip(self.models, self.datas, strict=True):
+        for i in range(self.n) if ids is None else ids:
+            m, d = self.models[i], self.datas[i]
             if acc:
                 mujoco.mj_forward(m, d)
             else:
