@@ -63,6 +63,12 @@ STRUCTURAL_PATHS = ("booster.x_cg_m", "payload.x_cg_m")
 # the spring stroke is about the 0.1 m spring stroke, far below the cutoff.
 CLEARANCE_CUTOFF_M = 2.0
 
+# Collision runs only where a contact can exist (see the loop): MuJoCo makes a
+# contact only between geoms closer than their margin, and d_rel - r_sum is a
+# lower bound on the clearance. The slack covers round-off between sepmj's
+# kinematics and MuJoCo's (1e-12 m) many times over.
+CONTACT_GATE_SLACK_M = 0.01
+
 # MuJoCo's own bound on a sane state (mjMAXVAL): beyond it mj_step warns
 # (BADQPOS, BADQVEL, BADQACC). The engine applies the same bound itself, so a
 # diverging world fails at the same step, for the same reason, on the batch and
@@ -152,6 +158,7 @@ class RunResult:
         fail_time_s: (N,) s, nan for good worlds.
         model_values: path -> (N,) values read back from the compiled models.
         sensor_world_steps: world-steps that ran the clearance sensor (benchmarks).
+        contact_world_steps: world-steps that ran collision (benchmarks).
         trace: the time series, or None.
     """
 
@@ -174,6 +181,7 @@ class RunResult:
     model_values: dict
     sensor_world_steps: int = 0
     trace: Trace | None = None
+    contact_world_steps: int = 0
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -539,6 +547,9 @@ class Engine:
         ten_len = kin.ten_length
         warn = sim.warning
         r_sum = self._bounding_radii()
+        sel = (m.geom_contype | m.geom_conaffinity) > 0
+        contact_gate = 2 * float(np.max(m.geom_margin[sel], initial=0.0)) + CONTACT_GATE_SLACK_M
+        contact_world_steps = 0
         half_dt = 0.5 * dt
         acc_prev = np.zeros(qvel.shape)
         qvel_before = np.zeros(qvel.shape)
@@ -621,6 +632,16 @@ class Engine:
             if sensed.size:
                 sim.sense(sensed)
             sensor_world_steps += sensed.size
+            # Collision (the position stage's largest part) runs only where a
+            # contact can exist at this step's positions, which are the ones
+            # mj_step collides: elsewhere the bound d - r_sum exceeds every
+            # margin, no geom pair can make a contact, and the step is the
+            # same with collision off. With no equality active either (the
+            # clamp released, the stowage connect gone), the whole constraint
+            # pipeline goes off too.
+            contact_on = ~failed & (d_now - r_sum <= contact_gate)
+            sim.set_contacts(contact_on, contact_on | ~released | ~ejected)
+            contact_world_steps += int(np.count_nonzero(contact_on))
             # ---------------------------------------------------- events
             rel_now = k == k_release
             if rel_now.any():
@@ -798,6 +819,7 @@ class Engine:
             fail_time_s=fail_time,
             model_values=model_values,
             sensor_world_steps=sensor_world_steps,
+            contact_world_steps=contact_world_steps,
             trace=tr,
         )
 

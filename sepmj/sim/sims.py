@@ -35,6 +35,20 @@ DERIVED = (
 INPUTS = ("qpos", "qvel", "eq_active", "xfrc_applied")
 VEL = mujoco.mjtStage.mjSTAGE_VEL
 SENSOR_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+CONTACT_OFF = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+CONSTRAINT_OFF = int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+
+
+def gated_flags(flags: np.ndarray, contact_on: np.ndarray, constraint_on: np.ndarray) -> np.ndarray:
+    """Per-world disable flags with the contact and constraint bits set as asked.
+
+    Args:
+        flags: (N,) int, current mjtDisableBit flags.
+        contact_on, constraint_on: (N,) bool; off sets mjDSBL_CONTACT and
+            mjDSBL_CONSTRAINT (no collision, no constraint pipeline at all).
+    """
+    f = flags & ~(CONTACT_OFF | CONSTRAINT_OFF)
+    return f | np.where(contact_on, 0, CONTACT_OFF) | np.where(constraint_on, 0, CONSTRAINT_OFF)
 
 
 class BatchSim:
@@ -68,12 +82,20 @@ class BatchSim:
     def set_const(self) -> None:
         self.b.set_const()
 
-    def set_sensors(self, on: np.ndarray) -> None:
-        """Enable the sensor stage in the worlds where `on` (N,) is true."""
+    def _flag_array(self) -> np.ndarray:
         if self._flags is None:
             self._flags = self.b.expand("opt.disableflags")
-            self._base_flags = int(self.model.opt.disableflags)
-        self._flags[:] = np.where(on, self._base_flags, self._base_flags | SENSOR_OFF)
+        return self._flags
+
+    def set_sensors(self, on: np.ndarray) -> None:
+        """Enable the sensor stage in the worlds where `on` (N,) is true."""
+        f = self._flag_array()
+        f[:] = np.where(on, f & ~SENSOR_OFF, f | SENSOR_OFF)
+
+    def set_contacts(self, contact_on: np.ndarray, constraint_on: np.ndarray) -> None:
+        """Collision, and the whole constraint pipeline, on or off per world, (N,) bool."""
+        f = self._flag_array()
+        f[:] = gated_flags(f, contact_on, constraint_on)
 
     def forward(self, acc: bool = False, ids: np.ndarray | None = None) -> None:
         """Recompute derived fields at the current state (acc: through mj_forward).
@@ -116,6 +138,7 @@ class LoopSim:
             setattr(self, name, np.zeros((n,) + np.shape(getattr(d0, name))))
         self.warning = np.zeros((n, len(d0.warning), 2))
         self._fields: dict[str, np.ndarray] = {}
+        self._dflags = np.full(n, int(model.opt.disableflags), dtype=np.int64)
         self._pull()
 
     def field(self, name: str) -> np.ndarray:
@@ -146,12 +169,21 @@ class LoopSim:
             mujoco.mj_setConst(m, d)
 
     def set_sensors(self, on: np.ndarray) -> None:
-        base = int(self.model.opt.disableflags)
-        for m, o in zip(self.models, on, strict=True):
-            m.opt.disableflags = base if o else base | SENSOR_OFF
+        f = self._dflags
+        f[:] = np.where(on, f & ~SENSOR_OFF, f | SENSOR_OFF)
+        self._push_flags()
+
+    def set_contacts(self, contact_on: np.ndarray, constraint_on: np.ndarray) -> None:
+        self._dflags[:] = gated_flags(self._dflags, contact_on, constraint_on)
+        self._push_flags()
+
+    def _push_flags(self) -> None:
+        for m, f in zip(self.models, self._dflags, strict=True):
+            m.opt.disableflags = int(f)
 
     def _push(self) -> None:
         self._push_fields()
+        self._push_flags()
         for i, d in enumerate(self.datas):
             d.qpos[:] = self.qpos[i]
             d.qvel[:] = self.qvel[i]
@@ -180,13 +212,13 @@ class LoopSim:
 
     def sense(self, ids: np.ndarray) -> None:
         self._push()
-        base = int(self.model.opt.disableflags)
         for i in ids:
             m, d = self.models[i], self.datas[i]
-            m.opt.disableflags = base
+            m.opt.disableflags = int(self._dflags[i]) & ~SENSOR_OFF
             mujoco.mj_fwdPosition(m, d)
             mujoco.mj_sensorPos(m, d)
-            m.opt.disableflags = base | SENSOR_OFF
+            m.opt.disableflags = int(self._dflags[i]) | SENSOR_OFF
+        self._dflags |= SENSOR_OFF
         self._pull()
 
     def step(self, ids: np.ndarray | None) -> dict[int, str]:
