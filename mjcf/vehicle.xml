@@ -17,7 +17,8 @@
 
   Numbers here are the paper case; sepmj.model applies a scenario's numbers
   through MjSpec. Masses and inertias are set there, since the payload body carries
-  the payload less the stowed parachute.
+  the payload less the parachute (the engine adds the stowed parachute's mass to
+  it until bag ejection).
 -->
 <mujoco model="sepmj-vehicle">
   <default>
@@ -90,8 +91,10 @@
       <camera name="side" mode="trackcom" pos="-10 -80 0" xyaxes="1 0 0 0 0 1"/>
     </body>
 
-    <!-- Parachute and bag: a 3-DOF point mass, stowed at payload_chute_stowage
-         (welded by the 'stowage' connect equality until bag ejection). -->
+    <!-- Parachute and bag: a 3-DOF point mass. Stowed, it rides at
+         payload_chute_stowage with its mass in the payload body (sepmj.sim.engine
+         moves it there before each step: no constraint to solve); bag ejection
+         gives the mass back to this point mass. -->
     <body name="chute" pos="0.702 0 0">
       <joint name="chute_x" type="slide" axis="1 0 0"/>
       <joint name="chute_y" type="slide" axis="0 1 0"/>
@@ -123,8 +126,6 @@
   <equality>
     <!-- Clamp band: holds the stack as built at qpos0 until released. -->
     <weld name="clamp" body1="booster" body2="payload"/>
-    <!-- Stowed parachute: held at its stowage point until bag ejection. -->
-    <connect name="stowage" body1="payload" body2="chute" anchor="-2.60 0 0"/>
   </equality>
 
   <sensor>

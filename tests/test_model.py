@@ -55,7 +55,8 @@ def test_payload_split_keeps_stage_mass_properties(paper):
     ip, ic = v.body["payload"], v.body["chute"]
     assert m.body_mass[ip] + m.body_mass[ic] == pytest.approx(paper.payload.mass_kg, rel=1e-12)
     # the stage CG (payload frame origin) is the mass centre of structure + chute
-    stow = m.eq_data[v.eq["stowage"], 0]
+    stow = v.stowage_x_m
+    assert stow == m.site_pos[v.site["payload_chute_stowage"], 0]
     cg = m.body_mass[ip] * m.body_ipos[ip, 0] + m.body_mass[ic] * stow
     assert abs(cg) < 1e-12
     s = split_payload(220.0, (10.0, 700.0, 703.0), 5.0, stow)

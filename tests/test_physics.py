@@ -208,3 +208,22 @@ def test_off_cg_force_matches_mj_applyft(paper):
         mujoco.mj_forward(m, d)
         assert ours == pytest.approx(d.qfrc_smooth, rel=APPLYFT_REL_TOL, abs=1e-9)
         assert np.linalg.norm(ref) > 0
+
+
+STOWED_POS_ABS_TOL_M = 1e-9  # closed-form placement against the kinematics: round-off
+
+
+def test_stowed_parachute_rides_at_its_stowage_point(vacuum_run):
+    """No constraint holds it: the engine carries its mass in the payload body and
+    sets its slides to the stowage point before each step's kinematics."""
+    sc, eng, res = vacuum_run
+    tr = res.trace.arrays()
+    stowed = ~tr["ejected"][:, 0]
+    assert stowed.sum() > 100 and (~stowed).sum() > 100
+    q = tr["payload_quat"][stowed, 0]
+    from scipy.spatial.transform import Rotation
+
+    rot = Rotation.from_quat(q, scalar_first=True)
+    want = tr["payload_pos"][stowed, 0] + rot.apply([eng.vehicle.stowage_x_m, 0.0, 0.0])
+    assert np.max(np.abs(tr["chute_pos"][stowed, 0] - want)) < STOWED_POS_ABS_TOL_M
+    assert eng.vehicle.model.neq == 1  # the clamp weld only

@@ -34,8 +34,12 @@ WINDY = [
 ]
 
 
-def _state(sc):
-    """An engine, its batch and a perturbed, tumbling state of N worlds."""
+def _state(sc, ejected=None):
+    """An engine, its batch and a perturbed, tumbling state of N worlds.
+
+    Worlds not `ejected` carry the parachute at its stowage point and its mass
+    in the payload body, as the engine does; ejected ones have the split payload.
+    """
     rng = np.random.default_rng(7)
     ov = {
         "payload.mass_kg": sc.payload.mass_kg * rng.uniform(0.9, 1.1, N),
@@ -47,6 +51,7 @@ def _state(sc):
     eng = engine.Engine(sc, N, ov, nthread=1)
     sim = BatchSim(eng.vehicle.model, N, 1)
     mv = eng._apply_model_values(sim)
+    eng.stow(sim, mv)
     eng._initial_state(sim.qpos, sim.qvel)
     v = eng.vehicle
     qpos = np.array(sim.qpos)
@@ -62,9 +67,15 @@ def _state(sc):
     for name in ("booster", "payload"):
         d = v.qvel_adr[name]
         qvel[:, d + 3 : d + 6] = rng.normal(0.0, 2.0, (N, 3))
-    body_ipos = np.ascontiguousarray(
-        np.broadcast_to(sim.field_values("body_ipos"), (N, v.model.nbody, 3))
+    ejected = np.ones(N, bool) if ejected is None else ejected
+    kinematics.place_at_site(
+        eng._layout, qpos, ~ejected, v.body["chute"], v.site["payload_chute_stowage"]
     )
+    body_ipos = np.array(np.broadcast_to(sim.field_values("body_ipos"), (N, v.model.nbody, 3)))
+    inertia = np.stack([mv[f"payload.{a}_kg_m2"] for a in ("ixx", "iyy", "izz")], axis=1)
+    for i in np.nonzero(ejected)[0]:
+        split = eng._split(i, mv["payload.mass_kg"], inertia, mv["parachute.mass_kg"])
+        body_ipos[i, v.body["payload"]] = (split.struct_com_x_m, 0.0, 0.0)
     kin = kinematics.kinematics(eng._layout, qpos, body_ipos)
     return eng, mv, kin, qvel
 
@@ -80,11 +91,20 @@ def _by_parts(eng, mv, kin, qv, t, released, ejected, t_ls):
     rot_p = kin.xmat[:, ip].reshape(N, 3, 3)
     om_b, om_p = qv[:, qb + 3 : qb + 6], qv[:, qp + 3 : qp + 6]
     com_b, com_p, com_c = kin.xipos[:, ib], kin.xipos[:, ip], kin.xipos[:, ic]
+    m_c = mv["parachute.mass_kg"]
+    m_s = mv["payload.mass_kg"] - m_c
+    # stowed: the payload body is the stage; structure and parachute mass points
+    stowed = ~ejected[:, None]
+    origin_p, stow = kin.xpos[:, ip], site[:, v.site["payload_chute_stowage"]]
+    pt_p = np.where(stowed, origin_p - (m_c / m_s)[:, None] * (stow - origin_p), com_p)
+    pt_c = np.where(stowed, stow, com_c)
     om_p_w = vec.matvec(rot_p, om_p)
     vel_b = qv[:, qb : qb + 3] + vec.cross(vec.matvec(rot_b, om_b), com_b - kin.xpos[:, ib])
-    vel_p = qv[:, qp : qp + 3] + vec.cross(om_p_w, com_p - kin.xpos[:, ip])
-    vel_c = qv[:, qc : qc + 3]
-    coms = np.concatenate([com_b, com_p, com_c])
+    vel_p = qv[:, qp : qp + 3] + vec.cross(om_p_w, pt_p - origin_p)
+    vel_c = np.where(
+        stowed, qv[:, qp : qp + 3] + vec.cross(om_p_w, stow - origin_p), qv[:, qc : qc + 3]
+    )
+    coms = np.concatenate([com_b, pt_p, pt_c])
     vels = np.concatenate([vel_b, vel_p, vel_c])
     rc = coms.copy()
     rc[:, 2] += gravity.R_EARTH_M
@@ -92,8 +112,7 @@ def _by_parts(eng, mv, kin, qv, t, released, ejected, t_ls):
     atm = atmosphere.us76(alt)
     w = eng.wind_tab
     vair = vels - wind.wind_velocity(alt, *w, env.azimuth_deg)
-    m_c = mv["parachute.mass_kg"]
-    masses = np.concatenate([mv["booster.mass_kg"], mv["payload.mass_kg"] - m_c, m_c])
+    masses = np.concatenate([mv["booster.mass_kg"], m_s, m_c])
     acc = gravity.gravity_accel(coms) + earth.apparent_accel(
         coms, vels, earth.earth_rate(env.latitude_deg, env.azimuth_deg)
     )
@@ -129,12 +148,14 @@ def _by_parts(eng, mv, kin, qv, t, released, ejected, t_ls):
     attach = site[:, v.site["payload_riser_attach"]]
     u = site[:, v.site["chute_apex"]] - attach
     u /= vec.norm(u)[:, None]
-    rate = vec.dot(u, vel_c - (vel_p + vec.cross(om_p_w, attach - com_p)))
+    rate = vec.dot(u, vel_c - (vel_p + vec.cross(om_p_w, attach - pt_p)))
     f_d = np.where(length > L_r, np.maximum(c_r * rate, -k_r * (length - L_r)), 0.0)
     loads = Loads(N, v.model.nbody)
     loads.add_at_com(ib, f_body[:N])
-    loads.add_at_com(ip, f_body[N : 2 * N])
-    loads.add_at_com(ic, f_body[2 * N :])
+    loads.add(ip, f_body[N : 2 * N], pt_p, com_p)
+    f_c = f_body[2 * N :]
+    loads.add(ip, np.where(stowed, f_c, 0.0), pt_c, com_p)  # the stowed chute rides along
+    loads.add_at_com(ic, np.where(stowed, 0.0, f_c))
     loads.add(ib, ab.force_n, site[:, v.site["booster_aero_ref"]], com_b, ab.moment_nm)
     loads.add(ip, ap.force_n, site[:, v.site["payload_aero_ref"]], com_p, ap.moment_nm)
     loads.add(ib, th[:, None] * rot_b[:, :, 0], site[:, v.site["booster_nozzle"]], com_b)
@@ -150,10 +171,10 @@ def _by_parts(eng, mv, kin, qv, t, released, ejected, t_ls):
 @pytest.mark.parametrize("t_s", [0.05, 0.9, 1.6, 2.6])
 def test_fused_pass_equals_its_parts(t_s: float) -> None:
     sc = variant(*WINDY)
-    eng, mv, kin, qvel = _state(sc)
-    prm, idx = eng.force_inputs(mv)
     released = np.arange(N) % 4 != 0
     ejected = np.arange(N) % 3 != 0
+    eng, mv, kin, qvel = _state(sc, ejected)
+    prm, idx = eng.force_inputs(mv)
     # line stretch: never, just now, long ago (reefed, then past disreef)
     t_ls = np.where(np.arange(N) % 2 == 0, np.inf, t_s - np.linspace(0.0, 1.5, N))
     xfrc = np.zeros((N, eng.vehicle.model.nbody, 6))

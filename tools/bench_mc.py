@@ -54,11 +54,11 @@ def floor(sc, runs: int, chunk: int, sensor_world_steps: int, nthread: int) -> f
         x = uncertainty.sample(params, corr, sc.uncertainty.seed, np.arange(a, b))
         eng = engine.Engine(sc, n, {q.path: x[:, k] for k, q in enumerate(params)}, nthread=nthread)
         sim = BatchSim(eng.vehicle.model, n, nthread)
-        eng._apply_model_values(sim)
+        mv = eng._apply_model_values(sim)
+        eng.stow(sim, mv)
         eng._initial_state(sim.qpos, sim.qvel)
         v = eng.vehicle
         sim.eq_active[:, v.eq["clamp"]] = 1.0
-        sim.eq_active[:, v.eq["stowage"]] = 1.0
         on = np.ones(n, bool)
         off = np.zeros(n, bool)
         sim.set_sensors(on)
@@ -69,7 +69,7 @@ def floor(sc, runs: int, chunk: int, sensor_world_steps: int, nthread: int) -> f
             if k == k_release:
                 sim.eq_active[:, v.eq["clamp"]] = 0.0
             if k == k_eject:
-                sim.eq_active[:, v.eq["stowage"]] = 0.0
+                eng.unstow(sim, mv, np.arange(n))
             if k == n_on:
                 sim.set_sensors(off)
             sim.step(None)

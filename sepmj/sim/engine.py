@@ -35,7 +35,7 @@ from sepmj.core.scenario import Scenario, get_path, replace_path, scalar_paths
 from sepmj.physics import atmosphere, earth, vec, wind
 from sepmj.physics.aero import AeroTable
 from sepmj.sim import kinematics, stepforces
-from sepmj.sim.model import Vehicle, build, split_payload
+from sepmj.sim.model import PayloadSplit, Vehicle, build, split_payload
 from sepmj.sim.sims import BatchSim, LoopSim
 from sepmj.sim.stepforces import OUT
 
@@ -318,26 +318,16 @@ class Engine:
         if any(k.startswith(("booster.", "payload.", "parachute.mass")) for k in ov):
             mass = b.field("body_mass")
             inertia = b.field("body_inertia")
-            ipos = b.field("body_ipos")
             mass[:, ib] = p.booster.mass_kg
             inertia[:, ib] = np.stack(
                 [p.booster.ixx_kg_m2, p.booster.iyy_kg_m2, p.booster.izz_kg_m2], axis=1
             )
-            stow_x = float(v.model.eq_data[v.eq["stowage"], 0])
+            ipos = b.field("body_ipos")
             for i in range(n):
-                s = split_payload(
-                    float(p.payload.mass_kg[i]),
-                    (
-                        float(p.payload.ixx_kg_m2[i]),
-                        float(p.payload.iyy_kg_m2[i]),
-                        float(p.payload.izz_kg_m2[i]),
-                    ),
-                    float(p.parachute.mass_kg[i]),
-                    stow_x,
-                )
-                mass[i, ip] = s.struct_mass_kg
-                ipos[i, ip] = (s.struct_com_x_m, 0.0, 0.0)
-                inertia[i, ip] = s.struct_inertia_kg_m2
+                sp = self._split(i, p.payload.mass_kg, p.payload, p.parachute.mass_kg)
+                mass[i, ip] = sp.struct_mass_kg
+                ipos[i, ip] = (sp.struct_com_x_m, 0.0, 0.0)
+                inertia[i, ip] = sp.struct_inertia_kg_m2
             mass[:, ic] = p.parachute.mass_kg
         if "spring.stiffness_n_m" in ov or "parachute.riser_stiffness_n_m" in ov:
             k = b.field("tendon_stiffness")
@@ -351,9 +341,56 @@ class Engine:
         b.set_const()
         return self.model_values(b)
 
+    def _split(self, i: int, mass_kg, inertia, chute_kg) -> PayloadSplit:
+        """World i's payload structure, the stage less its stowed parachute.
+
+        mass_kg, chute_kg: (N,) kg; inertia: anything with (N,) ixx/iyy/izz_kg_m2,
+        or an (N, 3) array, kg m^2 about the stage CG.
+        """
+        if isinstance(inertia, np.ndarray):
+            ii = tuple(float(x) for x in inertia[i])
+        else:
+            ii = (
+                float(inertia.ixx_kg_m2[i]),
+                float(inertia.iyy_kg_m2[i]),
+                float(inertia.izz_kg_m2[i]),
+            )
+        return split_payload(float(mass_kg[i]), ii, float(chute_kg[i]), self.vehicle.stowage_x_m)
+
+    def stow(self, b, model_values: dict[str, np.ndarray]) -> None:
+        """Carry the stowed parachute in the payload body, every world.
+
+        The payload body takes the whole stage's mass, inertia and CG (its frame
+        origin); the chute's point mass stays out of the dynamics (no force on
+        it) and rides at the stowage point: no constraint to solve.
+        """
+        ip = self.vehicle.body["payload"]
+        b.field("body_mass")[:, ip] = model_values["payload.mass_kg"]
+        b.field("body_ipos")[:, ip] = 0.0
+        b.field("body_inertia")[:, ip] = np.stack(
+            [model_values[f"payload.{a}_kg_m2"] for a in ("ixx", "iyy", "izz")], axis=1
+        )
+        b.set_const()
+
+    def unstow(self, b, model_values: dict[str, np.ndarray], ids: np.ndarray) -> None:
+        """Bag ejection's model change in worlds ids: back to the compiled split."""
+        ip = self.vehicle.body["payload"]
+        inertia = np.stack(
+            [model_values[f"payload.{a}_kg_m2"] for a in ("ixx", "iyy", "izz")], axis=1
+        )
+        mass, ipos, inert = b.field("body_mass"), b.field("body_ipos"), b.field("body_inertia")
+        for i in ids:
+            sp = self._split(
+                i, model_values["payload.mass_kg"], inertia, model_values["parachute.mass_kg"]
+            )
+            mass[i, ip] = sp.struct_mass_kg
+            ipos[i, ip] = (sp.struct_com_x_m, 0.0, 0.0)
+            inert[i, ip] = sp.struct_inertia_kg_m2
+        b.set_const()
+
     def model_values(self, b) -> dict[str, np.ndarray]:
         """Per-world parameter values as the compiled models hold them. (N,) each."""
-        v, m = self.vehicle, self.vehicle.model
+        v = self.vehicle
         field_ = b.field_values
 
         mass, inertia = field_("body_mass"), field_("body_inertia")
@@ -363,7 +400,7 @@ class Engine:
         ts, tr = v.tendon["spring"], v.tendon["riser"]
         mp = mass[:, ip] + mass[:, ic]
         # the stage's transverse inertia about its CG, undoing the split
-        stow_x = float(m.eq_data[v.eq["stowage"], 0])
+        stow_x = v.stowage_x_m
         xs = ipos[:, ip, 0]
         transverse = mass[:, ic] * stow_x**2 + mass[:, ip] * xs**2
         clamped = v.spring_free_length_m - self.scenario.spring.compression_m
@@ -494,7 +531,7 @@ class Engine:
                     "chute_apex",
                 )
             ]
-            + [v.tendon["riser"]],
+            + [v.tendon["riser"], v.site["payload_chute_stowage"]],
             dtype=np.int64,
         )
         return prm, idx
@@ -528,6 +565,7 @@ class Engine:
         dt = float(m.opt.timestep)
         sim = (LoopSim if reference else BatchSim)(m, n, self.nthread)
         model_values = self._apply_model_values(sim)
+        self.stow(sim, model_values)
         if not trace:
             # Readings above the cutoff come back as the cutoff; MuJoCo skips the
             # geom pairs whose bounding spheres are farther apart, the bulk of
@@ -537,9 +575,9 @@ class Engine:
         eq, xfrc = sim.eq_active, sim.xfrc_applied
         self._initial_state(qpos, qvel)
         eq[:, v.eq["clamp"]] = 1.0
-        eq[:, v.eq["stowage"]] = 1.0
         sens = sim.sensordata
-        body_ipos = np.ascontiguousarray(
+        # a copy: bag ejection moves the payload's CoM (written to the model too)
+        body_ipos = np.array(
             np.broadcast_to(sim.field_values("body_ipos"), (n, m.nbody, 3)), dtype=float
         )
         kin_buf = kinematics.empty(self._layout, n)
@@ -611,8 +649,12 @@ class Engine:
 
         done_stroke = np.zeros(n, bool)
         grid_k = np.rint((grid_t + t_rel0) / dt).astype(np.int64)
+        s_stow = sid["payload_chute_stowage"]
         for k in range(nsteps + 1):
             t = k * dt
+            # the stowed parachute rides at its stowage point (its mass is in
+            # the payload body; its slides carry no force until ejection)
+            kinematics.place_at_site(self._layout, qpos, ~ejected, ic, s_stow)
             kin = kinematics.kinematics(self._layout, qpos, body_ipos, kin_buf)
             xpos, xmat = kin.xpos, kin.xmat
             site, ten_len = kin.site_xpos, kin.ten_length
@@ -636,11 +678,10 @@ class Engine:
             # contact can exist at this step's positions, which are the ones
             # mj_step collides: elsewhere the bound d - r_sum exceeds every
             # margin, no geom pair can make a contact, and the step is the
-            # same with collision off. With no equality active either (the
-            # clamp released, the stowage connect gone), the whole constraint
-            # pipeline goes off too.
+            # same with collision off. With the clamp released no equality is
+            # active either, and the whole constraint pipeline goes off too.
             contact_on = ~failed & (d_now - r_sum <= contact_gate)
-            sim.set_contacts(contact_on, contact_on | ~released | ~ejected)
+            sim.set_contacts(contact_on, contact_on | ~released)
             contact_world_steps += int(np.count_nonzero(contact_on))
             # ---------------------------------------------------- events
             rel_now = k == k_release
@@ -649,12 +690,27 @@ class Engine:
                 released |= rel_now
             ej_now = (k == k_eject) & ~failed
             if ej_now.any():
-                ax_p = xmat[ej_now, ip].reshape(-1, 3, 3)[:, :, 0]
-                vm = p.parachute.mortar_speed_m_s[ej_now]
-                eq[ej_now, v.eq["stowage"]] = 0.0
-                qvel[ej_now, qv_c : qv_c + 3] -= vm[:, None] * ax_p
-                qvel[ej_now, qv_p : qv_p + 3] += ((m_c[ej_now] / m_s[ej_now]) * vm)[:, None] * ax_p
+                # Bag ejection. The payload body hands the parachute's mass to
+                # the chute's point mass (structure: the split's mass, CoM and
+                # inertia; parachute: at the stowage point, moving with it), which
+                # keeps the stage's momentum and angular momentum; then the
+                # mortar kicks the two apart, momentum conserved.
+                e = np.nonzero(ej_now)[0]
+                rp = xmat[e, ip].reshape(-1, 3, 3)
+                ax_p = rp[:, :, 0]
+                vm = p.parachute.mortar_speed_m_s[e]
+                v_p = qvel[e, qv_p : qv_p + 6] + half_dt * acc_prev[e, qv_p : qv_p + 6]  # at t
+                om_w = np.einsum("nij,nj->ni", rp, v_p[:, 3:])
+                v_stow = v_p[:, :3] + np.cross(om_w, site[e, s_stow] - xpos[e, ip])
+                qvel[e, qv_c : qv_c + 3] = v_stow - vm[:, None] * ax_p
+                qvel[e, qv_p : qv_p + 3] += ((m_c[e] / m_s[e]) * vm)[:, None] * ax_p
+                self.unstow(sim, model_values, e)
+                body_ipos[e, ip] = sim.field("body_ipos")[e, ip]
                 ejected |= ej_now
+                # the split payload's CoM (xipos) for this step's loads
+                kin = kinematics.kinematics(self._layout, qpos, body_ipos, kin_buf)
+                xpos, xmat = kin.xpos, kin.xmat
+                site, ten_len = kin.site_xpos, kin.ten_length
             riser_len = ten_len[:, trz]
             stretch_now = ejected & np.isinf(t_ls) & (riser_len >= L_riser)
             if stretch_now.any():
@@ -680,8 +736,8 @@ class Engine:
                 # The half kick: start the stored velocity at v(t) - a(t+) dt/2,
                 # a(t+) from mj_forward with the loads just written, so that
                 # the step lands on v(t + dt/2). At t = 0 for every world; again
-                # at bag ejection, where the acceleration jumps (the stowage
-                # constraint goes, the bag's drag comes): leapfrog across a
+                # at bag ejection, where the acceleration jumps (the mortar
+                # kick, the stage's split, the bag's drag): leapfrog across a
                 # jump in a at a grid point without this restart leaves a
                 # velocity error dt/2 (a+ - a-), a first-order error in
                 # everything after.

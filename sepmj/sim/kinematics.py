@@ -221,3 +221,67 @@ def kinematics(
         k.ten_length,
     )
     return k
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _place(qpos, mask, a_free, a_slide, site_local, slide_body_pos):
+    for w in range(qpos.shape[0]):
+        if not mask[w]:
+            continue
+        qw, qx, qy, qz = (
+            qpos[w, a_free + 3],
+            qpos[w, a_free + 4],
+            qpos[w, a_free + 5],
+            qpos[w, a_free + 6],
+        )
+        s_ = 1.0 / np.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+        qw, qx, qy, qz = qw * s_, qx * s_, qy * s_, qz * s_
+        x, y, z = site_local[0], site_local[1], site_local[2]
+        # R(q) @ site_local, the same expansion as _kernel's xmat
+        px = (
+            (1 - 2 * (qy * qy + qz * qz)) * x
+            + 2 * (qx * qy - qw * qz) * y
+            + 2 * (qx * qz + qw * qy) * z
+        )
+        py = (
+            2 * (qx * qy + qw * qz) * x
+            + (1 - 2 * (qx * qx + qz * qz)) * y
+            + 2 * (qy * qz - qw * qx) * z
+        )
+        pz = (
+            2 * (qx * qz - qw * qy) * x
+            + 2 * (qy * qz + qw * qx) * y
+            + (1 - 2 * (qx * qx + qy * qy)) * z
+        )
+        qpos[w, a_slide] = qpos[w, a_free] + px - slide_body_pos[0]
+        qpos[w, a_slide + 1] = qpos[w, a_free + 1] + py - slide_body_pos[1]
+        qpos[w, a_slide + 2] = qpos[w, a_free + 2] + pz - slide_body_pos[2]
+
+
+def place_at_site(
+    lay: Layout, qpos: np.ndarray, mask: np.ndarray, slide_body: int, site: int
+) -> None:
+    """Move a slide body's frame origin onto a site of a free body, in place.
+
+    The stowed parachute rides in the payload this way: its mass is the
+    payload body's until bag ejection, and its (then force-free) slides are
+    set to the stowage point before each step's kinematics.
+
+    Args:
+        lay: the model's layout.
+        qpos: (N, nq), written in the worlds of mask.
+        mask: (N,) bool.
+        slide_body: id of the body on three world-aligned slides.
+        site: id of a site on a free-joint body.
+    """
+    free = dict(lay.free)
+    slide = dict(lay.slide)
+    b = int(lay.site_body[site])
+    _place(
+        qpos,
+        np.ascontiguousarray(mask, dtype=np.bool_),
+        free[b],
+        slide[slide_body],
+        np.ascontiguousarray(lay.site_pos[site]),
+        np.ascontiguousarray(lay.body_pos[slide_body]),
+    )

@@ -1,7 +1,7 @@
 """The one place MJCF is loaded: MjSpec, scenario numbers applied, MjModel out.
 
 The MJCF (mjcf/vehicle.xml, mjcf/scene.xml) holds what is physical and fixed:
-bodies, geometry, clamp weld, stowage connect, spring and riser tendons, sites,
+bodies, geometry, clamp weld, spring and riser tendons, sites,
 the clearance sensor and cameras. Here the scenario's masses, CG positions,
 inertias, spring and riser numbers and integrator settings are applied.
 """
@@ -86,7 +86,9 @@ class Vehicle:
             each body's joints; clearance_adr: sensordata index of the clearance.
         qpos0_pos: (3 bodies, 3) body positions at qpos0 (the stack as built), m.
         spring_free_length_m: tendon length where the spring stops pushing.
-        payload: the payload structure/parachute split.
+        payload: the payload structure/parachute split (the engine carries the
+            stowed parachute in the payload body until bag ejection).
+        stowage_x_m: the stowage point on the payload axis from the stage CG, m.
     """
 
     model: mujoco.MjModel
@@ -100,6 +102,7 @@ class Vehicle:
     qpos0_pos: np.ndarray
     spring_free_length_m: float
     payload: PayloadSplit
+    stowage_x_m: float
 
 
 def _numeric(spec: mujoco.MjSpec, name: str) -> float:
@@ -143,8 +146,6 @@ def build_spec(sc: Scenario) -> mujoco.MjSpec:
     stow = spec.site("payload_chute_stowage")
     stow_x = float(stow.pos[0])
     chute.pos = payload.pos + np.asarray(stow.pos)
-    conn = spec.equality("stowage")
-    conn.data = np.concatenate([np.asarray(stow.pos), np.zeros(3), conn.data[6:]])
 
     b = sc.booster
     booster.mass = b.mass_kg
@@ -157,6 +158,9 @@ def build_spec(sc: Scenario) -> mujoco.MjSpec:
     payload.mass = split.struct_mass_kg
     payload.ipos = np.array([split.struct_com_x_m, 0.0, 0.0])
     payload.inertia = np.array(split.struct_inertia_kg_m2)
+    # The engine carries the stowed parachute's mass in this body until bag
+    # ejection (its CoM then at the frame origin): not a "simple" body.
+    payload.simple = False
     chute.mass = sc.parachute.mass_kg
 
     seat_b = booster.pos + np.asarray(spec.site("booster_spring_seat").pos)
@@ -203,19 +207,26 @@ def build(sc: Scenario) -> Vehicle:
         body=body,
         site=ids(mujoco.mjtObj.mjOBJ_SITE, SITES),
         tendon=tendon,
-        eq=ids(mujoco.mjtObj.mjOBJ_EQUALITY, ("clamp", "stowage")),
+        eq=ids(mujoco.mjtObj.mjOBJ_EQUALITY, ("clamp",)),
         qpos_adr=qpos_adr,
         qvel_adr=qvel_adr,
         clearance_adr=int(m.sensor_adr[sens]),
         qpos0_pos=np.array([m.body_pos[body[n]] for n in BODIES]),
         spring_free_length_m=float(m.tendon_lengthspring[tendon["spring"], 0]),
         payload=_split_of(sc, m),
+        stowage_x_m=_stowage_x(m),
+    )
+
+
+def _stowage_x(m: mujoco.MjModel) -> float:
+    """The stowage point on the payload axis, from the stage CG (frame origin), m."""
+    return float(
+        m.site_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "payload_chute_stowage"), 0]
     )
 
 
 def _split_of(sc: Scenario, m: mujoco.MjModel) -> PayloadSplit:
     p = sc.payload
-    stow_x = float(m.eq_data[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, "stowage"), 0])
     return split_payload(
-        p.mass_kg, (p.ixx_kg_m2, p.iyy_kg_m2, p.izz_kg_m2), sc.parachute.mass_kg, stow_x
+        p.mass_kg, (p.ixx_kg_m2, p.iyy_kg_m2, p.izz_kg_m2), sc.parachute.mass_kg, _stowage_x(m)
     )

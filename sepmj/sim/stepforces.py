@@ -101,6 +101,7 @@ IDX_NAMES = (
     "site_payload_riser_attach",
     "site_chute_apex",
     "tendon_riser",
+    "site_payload_chute_stowage",
 )
 # Switches of the environment, the int array `env`.
 ENV_NAMES = ("atmosphere", "us76", "wind", "gravity", "earth_rotation")
@@ -161,10 +162,12 @@ def _kernel(
     ib, ip, ic = idx[0], idx[1], idx[2]
     db, dp, dc = idx[3], idx[4], idx[5]
     s_ab, s_ap, s_noz, s_att, s_apex, t_riser = idx[6], idx[7], idx[8], idx[9], idx[10], idx[11]
+    s_stow = idx[12]
     c = np.empty(6)
     fa = np.empty(3)
     ma = np.empty(3)
     com = np.empty((3, 3))
+    pt = np.empty((3, 3))
     vel = np.empty((3, 3))
     vair = np.empty((3, 3))
     rho = np.empty(3)
@@ -176,7 +179,13 @@ def _kernel(
         pw = prm[w]
         rb = xmat[w, ib].reshape(3, 3)
         rp = xmat[w, ip].reshape(3, 3)
-        # CoM velocities: v_origin + (R omega_body) x (com - origin)
+        # Before bag ejection the payload body is the whole stage (CoM at its
+        # origin) and the parachute rides at the stowage point; the three mass
+        # points (pt) are still booster, payload structure and parachute, each
+        # loaded where it is, and com is each MuJoCo body's CoM, where
+        # xfrc_applied acts.
+        stowed = not ejected[w]
+        mc_ms = pw[2] / pw[1]
         omb = qv[w, db + 3 : db + 6]
         omp = qv[w, dp + 3 : dp + 6]
         for k in range(3):
@@ -185,16 +194,28 @@ def _kernel(
             com[0, k] = xipos[w, ib, k]
             com[1, k] = xipos[w, ip, k]
             com[2, k] = xipos[w, ic, k]
-        _com_velocity(qv[w], db, owb, com[0], xpos[w, ib], vel[0])
-        _com_velocity(qv[w], dp, owp, com[1], xpos[w, ip], vel[1])
-        for k in range(3):
-            vel[2, k] = qv[w, dc + k]
+            pt[0, k] = com[0, k]
+            if stowed:
+                # structure CoM: the stage CG less the parachute's share
+                pt[1, k] = xpos[w, ip, k] - mc_ms * (site[w, s_stow, k] - xpos[w, ip, k])
+                pt[2, k] = site[w, s_stow, k]
+            else:
+                pt[1, k] = com[1, k]
+                pt[2, k] = com[2, k]
+        # mass-point velocities: v_origin + (R omega_body) x (point - origin)
+        _com_velocity(qv[w], db, owb, pt[0], xpos[w, ib], vel[0])
+        _com_velocity(qv[w], dp, owp, pt[1], xpos[w, ip], vel[1])
+        if stowed:
+            _com_velocity(qv[w], dp, owp, pt[2], xpos[w, ip], vel[2])
+        else:
+            for k in range(3):
+                vel[2, k] = qv[w, dc + k]
         # environment of each body
         xf = xfrc[w]
         xf[:] = 0.0
         masses = (pw[0], pw[1], pw[2])
         for j in range(3):
-            x, y, z = com[j, 0], com[j, 1], com[j, 2]
+            x, y, z = pt[j, 0], pt[j, 1], pt[j, 2]
             zc = z + R_EARTH_M
             alt = np.sqrt(x * x + y * y + zc * zc) - R_EARTH_M
             if env[1]:
@@ -216,10 +237,13 @@ def _kernel(
                 ex, ey, ez = earth.accel_at(x, y, z, vel[j, 0], vel[j, 1], vel[j, 2], omega)
                 ax, ay, az = ax + ex, ay + ey, az + ez
             m = masses[j]
-            b = bodies[j]
-            xf[b, 0] += m * ax
-            xf[b, 1] += m * ay
-            xf[b, 2] += m * az
+            if stowed and j > 0:  # carried by the payload body, at its point
+                _add(xf, ip, m * ax, m * ay, m * az, x, y, z, com[1])
+            else:
+                b = bodies[j]
+                xf[b, 0] += m * ax
+                xf[b, 1] += m * ay
+                xf[b, 2] += m * az
         # aerodynamics, at each stage's moment reference point
         ca_b = pw[5] * (1.0 if released[w] else pw[6])
         mach_b, q_b, al_b, ax_b, _ = aero.stage_loads_at(
@@ -260,7 +284,7 @@ def _kernel(
         u2 = site[w, s_apex, 2] - at[2]
         un = max(np.sqrt(u0 * u0 + u1 * u1 + u2 * u2), 1e-12)
         u0, u1, u2 = u0 / un, u1 / un, u2 / un
-        a0, a1, a2 = at[0] - com[1, 0], at[1] - com[1, 1], at[2] - com[1, 2]
+        a0, a1, a2 = at[0] - pt[1, 0], at[1] - pt[1, 1], at[2] - pt[1, 2]
         va0 = vel[1, 0] + (owp[1] * a2 - owp[2] * a1)
         va1 = vel[1, 1] + (owp[2] * a0 - owp[0] * a2)
         va2 = vel[1, 2] + (owp[0] * a1 - owp[1] * a0)
