@@ -14,16 +14,31 @@ peak memory (ru_maxrss of this process and of the largest worker process; the
 total bound adds one such worker per thread).
 
 Usage: python tools/bench_mc.py [SCENARIO] [--runs 20000] [--threads 0] [--set K=V ...]
+
+With --baseline REV it compares against commit REV instead: REV is installed
+into a temporary venv (`git archive` + `python -m venv` + `pip install
+--no-deps`, the dependencies seen through a .pth file naming this
+interpreter's site-packages), and the two campaigns, each with its own floor,
+run alternately in fresh processes, --pairs times (default 2). It reports
+each pair's speed-up (baseline wall / new wall) and their median, each side's
+ratio to its own floor, and each side's peak memory, main process plus
+workers.
+
+       python tools/bench_mc.py --runs 20000 --baseline bd07347 [--pairs 2]
 """
 
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import os
 import platform
 import resource
+import site
+import subprocess
 import sys
+import tarfile
 import tempfile
 import time
 from pathlib import Path
@@ -39,8 +54,15 @@ from sepmj.sim.sims import BatchSim  # noqa: E402
 from sepmj.uq import campaign, uncertainty  # noqa: E402
 
 
-def floor(sc, runs: int, chunk: int, sensor_world_steps: int, nthread: int) -> float:
-    """Seconds for the raw MuJoCo floor of the campaign's stepping."""
+def floor(
+    sc, runs: int, chunk: int, sensor_world_steps: int, nthread: int, contact_world_steps: int
+) -> float:
+    """Seconds for the raw MuJoCo floor of the campaign's stepping.
+
+    The floor collides (and runs the constraint pipeline) for as many world-steps
+    as the engine's collision gate let through, and senses for as many as its
+    sensor gate did, at the start of the run where the engine needs them.
+    """
     params = uncertainty.resolve(sc)
     corr = uncertainty.correlation_matrix(sc)
     dt = sc.integration.timestep_s
@@ -64,6 +86,7 @@ def floor(sc, runs: int, chunk: int, sensor_world_steps: int, nthread: int) -> f
         sim.set_sensors(on)
         sim.forward()
         n_on = int(round(sensor_steps_per_world))
+        c_on = int(round(contact_world_steps / runs))
         t0 = time.perf_counter()
         for k in range(nsteps):
             if k == k_release:
@@ -72,9 +95,99 @@ def floor(sc, runs: int, chunk: int, sensor_world_steps: int, nthread: int) -> f
                 eng.unstow(sim, mv, np.arange(n))
             if k == n_on:
                 sim.set_sensors(off)
+            if k == c_on:
+                sim.set_contacts(off, off)
             sim.step(None)
         total += time.perf_counter() - t0
     return total
+
+
+def install(rev: str, tmp: Path) -> tuple[Path, Path]:
+    """Commit rev as an installed package in a venv under tmp: (python, source tree)."""
+    src, venv = tmp / "src", tmp / "venv"
+    archive = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", rev], check=True, capture_output=True
+    ).stdout
+    src.mkdir()
+    with tarfile.open(fileobj=io.BytesIO(archive)) as t:
+        t.extractall(src, filter="data")
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    py = venv / "bin" / "python"
+    purelib = subprocess.run(
+        [str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        check=True, capture_output=True, text=True,
+    ).stdout.strip()  # fmt: skip
+    # the dependencies, from this interpreter's site-packages (not its .pth files,
+    # so this checkout's own editable sepmj stays out)
+    Path(purelib, "_bench_deps.pth").write_text("\n".join(site.getsitepackages()) + "\n")
+    subprocess.run([str(py), "-m", "pip", "install", "--quiet", "--no-deps", str(src)], check=True)
+    return py, src
+
+
+def one_side(py: Path, tool: Path, argv: list[str], out: Path) -> dict:
+    """One campaign + floor in a fresh process; its JSON figures."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    subprocess.run([str(py), str(tool), *argv, "--json", str(out)], check=True, env=env)
+    return json.loads(out.read_text())
+
+
+def compare(a: argparse.Namespace) -> None:
+    """Baseline REV against this checkout, alternating, a.pairs times."""
+    argv = ([a.scenario] if a.scenario else []) + ["--runs", str(a.runs)]
+    argv += ["--threads", str(a.threads)] + [x for kv in a.set for x in ("--set", kv)]
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        py_base, src = install(a.baseline, tmp)
+        pairs = []
+        for i in range(a.pairs):
+            # alternate which side goes first, so that drift in the machine's
+            # load does not favour one side
+            order = ("base", "new") if i % 2 == 0 else ("new", "base")
+            got = {}
+            for side in order:
+                if side == "base":
+                    got[side] = one_side(
+                        py_base, src / "tools" / "bench_mc.py", argv, tmp / f"b{i}.json"
+                    )
+                else:
+                    got[side] = one_side(
+                        Path(sys.executable), Path(__file__), argv, tmp / f"n{i}.json"
+                    )
+                print(f"pair {i + 1} {side}: {got[side]['campaign_wall_s']} s", flush=True)
+            pairs.append(got)
+    speedups = [p["base"]["campaign_wall_s"] / p["new"]["campaign_wall_s"] for p in pairs]
+
+    def med(side: str, key: str) -> float:
+        return float(np.median([p[side][key] for p in pairs]))
+
+    res = {
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs",
+        "baseline": a.baseline,
+        "runs": a.runs,
+        "pairs": a.pairs,
+        "speedups": [round(x, 3) for x in speedups],
+        "median_speedup": round(float(np.median(speedups)), 3),
+    }
+    for side in ("base", "new"):
+        for key in (
+            "timestep_s",
+            "steps_per_run",
+            "campaign_wall_s",
+            "floor_wall_s",
+            "ratio_campaign_to_floor",
+            "peak_rss_mib_main",
+            "peak_rss_mib_largest_worker",
+            "peak_rss_mib_total_bound",
+        ):
+            res[f"{side}_{key}_median"] = med(side, key)
+        res[f"{side}_ratio_campaign_to_floor_each"] = [
+            p[side]["ratio_campaign_to_floor"] for p in pairs
+        ]
+    for k, v in res.items():
+        print(f"{k:40s} {v}")
+    if a.json:
+        Path(a.json).write_text(json.dumps({**res, "pairs_detail": pairs}, indent=2) + "\n")
 
 
 def main() -> None:
@@ -84,7 +197,14 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=0, help="0: all CPUs")
     ap.add_argument("--set", action="append", default=[])
     ap.add_argument("--json", help="also write the figures to this JSON file")
+    ap.add_argument("--baseline", help="a commit to compare against (see the module doc)")
+    ap.add_argument("--pairs", type=int, default=2, help="with --baseline: alternating pairs")
     a = ap.parse_args()
+    if a.baseline:
+        if a.pairs < 2:
+            raise SystemExit("--pairs must be at least 2")
+        compare(a)
+        return
     sc = scenario.load(a.scenario, a.set)
     threads = a.threads or os.cpu_count() or 1
     chunk = sc.uncertainty.chunk_size
@@ -117,8 +237,9 @@ def main() -> None:
         )
         if r is not None:
             sens = r.sensor_world_steps * a.runs / (hi - lo)
+            cont = r.contact_world_steps * a.runs / (hi - lo)
             break
-    t_floor = floor(sc, a.runs, chunk, int(sens), threads)
+    t_floor = floor(sc, a.runs, chunk, int(sens), threads, int(cont))
     res = {
         "date": time.strftime("%Y-%m-%d"),
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs",
@@ -136,6 +257,7 @@ def main() -> None:
         "peak_rss_mib_largest_worker": round(child_mib, 1),
         "peak_rss_mib_total_bound": round(rss_mib + threads * child_mib, 1),
         "failed_samples": int(table["failed"].sum()),
+        "collision_world_steps_per_run": round(cont / a.runs, 1),
     }
     for k, v in res.items():
         print(f"{k:30s} {v}")
