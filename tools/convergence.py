@@ -13,8 +13,15 @@ The project's rule: the default timestep is converged when halving it moves
 d_rel at each analysis time by less than 0.1%, or by less than 2 cm where
 d_rel is small, at every point.
 
+With --campaign N it instead checks that the default step gives the same
+answers as a reference step (--reference-dt, default 0.25 ms) on the first N
+Monte Carlo samples of the scenario's seed: E and sigma of d_rel at each
+analysis time within 0.1%, and P(d_rel(+t) < safe distance) at the default
+step inside the reference's 95% Clopper-Pearson interval.
+
 Usage: python tools/convergence.py [SCENARIO] [--dts 0.008,0.004,0.002,...]
        [--integrators euler] [--set K=V ...] [--sigmas 3] [--json FILE]
+       python tools/convergence.py [SCENARIO] --campaign 2000 [--reference-dt 0.00025]
 """
 
 from __future__ import annotations
@@ -31,10 +38,11 @@ sys.path.insert(0, str(ROOT))
 
 from sepmj.core import scenario  # noqa: E402
 from sepmj.sim import engine  # noqa: E402
-from sepmj.uq import uncertainty  # noqa: E402
+from sepmj.uq import stats, uncertainty  # noqa: E402
 
 CONVERGED_REL = 1e-3  # the project's criterion: halving dt changes d_rel < 0.1% ...
 CONVERGED_ABS_M = 0.02  # ... or < 2 cm where d_rel is small
+SAME_MOMENTS_REL = 1e-3  # same answers: E and sigma of d_rel within 0.1% of the reference
 
 
 def points(sc: scenario.Scenario, sigmas: float) -> tuple[list[str], dict[str, np.ndarray]]:
@@ -132,6 +140,56 @@ def study(
     return out
 
 
+def same_answers(
+    path: str | None, sets: list[str], n: int, reference_dt_s: float, nthread: int = 0
+) -> dict:
+    """The first n Monte Carlo samples at the default step and at reference_dt_s.
+
+    Returns, per analysis time: E and sigma of d_rel at each step, their
+    relative differences, P(unsafe) at the default step, the reference's with
+    its 95% interval, and whether every check holds ("ok").
+    """
+    sc = scenario.load(path, sets)
+    ref_sc = scenario.load(path, [*sets, f"integration.timestep_s={reference_dt_s}"])
+    params = uncertainty.resolve(sc)
+    x = uncertainty.sample(
+        params, uncertainty.correlation_matrix(sc), sc.uncertainty.seed, np.arange(n)
+    )
+    ov = {q.path: x[:, k] for k, q in enumerate(params)}
+    safe = (
+        ov["analysis.safe_distance_m"]
+        if "analysis.safe_distance_m" in ov
+        else np.full(n, sc.analysis.safe_distance_m)
+    )
+    res = {"n": n, "timestep_s": sc.integration.timestep_s, "reference_dt_s": reference_dt_s}
+    runs = {}
+    for key, s_ in (("default", sc), ("reference", ref_sc)):
+        runs[key] = engine.Engine(s_, n, ov, nthread=nthread).run()
+    ok = True
+    for j, t in enumerate(sc.analysis.times_after_release_s):
+        row = {}
+        for key, r in runs.items():
+            good = ~r.failed
+            d = r.d_rel_m[good, j]
+            row[f"mean_{key}_m"] = float(d.mean())
+            row[f"std_{key}_m"] = float(d.std(ddof=1))
+            row[f"p_unsafe_{key}"] = stats.probability(r.d_rel_m[:, j] < safe, good)
+        row["mean_rel_diff"] = row["mean_default_m"] / row["mean_reference_m"] - 1
+        row["std_rel_diff"] = row["std_default_m"] / row["std_reference_m"] - 1
+        lo, hi = row["p_unsafe_reference"]["ci95"]
+        p = row["p_unsafe_default"]["p"]
+        row["ok"] = bool(
+            abs(row["mean_rel_diff"]) < SAME_MOMENTS_REL
+            and abs(row["std_rel_diff"]) < SAME_MOMENTS_REL
+            and lo <= p <= hi
+            and not runs["default"].failed.any()
+        )
+        ok &= row["ok"]
+        res[f"{t:g}"] = row
+    res["ok"] = ok
+    return res
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description="timestep convergence of d_rel")
     ap.add_argument("scenario", nargs="?", default=None)
@@ -140,7 +198,27 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[])
     ap.add_argument("--sigmas", type=float, default=3.0, help="corners at +-this many sigma")
     ap.add_argument("--json", help="also write the figures to this JSON file")
+    ap.add_argument("--campaign", type=int, help="same-answers check on N MC samples")
+    ap.add_argument("--reference-dt", type=float, default=0.00025)
     a = ap.parse_args()
+    if a.campaign:
+        r = same_answers(a.scenario, a.set, a.campaign, a.reference_dt)
+        print(f"{r['n']} samples, {r['timestep_s']:g} s against {r['reference_dt_s']:g} s")
+        for key, row in r.items():
+            if not isinstance(row, dict):
+                continue
+            pd, pr = row["p_unsafe_default"], row["p_unsafe_reference"]
+            print(
+                f"  +{key} s: E {row['mean_default_m']:.4f} / {row['mean_reference_m']:.4f} m"
+                f" ({100 * row['mean_rel_diff']:+.4f}%), sigma {row['std_default_m']:.4f} /"
+                f" {row['std_reference_m']:.4f} m ({100 * row['std_rel_diff']:+.4f}%),"
+                f" P(unsafe) {pd['p']:.4f} in [{pr['ci95'][0]:.4f}, {pr['ci95'][1]:.4f}]"
+                f" (reference {pr['p']:.4f}): {'ok' if row['ok'] else 'NO'}"
+            )
+        print(f"same answers: {r['ok']}")
+        if a.json:
+            Path(a.json).write_text(json.dumps(r, indent=2) + "\n")
+        return
     res = study(
         a.scenario,
         a.set,
