@@ -219,7 +219,7 @@ def test_stowed_parachute_rides_at_its_stowage_point(vacuum_run):
     sc, eng, res = vacuum_run
     tr = res.trace.arrays()
     stowed = ~tr["ejected"][:, 0]
-    assert stowed.sum() > 100 and (~stowed).sum() > 100
+    assert stowed.sum() > 40 and (~stowed).sum() > 40  # 4 ms steps, 0.8 s
     q = tr["payload_quat"][stowed, 0]
     from scipy.spatial.transform import Rotation
 
