@@ -48,47 +48,65 @@ def test_clamp_release_and_bag_ejection_fire_at_their_steps(parts):
     v, n = parts.v, parts.n
     ev = _events(parts)
     eq = np.ones((n, v.model.neq))
-    qvel = np.zeros((n, v.model.nv))
-    xmat = np.tile(np.eye(3).ravel(), (n, v.model.nbody, 1))
     none = np.zeros(n, bool)
     k_rel, k_ej = int(ev.k_release[0]), int(ev.k_eject[0])
     assert k_rel < k_ej
-    ev.fire(k_rel - 1, (k_rel - 1) * DT, DT, eq, qvel, xmat, np.zeros(n), none)
+    ev.release(k_rel - 1, eq)
     assert not ev.released.any() and (eq[:, v.eq["clamp"]] == 1).all()
-    ev.fire(k_rel, k_rel * DT, DT, eq, qvel, xmat, np.zeros(n), none)
+    ev.release(k_rel, eq)
     assert ev.released.all() and (eq[:, v.eq["clamp"]] == 0).all()
-    assert (eq[:, v.eq["stowage"]] == 1).all()
+    assert ev.ejecting(k_ej - 1, none).size == 0 and not ev.ejected.any()
     failed = np.array([False, True, False])  # a failed world is not ejected
-    ev.fire(k_ej, k_ej * DT, DT, eq, qvel, xmat, np.zeros(n), failed)
-    assert ev.ejected.tolist() == [True, False, True]
-    assert eq[:, v.eq["stowage"]].tolist() == [0.0, 1.0, 0.0]
-    # the mortar kick: the chute's velocity drops by the mortar speed along the
-    # payload axis (x here), the payload recoils, total momentum unchanged
+    e = ev.ejecting(k_ej, failed)
+    assert e.tolist() == [0, 2] and ev.ejected.tolist() == [True, False, True]
+
+
+def test_bag_ejection_conserves_momentum_and_hands_the_chute_the_stowage_velocity(parts):
+    """A payload moving at u and spinning at w about its CG: the chute leaves with
+    the stowage point's velocity u + w x r less the mortar speed along the axis,
+    the payload recoils, and the total momentum is unchanged."""
+    v, n = parts.v, parts.n
+    ev = _events(parts)
     c, pp = v.qvel_adr["chute"], v.qvel_adr["payload"]
+    s = v.site["payload_chute_stowage"]
+    qvel = np.zeros((n, v.model.nv))
+    qvel[:, pp : pp + 3] = (400.0, 0.0, 300.0)
+    qvel[:, pp + 3 : pp + 6] = (0.0, 0.5, 0.0)  # body frame = world frame here
+    xmat = np.tile(np.eye(3).ravel(), (n, v.model.nbody, 1))
+    xpos = np.zeros((n, v.model.nbody, 3))
+    site = np.zeros((n, v.model.nsite, 3))
+    site[:, s] = (v.stowage_x_m, 0.0, 0.0)
+    e = np.array([0, 2])
+    before = qvel.copy()
+    ev.eject(e, qvel, qvel.copy(), xmat, xpos, site)
     m_c, m_s = 8.0, 220.0 - 8.0
-    dv_c, dv_p = qvel[:, c], qvel[:, pp]
-    assert np.allclose(m_c * dv_c + m_s * dv_p, 0.0, atol=EXACT)
-    assert np.allclose(-dv_c[[0, 2]], [20.0, 30.0], rtol=EXACT)
-    assert dv_c[1] == 0.0
+    v_stow = np.array([400.0, 0.0, 300.0]) + np.cross([0.0, 0.5, 0.0], [v.stowage_x_m, 0, 0])
+    vm = np.array([20.0, 30.0])
+    want_c = v_stow[None, :] - vm[:, None] * np.array([1.0, 0.0, 0.0])
+    assert np.allclose(qvel[e, c : c + 3], want_c, rtol=EXACT, atol=EXACT)
+    # the kick's momentum balances: structure recoil against the chute's change
+    # from the stowage point's velocity (the hand-off keeps the stage's own)
+    kick = m_s * (qvel[e, pp : pp + 3] - before[e, pp : pp + 3]) + m_c * (
+        qvel[e, c : c + 3] - v_stow[None, :]
+    )
+    assert np.allclose(kick, 0.0, atol=1e-9)
+    assert (qvel[1] == before[1]).all()  # not ejected: untouched
 
 
 def test_line_stretch_is_interpolated_within_the_step(parts):
     n = parts.n
     ev = _events(parts, riser0=7.0)
     ev.ejected[:] = True
-    eq = np.ones((n, parts.v.model.neq))
-    qvel = np.zeros((n, parts.v.model.nv))
-    xmat = np.zeros((n, parts.v.model.nbody, 9))
-    k, none = 10_000, np.zeros(n, bool)  # no release or ejection at this step
-    ev.fire(k, k * DT, DT, eq, qvel, xmat, np.full(n, 7.4), none)
+    k = 10_000
+    ev.line_stretch(k * DT, DT, np.full(n, 7.4))
     assert np.isinf(ev.t_ls).all()
     # 7.4 -> 7.6 m across the 7.5 m riser length: halfway through the step
-    ev.fire(k + 1, (k + 1) * DT, DT, eq, qvel, xmat, np.array([7.6, 7.5, 7.45]), none)
+    ev.line_stretch((k + 1) * DT, DT, np.array([7.6, 7.5, 7.45]))
     assert ev.t_ls[0] == pytest.approx((k + 0.5) * DT, rel=EXACT)
     assert ev.t_ls[1] == pytest.approx((k + 1) * DT, rel=EXACT)
     assert np.isinf(ev.t_ls[2])
     first = ev.t_ls.copy()
-    ev.fire(k + 2, (k + 2) * DT, DT, eq, qvel, xmat, np.full(n, 7.9), none)
+    ev.line_stretch((k + 2) * DT, DT, np.full(n, 7.9))
     assert ev.t_ls[:2].tolist() == first[:2].tolist()  # fires once
 
 

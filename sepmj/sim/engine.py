@@ -22,6 +22,7 @@ Each step:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 
@@ -47,6 +48,12 @@ __all__ = ["CLEARANCE_CUTOFF_M", "Engine", "RunResult", "Trace", "simulate"]
 # cutoff, which cannot change the reported minima: the clearance at the end of
 # the spring stroke is about the 0.1 m spring stroke, far below the cutoff.
 CLEARANCE_CUTOFF_M = 2.0
+
+# Collision runs only where a contact can exist (see the loop): MuJoCo makes a
+# contact only between geoms closer than their margin, and d_rel - r_sum is a
+# lower bound on the clearance. The slack covers round-off between sepmj's
+# kinematics and MuJoCo's (1e-12 m) many times over.
+CONTACT_GATE_SLACK_M = 0.01
 
 
 class Engine:
@@ -104,6 +111,18 @@ class Engine:
         """Place the clamped stack at the separation state, every world, in place."""
         setup.initial_state(qpos, qvel, self.vehicle, self.scenario, self.p, self.wind_tab)
 
+    def stow(self, b, model_values: dict[str, np.ndarray]) -> None:
+        """Carry the stowed parachute in the payload body, every world (`setup.stow`)."""
+        setup.stow(b, self.vehicle, model_values)
+
+    def unstow(self, b, model_values: dict[str, np.ndarray], ids: np.ndarray) -> None:
+        """Bag ejection's model change in worlds ids (`setup.unstow`)."""
+        setup.unstow(b, self.vehicle, model_values, ids)
+
+    def _split(self, i: int, mass_kg, inertia, chute_kg):
+        """World i's payload structure less its stowed parachute (`setup.split`)."""
+        return setup.split(self.vehicle, i, mass_kg, inertia, chute_kg)
+
     def force_inputs(self, model_values: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """The force pass's per-world parameters (N, ncol) and model ids."""
         return setup.force_inputs(self.vehicle, self.p, model_values)
@@ -135,6 +154,7 @@ class Engine:
         dt = float(m.opt.timestep)
         sim = (LoopSim if reference else BatchSim)(m, n, self.nthread)
         model_values = self.apply_model_values(sim)
+        self.stow(sim, model_values)
         if not trace:
             # Readings above the cutoff come back as the cutoff; MuJoCo skips the
             # geom pairs whose bounding spheres are farther apart, the bulk of
@@ -144,15 +164,18 @@ class Engine:
         eq, xfrc = sim.eq_active, sim.xfrc_applied
         self.initial_state(qpos, qvel)
         eq[:, v.eq["clamp"]] = 1.0
-        eq[:, v.eq["stowage"]] = 1.0
         sens = sim.sensordata
-        body_ipos = np.ascontiguousarray(
+        # a copy: bag ejection moves the payload's CoM (written to the model too)
+        body_ipos = np.array(
             np.broadcast_to(sim.field_values("body_ipos"), (n, m.nbody, 3)), dtype=float
         )
         kin_buf = kinematics.empty(self._layout, n)
         kin = kinematics.kinematics(self._layout, qpos, body_ipos)
         warn = sim.warning
         r_sum = setup.bounding_radii(v)
+        sel = (m.geom_contype | m.geom_conaffinity) > 0
+        contact_gate = 2 * float(np.max(m.geom_margin[sel], initial=0.0)) + CONTACT_GATE_SLACK_M
+        contact_world_steps = 0
         half_dt = 0.5 * dt
         acc_prev = np.zeros(qvel.shape)
         qvel_before = np.zeros(qvel.shape)
@@ -160,7 +183,8 @@ class Engine:
         t_end = sc.clamp.release_time_s + sc.analysis.end_after_release_s
         nsteps = int(math.ceil(t_end / dt - 1e-9))
 
-        ib, ip = v.body["booster"], v.body["payload"]
+        ib, ip, ic = v.body["booster"], v.body["payload"], v.body["chute"]
+        s_stow = v.site["payload_chute_stowage"]
         ev = Events.start(v, self.p, model_values, dt, kin.ten_length[:, v.tendon["riser"]])
         out = Outputs(
             sc,
@@ -183,6 +207,9 @@ class Engine:
 
         for k in range(nsteps + 1):
             t = k * dt
+            # the stowed parachute rides at its stowage point (its mass is in
+            # the payload body; its slides carry no force until ejection)
+            kinematics.place_at_site(self._layout, qpos, ~ev.ejected, ic, s_stow)
             kin = kinematics.kinematics(self._layout, qpos, body_ipos, kin_buf)
             d_now = vec.norm(kin.xpos[:, ip] - kin.xpos[:, ib])
             sensor_on = out.sensor_mask(d_now, r_sum, ev.released, failed)
@@ -190,7 +217,26 @@ class Engine:
             if sensed.size:
                 sim.sense(sensed)
             sensor_world_steps += sensed.size
-            ev.fire(k, t, dt, eq, qvel, kin.xmat, kin.ten_length[:, v.tendon["riser"]], failed)
+            # Collision (the position stage's largest part) runs only where a
+            # contact can exist at this step's positions, which are the ones
+            # mj_step collides: elsewhere the bound d - r_sum exceeds every
+            # margin, no geom pair can make a contact, and the step is the
+            # same with collision off. With the clamp released no equality is
+            # active either, and the whole constraint pipeline goes off too.
+            contact_on = ~failed & (d_now - r_sum <= contact_gate)
+            sim.set_contacts(contact_on, contact_on | ~ev.released)
+            contact_world_steps += int(np.count_nonzero(contact_on))
+
+            ev.release(k, eq)
+            e = ev.ejecting(k, failed)
+            if e.size:
+                v_t = qvel + half_dt * acc_prev
+                ev.eject(e, qvel, v_t, kin.xmat, kin.xpos, kin.site_xpos)
+                self.unstow(sim, model_values, e)
+                body_ipos[e, ip] = sim.field("body_ipos")[e, ip]
+                # the split payload's CoM (xipos) for this step's loads
+                kin = kinematics.kinematics(self._layout, qpos, body_ipos, kin_buf)
+            ev.line_stretch(t, dt, kin.ten_length[:, v.tendon["riser"]])
 
             # Leapfrog reading of MuJoCo's semi-implicit Euler: the stored qvel
             # is the half-step velocity v(t - dt/2), so the velocity at t is
@@ -201,14 +247,22 @@ class Engine:
                 t, qv, kin, ev.released, ev.ejected, ev.t_ls, prm, idx, envk,
                 self.aero_b, self.aero_p, xfrc, diag,
             )  # fmt: skip
-            if k == 0:
-                # The half kick: start the stored velocity at v(0) - a(0) dt/2,
-                # a(0) from mj_forward with the loads just written, so that
-                # the first step lands on v(dt/2).
-                sim.forward(acc=True)
-                a0 = np.where(np.isfinite(sim.qacc), sim.qacc, 0.0)
-                qvel -= half_dt * a0
-                acc_prev[:] = a0
+            restart = e if k else None
+            if k == 0 or restart.size:
+                # The half kick: start the stored velocity at v(t) - a(t+) dt/2,
+                # a(t+) from mj_forward with the loads just written, so that
+                # the step lands on v(t + dt/2). At t = 0 for every world; again
+                # at bag ejection, where the acceleration jumps (the mortar
+                # kick, the stage's split, the bag's drag): leapfrog across a
+                # jump in a at a grid point without this restart leaves a
+                # velocity error dt/2 (a+ - a-), a first-order error in
+                # everything after.
+                sim.forward(acc=True, ids=restart)
+                rows = slice(None) if restart is None else restart
+                a0 = sim.qacc[rows]
+                a0 = np.where(np.isfinite(a0), a0, 0.0)
+                qvel[rows] = qv[rows] - half_dt * a0
+                acc_prev[rows] = a0
 
             clear = np.where(sensor_on, sens[:, v.clearance_adr], np.inf)
             out.record(k, t, kin, clear, ev, diag)
@@ -230,7 +284,8 @@ class Engine:
             if step_callback is not None:
                 step_callback(k + 1, nsteps)
 
-        return out.result(ev, failed, fail_reason, fail_time, model_values, sensor_world_steps)
+        res = out.result(ev, failed, fail_reason, fail_time, model_values, sensor_world_steps)
+        return dataclasses.replace(res, contact_world_steps=contact_world_steps)
 
 
 def simulate(sc: Scenario, *, trace: bool = True, nthread: int = 1) -> RunResult:

@@ -1,10 +1,11 @@
 """The events of a separation, per world: clamp release, bag ejection, line stretch.
 
-A small explicit state machine, outside the force code. Each step `fire`
-releases the clamp weld at its step, ejects the bag (the stowage equality off,
-the mortar's momentum-conserving velocity kick), and detects line stretch,
-interpolated within the step so that the filling clock does not jitter by a
-step. Disreef is on the parachute's own clock (`stepforces`).
+A small explicit state machine, outside the force code. Each step the engine
+calls `release` (the clamp weld off at its step), `ejecting` and `eject` (the
+bag: the stowed parachute's mass handed back to its point mass, and the
+mortar's momentum-conserving kick), and `line_stretch` (interpolated within the
+step so that the filling clock does not jitter by a step). Disreef is on the
+parachute's own clock (`stepforces`).
 """
 
 from __future__ import annotations
@@ -80,42 +81,63 @@ class Events:
             _riser_length_m=model_values["parachute.riser_length_m"],
         )
 
-    def fire(
+    def release(self, k: int, eq: np.ndarray) -> None:
+        """Clamp release at step k: the weld off, in place (eq (N, neq))."""
+        rel_now = k == self.k_release
+        if rel_now.any():
+            eq[rel_now, self._vehicle.eq["clamp"]] = 0.0
+            self.released |= rel_now
+
+    def ejecting(self, k: int, failed: np.ndarray) -> np.ndarray:
+        """The worlds whose bag is ejected at step k (indices); marks them ejected."""
+        ej_now = (k == self.k_eject) & ~failed
+        self.ejected |= ej_now
+        return np.nonzero(ej_now)[0]
+
+    def eject(
         self,
-        k: int,
-        t: float,
-        dt: float,
-        eq: np.ndarray,
+        e: np.ndarray,
         qvel: np.ndarray,
+        v_t: np.ndarray,
         xmat: np.ndarray,
-        riser_len: np.ndarray,
-        failed: np.ndarray,
+        xpos: np.ndarray,
+        site: np.ndarray,
     ) -> None:
-        """Fire the events of step k (time t, s) in place.
+        """Bag ejection in worlds e: the momentum bookkeeping, in place.
+
+        The payload body hands the parachute's mass to the chute's point mass
+        (which then moves with the stowage point of the rotating payload), so
+        the stage keeps its momentum and angular momentum; then the mortar
+        kicks the two apart, momentum conserved. The caller changes the model
+        (`setup.unstow`).
 
         Args:
-            eq: (N, neq) the sims' equality switches.
-            qvel: (N, nv) the stored velocities (the mortar kick acts on them).
-            xmat: (N, nbody, 9) body orientations at t.
-            riser_len: (N,) riser tendon length at t, m.
-            failed: (N,) bool, worlds no longer stepped.
+            e: (E,) world indices.
+            qvel: (N, nv) the stored velocities.
+            v_t: (N, nv) the velocities at t (the leapfrog reading of qvel).
+            xmat: (N, nbody, 9), xpos (N, nbody, 3), site (N, nsite, 3) at t.
         """
         v = self._vehicle
         ip = v.body["payload"]
         qv_p, qv_c = v.qvel_adr["payload"], v.qvel_adr["chute"]
-        rel_now = k == self.k_release
-        if rel_now.any():
-            eq[rel_now, v.eq["clamp"]] = 0.0
-            self.released |= rel_now
-        ej_now = (k == self.k_eject) & ~failed
-        if ej_now.any():
-            ax_p = xmat[ej_now, ip].reshape(-1, 3, 3)[:, :, 0]
-            vm = self._mortar_speed_m_s[ej_now]
-            m_c, m_s = self._m_chute_kg[ej_now], self._m_struct_kg[ej_now]
-            eq[ej_now, v.eq["stowage"]] = 0.0
-            qvel[ej_now, qv_c : qv_c + 3] -= vm[:, None] * ax_p
-            qvel[ej_now, qv_p : qv_p + 3] += ((m_c / m_s) * vm)[:, None] * ax_p
-            self.ejected |= ej_now
+        rp = xmat[e, ip].reshape(-1, 3, 3)
+        ax_p = rp[:, :, 0]
+        vm = self._mortar_speed_m_s[e]
+        v_p = v_t[e, qv_p : qv_p + 6]
+        om_w = np.einsum("nij,nj->ni", rp, v_p[:, 3:])
+        stow = site[e, v.site["payload_chute_stowage"]]
+        v_stow = v_p[:, :3] + np.cross(om_w, stow - xpos[e, ip])
+        m_c, m_s = self._m_chute_kg[e], self._m_struct_kg[e]
+        qvel[e, qv_c : qv_c + 3] = v_stow - vm[:, None] * ax_p
+        qvel[e, qv_p : qv_p + 3] += ((m_c / m_s) * vm)[:, None] * ax_p
+
+    def line_stretch(self, t: float, dt: float, riser_len: np.ndarray) -> None:
+        """Line stretch: the riser reaches its length, interpolated within the step.
+
+        Args:
+            t: the step's time, s; dt: the timestep, s.
+            riser_len: (N,) riser tendon length at t, m.
+        """
         L = self._riser_length_m
         stretch_now = self.ejected & np.isinf(self.t_ls) & (riser_len >= L)
         if stretch_now.any():

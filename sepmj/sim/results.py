@@ -50,6 +50,7 @@ class RunResult:
         fail_time_s: (N,) s, nan for good worlds.
         model_values: path -> (N,) values read back from the compiled models.
         sensor_world_steps: world-steps that ran the clearance sensor (benchmarks).
+        contact_world_steps: world-steps that ran collision (benchmarks).
         trace: the time series, or None.
     """
 
@@ -72,3 +73,4 @@ class RunResult:
     model_values: dict
     sensor_world_steps: int = 0
     trace: Trace | None = None
+    contact_world_steps: int = 0

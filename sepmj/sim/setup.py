@@ -17,7 +17,7 @@ from sepmj.core.errors import SepmjError
 from sepmj.core.schema import Scenario, get_path, replace_path, scalar_paths
 from sepmj.physics import atmosphere, earth, wind
 from sepmj.sim import stepforces
-from sepmj.sim.model import Vehicle, split_payload
+from sepmj.sim.model import PayloadSplit, Vehicle, split_payload
 
 # Paths whose per-world values go into the compiled model (read back afterwards).
 MODEL_PATHS = (
@@ -132,18 +132,8 @@ def apply_model_values(
         inertia[:, ib] = np.stack(
             [p.booster.ixx_kg_m2, p.booster.iyy_kg_m2, p.booster.izz_kg_m2], axis=1
         )
-        stow_x = float(v.model.eq_data[v.eq["stowage"], 0])
         for i in range(n):
-            s = split_payload(
-                float(p.payload.mass_kg[i]),
-                (
-                    float(p.payload.ixx_kg_m2[i]),
-                    float(p.payload.iyy_kg_m2[i]),
-                    float(p.payload.izz_kg_m2[i]),
-                ),
-                float(p.parachute.mass_kg[i]),
-                stow_x,
-            )
+            s = split(vehicle, i, p.payload.mass_kg, p.payload, p.parachute.mass_kg)
             mass[i, ip] = s.struct_mass_kg
             ipos[i, ip] = (s.struct_com_x_m, 0.0, 0.0)
             inertia[i, ip] = s.struct_inertia_kg_m2
@@ -161,9 +151,61 @@ def apply_model_values(
     return model_values(b, vehicle, sc)
 
 
+def split(vehicle: Vehicle, i: int, mass_kg, inertia, chute_kg) -> PayloadSplit:
+    """World i's payload structure, the stage less its stowed parachute.
+
+    Args:
+        mass_kg, chute_kg: (N,) kg.
+        inertia: anything with (N,) ixx/iyy/izz_kg_m2, or an (N, 3) array, kg m^2
+            about the stage CG.
+    """
+    if isinstance(inertia, np.ndarray):
+        ii = tuple(float(x) for x in inertia[i])
+    else:
+        ii = (
+            float(inertia.ixx_kg_m2[i]),
+            float(inertia.iyy_kg_m2[i]),
+            float(inertia.izz_kg_m2[i]),
+        )
+    return split_payload(float(mass_kg[i]), ii, float(chute_kg[i]), vehicle.stowage_x_m)
+
+
+def _stage_inertia(model_values: dict[str, np.ndarray]) -> np.ndarray:
+    return np.stack([model_values[f"payload.{a}_kg_m2"] for a in ("ixx", "iyy", "izz")], axis=1)
+
+
+def stow(b, vehicle: Vehicle, model_values: dict[str, np.ndarray]) -> None:
+    """Carry the stowed parachute in the payload body, every world.
+
+    The payload body takes the whole stage's mass, inertia and CG (its frame
+    origin); the chute's point mass stays out of the dynamics (no force on it)
+    and rides at the stowage point: no constraint to solve.
+    """
+    ip = vehicle.body["payload"]
+    b.field("body_mass")[:, ip] = model_values["payload.mass_kg"]
+    b.field("body_ipos")[:, ip] = 0.0
+    b.field("body_inertia")[:, ip] = _stage_inertia(model_values)
+    b.set_const()
+
+
+def unstow(b, vehicle: Vehicle, model_values: dict[str, np.ndarray], ids: np.ndarray) -> None:
+    """Bag ejection's model change in worlds ids: back to the compiled split."""
+    ip = vehicle.body["payload"]
+    inertia = _stage_inertia(model_values)
+    mass, ipos, inert = b.field("body_mass"), b.field("body_ipos"), b.field("body_inertia")
+    for i in ids:
+        sp = split(
+            vehicle, i, model_values["payload.mass_kg"], inertia, model_values["parachute.mass_kg"]
+        )
+        mass[i, ip] = sp.struct_mass_kg
+        ipos[i, ip] = (sp.struct_com_x_m, 0.0, 0.0)
+        inert[i, ip] = sp.struct_inertia_kg_m2
+    b.set_const()
+
+
 def model_values(b, vehicle: Vehicle, sc: Scenario) -> dict[str, np.ndarray]:
     """Per-world parameter values as the compiled models hold them. (N,) each."""
-    v, m = vehicle, vehicle.model
+    v = vehicle
     field_ = b.field_values
 
     mass, inertia = field_("body_mass"), field_("body_inertia")
@@ -173,7 +215,7 @@ def model_values(b, vehicle: Vehicle, sc: Scenario) -> dict[str, np.ndarray]:
     ts, tr = v.tendon["spring"], v.tendon["riser"]
     mp = mass[:, ip] + mass[:, ic]
     # the stage's transverse inertia about its CG, undoing the split
-    stow_x = float(m.eq_data[v.eq["stowage"], 0])
+    stow_x = v.stowage_x_m
     xs = ipos[:, ip, 0]
     transverse = mass[:, ic] * stow_x**2 + mass[:, ip] * xs**2
     clamped = v.spring_free_length_m - sc.spring.compression_m
@@ -319,7 +361,7 @@ def force_inputs(
                 "chute_apex",
             )
         ]
-        + [v.tendon["riser"]],
+        + [v.tendon["riser"], v.site["payload_chute_stowage"]],
         dtype=np.int64,
     )
     return prm, idx
