@@ -40,7 +40,7 @@ from sepmj.core.schema import Scenario
 from sepmj.physics import parachute
 from sepmj.sim.engine import RunResult
 from sepmj.sim.model import Vehicle
-from sepmj.views.rrgeometry import STAGES, log_geometry, xyzw
+from sepmj.views.record_geometry import STAGES, log_geometry, xyzw
 
 TIMELINE = "sim_time"
 

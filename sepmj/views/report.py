@@ -18,14 +18,20 @@ PAPER_TABLE5 = {"0.6": (22.10, 33.89, 45.50), "3": (43.50, 64.40, 85.30)}  # MC
 PAPER_AGREEMENT = {"0.6": {"mean_pct": 2.0, "std_pct": 3.0}, "3": {"mean_pct": 3.5, "std_pct": 5.0}}
 
 
-def load_stats(d: Path) -> dict:
-    p = Path(d) / "stats.json"
+def _load(d: Path, name: str, made_by: str) -> dict:
+    """The JSON result `name` of directory d, or a SepmjError saying what made it."""
+    p = Path(d) / name
     try:
         return json.loads(p.read_text())
     except FileNotFoundError:
-        raise SepmjError(f"{d} has no stats.json: run `sepmj fosm` or `sepmj mc` there") from None
+        raise SepmjError(f"{d} has no {name}: run {made_by} there") from None
     except (OSError, json.JSONDecodeError) as e:
         raise SepmjError(f"cannot read {p}: {e}") from None
+
+
+def load_stats(d: Path) -> dict:
+    """A `sepmj fosm` or `sepmj mc` directory's stats.json."""
+    return _load(d, "stats.json", "`sepmj fosm` or `sepmj mc`")
 
 
 def _trip(o: dict) -> tuple[float, float, float]:
@@ -77,13 +83,7 @@ def compare(fosm: dict, mc: dict) -> dict:
 
 def load_reliability(d: Path) -> dict:
     """A `sepmj reliability` directory's reliability.json."""
-    p = Path(d) / "reliability.json"
-    try:
-        return json.loads(p.read_text())
-    except FileNotFoundError:
-        raise SepmjError(f"{d} has no reliability.json: run `sepmj reliability` there") from None
-    except (OSError, json.JSONDecodeError) as e:
-        raise SepmjError(f"cannot read {p}: {e}") from None
+    return _load(d, "reliability.json", "`sepmj reliability`")
 
 
 def reliability_rows(results: list[dict]) -> list[str]:
