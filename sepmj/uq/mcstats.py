@@ -7,7 +7,7 @@ from dataclasses import asdict
 import numpy as np
 
 from sepmj.core.schema import Scenario
-from sepmj.uq import stats
+from sepmj.uq import stats, stopping
 from sepmj.uq.store import CampaignConfig
 
 
@@ -122,14 +122,8 @@ def _replicate_estimates(x: np.ndarray, rep: np.ndarray, r_count: int, f) -> np.
 
 
 def _t_interval(v: np.ndarray) -> list[float] | None:
-    from scipy import stats as st
-
-    v = v[np.isfinite(v)]
-    if len(v) < 2:
-        return None
-    h = float(st.t.ppf(0.975, len(v) - 1)) * float(v.std(ddof=1)) / np.sqrt(len(v))
-    m = float(v.mean())
-    return [m - h, m + h]
+    m, h = stopping.replicate_mean_ci(v)
+    return [m - h, m + h] if np.isfinite(h) else None
 
 
 def _rqmc_moments(x: np.ndarray, ok: np.ndarray, rep: np.ndarray, r_count: int) -> dict:

@@ -159,8 +159,9 @@ def _iid(kind: str, x: np.ndarray) -> tuple[float, float]:
     return s, z * math.sqrt(var_s2) / (2 * s) if s > 0 else float("inf")
 
 
-def _replicated(values: np.ndarray) -> tuple[float, float]:
-    """(mean, t half-width) over R independent replicate estimates."""
+def replicate_mean_ci(values: np.ndarray) -> tuple[float, float]:
+    """(mean, Student-t 95% half-width) over R independent replicate estimates (R,);
+    (nan, inf) with fewer than 2 finite ones."""
     v = values[np.isfinite(values)]
     r = len(v)
     if r < 2:
@@ -224,7 +225,7 @@ def evaluate(
         x = np.where(ok, x, np.nan)
         if replicates:
             rep = np.asarray(table["index"]) % replicates
-            est, h = _replicated(_per_replicate(target.kind, x, rep, replicates))
+            est, h = replicate_mean_ci(_per_replicate(target.kind, x, rep, replicates))
         else:
             est, h = _iid(target.kind, x)
         return _verdict(target, n, est, est - h, est + h)
@@ -232,8 +233,8 @@ def evaluate(
         rep = np.asarray(table["index"]) % replicates
         good = np.where(ok, event.astype(float), np.nan)
         worst = np.where(ok, event.astype(float), 1.0)
-        est, h = _replicated(_per_replicate("p", good, rep, replicates))
-        est_w, h_w = _replicated(_per_replicate("p", worst, rep, replicates))
+        est, h = replicate_mean_ci(_per_replicate("p", good, rep, replicates))
+        est_w, h_w = replicate_mean_ci(_per_replicate("p", worst, rep, replicates))
         return _verdict(target, n, est, max(est - h, 0.0), min(max(est + h, est_w + h_w), 1.0))
     p = stats.probability(event, ok, LEVEL)
     lo = p["ci95"][0]

@@ -9,16 +9,6 @@ Modules, in the order a frame is made:
 - framing: the wide view and the close-ups; layout: where each goes on the frame;
 - hud, overlay: the 2-D overlay; compose: frames and segmentation of one run or two;
 - encode: MP4 and GIF.
+
+`sepmj.views.render` is the face other modules import.
 """
-
-from sepmj.views.video.gl import GL_PACKAGES, select_gl_backend
-from sepmj.views.video.timeline import EVENT_NAMES, RenderSpec, event_times, frame_times
-
-__all__ = [
-    "EVENT_NAMES",
-    "GL_PACKAGES",
-    "RenderSpec",
-    "event_times",
-    "frame_times",
-    "select_gl_backend",
-]
