@@ -151,3 +151,12 @@ def test_the_command_line_loads_without_mujoco():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "False"
+
+
+def test_a_monte_carlo_worker_starts_without_scipy_stats():
+    """A worker imports what a chunk needs (`sepmj.uq.mc`), and for normal and
+    uniform laws that is not scipy.stats, over a second of every worker's start."""
+    code = "import sys, sepmj.uq.mc; print('scipy.stats' in sys.modules)"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "False"

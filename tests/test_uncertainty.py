@@ -125,3 +125,23 @@ def test_order_statistic_bound_and_clopper_pearson():
     assert lo == 0 and hi == pytest.approx(1 - 0.025 ** (1 / 100), rel=1e-9)
     lo, hi = stats.clopper_pearson(5, 100)
     assert lo < 0.05 < hi
+
+
+def test_normal_law_is_scipy_stats_norm_bit_for_bit():
+    """The scipy.special normal law the sampler uses instead of scipy.stats.norm
+    (so that a worker starts without importing scipy.stats) gives the same bits,
+    tails, ends and NaN included: the samples of every campaign are unchanged."""
+    rng = np.random.default_rng(7)
+    u = np.concatenate(
+        [rng.random(20_000), [0.0, 1.0, 1e-300, 1e-17, 1 - 1e-16, 0.5, np.nan, -0.1, 1.1]]
+    )
+    z = np.concatenate(
+        [rng.normal(size=20_000) * 4, [0.0, -0.0, 8.3, -8.3, 40.0, -40.0, np.inf, -np.inf, np.nan]]
+    )
+    for ours, ref, arg in [
+        (uncertainty.norm_ppf, st.norm.ppf, u),
+        (uncertainty.norm_isf, st.norm.isf, u),
+        (uncertainty.norm_cdf, st.norm.cdf, z),
+        (uncertainty.norm_sf, st.norm.sf, z),
+    ]:
+        np.testing.assert_array_equal(ours(arg), ref(arg), err_msg=ours.__name__)

@@ -29,8 +29,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats as st
-from scipy.stats import qmc
 
 from sepmj.uq import uncertainty
 from sepmj.uq.uncertainty import Param
@@ -87,6 +85,8 @@ def uniforms(
                 f"lhs sample index {int(index.max())} is outside the design of "
                 f"{n_per_replicate} points"
             )
+        from scipy.stats import qmc
+
         d = qmc.LatinHypercube(dim, seed=_design_rng(seed, replicate, _LHS_TAG))
         return d.random(n_per_replicate)[index]
     raise ValueError(f"unknown sampler {sampler!r}; choose one of {', '.join(SAMPLERS)}")
@@ -95,6 +95,8 @@ def uniforms(
 def _sobol(seed: int, replicate: int, index: np.ndarray, dim: int) -> np.ndarray:
     if not index.size:
         return np.empty((0, dim))
+    from scipy.stats import qmc
+
     lo, hi = int(index.min()), int(index.max()) + 1
     s = qmc.Sobol(dim, scramble=True, seed=_design_rng(seed, replicate, _SOBOL_TAG))
     if lo:  # scipy's fast_forward(0) overflows
@@ -109,7 +111,7 @@ def _sobol(seed: int, replicate: int, index: np.ndarray, dim: int) -> np.ndarray
 def standard_normals(sampler: str, **kw) -> np.ndarray:
     """The same points as independent standard normals, (n, dim): Phi^-1 of `uniforms`."""
     u = uniforms(sampler, **kw)
-    return st.norm.ppf(np.clip(u, uncertainty.U_FLOOR, uncertainty.U_CEIL))
+    return uncertainty.norm_ppf(np.clip(u, uncertainty.U_FLOOR, uncertainty.U_CEIL))
 
 
 def physical(
@@ -177,5 +179,7 @@ def rqmc_mean(values: np.ndarray, level: float = 0.95) -> RqmcEstimate:
     means = v.mean(axis=1)
     m = float(means.mean())
     se = float(means.std(ddof=1) / np.sqrt(r))
-    h = float(st.t.ppf(0.5 + level / 2, r - 1)) * se
+    from scipy.stats import t as student_t
+
+    h = float(student_t.ppf(0.5 + level / 2, r - 1)) * se
     return RqmcEstimate(m, (m - h, m + h), se, means, n)

@@ -14,7 +14,10 @@ by both methods:
 that Monte Carlo, the QMC designs (`sepmj.uq.samplers`), FORM, SORM,
 importance sampling and Sobol' indices share.
 
-Pure numpy/scipy; no simulation here.
+Pure numpy/scipy; no simulation here. The normal law goes through
+`scipy.special` (what `scipy.stats.norm` itself calls, the same bits), and
+`scipy.stats` is imported only where a truncated law needs it: a Monte Carlo
+worker of normal and uniform laws starts without it (over a second less).
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats as st
+from scipy import special
 
 from sepmj.core.schema import Dispersion, Scenario, get_path
 
@@ -31,6 +34,32 @@ from sepmj.core.schema import Dispersion, Scenario, get_path
 # distribution rather than a local derivative, which keeps the ~1e-6 relative
 # integration noise of a run out of the second differences (see README).
 FOSM_STEP_SIGMA = 1.0
+
+
+def norm_ppf(u: np.ndarray) -> np.ndarray:
+    """Standard normal quantile, bit for bit `scipy.stats.norm.ppf`."""
+    return special.ndtri(u)
+
+
+def norm_isf(q: np.ndarray) -> np.ndarray:
+    """Standard normal upper-tail quantile, bit for bit `scipy.stats.norm.isf`."""
+    return -special.ndtri(q)
+
+
+def norm_cdf(z: np.ndarray) -> np.ndarray:
+    """Standard normal CDF, bit for bit `scipy.stats.norm.cdf`."""
+    return special.ndtr(z)
+
+
+def norm_sf(z: np.ndarray) -> np.ndarray:
+    """Standard normal survival function, bit for bit `scipy.stats.norm.sf`."""
+    return special.ndtr(-np.asarray(z, dtype=float))
+
+
+def _truncnorm():
+    from scipy.stats import truncnorm
+
+    return truncnorm
 
 
 @dataclass(frozen=True)
@@ -59,39 +88,39 @@ class Param:
     def ppf(self, u: np.ndarray) -> np.ndarray:
         """Quantile function: uniform(0, 1) draws to parameter values."""
         if self.law == "normal":
-            return self.nominal + self.scale * st.norm.ppf(u)
+            return self.nominal + self.scale * norm_ppf(u)
         if self.law == "uniform":
             return self.lo + (self.hi - self.lo) * u
         a = (self.lo - self.nominal) / self.scale
         b = (self.hi - self.nominal) / self.scale
-        return st.truncnorm.ppf(u, a, b, loc=self.nominal, scale=self.scale)
+        return _truncnorm().ppf(u, a, b, loc=self.nominal, scale=self.scale)
 
     def isf(self, q: np.ndarray) -> np.ndarray:
         """Upper-tail quantile: the value exceeded with probability q (exact near q = 0)."""
         if self.law == "normal":
-            return self.nominal + self.scale * st.norm.isf(q)
+            return self.nominal + self.scale * norm_isf(q)
         if self.law == "uniform":
             return self.hi - (self.hi - self.lo) * q
         a, b = self._ab()
-        return st.truncnorm.isf(q, a, b, loc=self.nominal, scale=self.scale)
+        return _truncnorm().isf(q, a, b, loc=self.nominal, scale=self.scale)
 
     def cdf(self, x: np.ndarray) -> np.ndarray:
         """P(X <= x), the inverse of `ppf`."""
         if self.law == "normal":
-            return st.norm.cdf((x - self.nominal) / self.scale)
+            return norm_cdf((x - self.nominal) / self.scale)
         if self.law == "uniform":
             return np.clip((x - self.lo) / (self.hi - self.lo), 0.0, 1.0)
         a, b = self._ab()
-        return st.truncnorm.cdf(x, a, b, loc=self.nominal, scale=self.scale)
+        return _truncnorm().cdf(x, a, b, loc=self.nominal, scale=self.scale)
 
     def sf(self, x: np.ndarray) -> np.ndarray:
         """P(X > x), exact in the upper tail where 1 - cdf would round to 0."""
         if self.law == "normal":
-            return st.norm.sf((x - self.nominal) / self.scale)
+            return norm_sf((x - self.nominal) / self.scale)
         if self.law == "uniform":
             return np.clip((self.hi - x) / (self.hi - self.lo), 0.0, 1.0)
         a, b = self._ab()
-        return st.truncnorm.sf(x, a, b, loc=self.nominal, scale=self.scale)
+        return _truncnorm().sf(x, a, b, loc=self.nominal, scale=self.scale)
 
     def _ab(self) -> tuple[float, float]:
         return (self.lo - self.nominal) / self.scale, (self.hi - self.nominal) / self.scale
@@ -118,7 +147,7 @@ def _resolve_one(sc: Scenario, d: Dispersion) -> Param:
     if d.law == "normal":
         return Param(d.path, label, "normal", nominal, scale, -np.inf, np.inf, scale)
     k = d.truncate_sigma
-    sigma = float(st.truncnorm.std(-k, k, loc=nominal, scale=scale))
+    sigma = float(_truncnorm().std(-k, k, loc=nominal, scale=scale))
     return Param(
         d.path,
         label,
@@ -165,13 +194,13 @@ def normal_to_physical(params: list[Param], corr: np.ndarray, z: np.ndarray) -> 
     if not p:
         return z
     zc = z @ _cholesky(corr).T
-    uc = st.norm.cdf(zc)
+    uc = norm_cdf(zc)
     cols = []
     for k in range(p):
         x = params[k].ppf(uc[:, k])
         top = uc[:, k] >= 1.0
         if top.any():
-            x = np.where(top, params[k].isf(st.norm.sf(zc[:, k])), x)
+            x = np.where(top, params[k].isf(norm_sf(zc[:, k])), x)
         cols.append(x)
     return np.stack(cols, axis=1)
 
@@ -181,7 +210,7 @@ def uniform_to_physical(params: list[Param], corr: np.ndarray, u: np.ndarray) ->
     u = np.asarray(u, dtype=float)
     if not len(params):
         return u
-    return normal_to_physical(params, corr, st.norm.ppf(np.clip(u, U_FLOOR, U_CEIL)))
+    return normal_to_physical(params, corr, norm_ppf(np.clip(u, U_FLOOR, U_CEIL)))
 
 
 def physical_to_normal(params: list[Param], corr: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -197,7 +226,7 @@ def physical_to_normal(params: list[Param], corr: np.ndarray, x: np.ndarray) -> 
     zc = np.empty_like(x)
     for k in range(p):
         c = params[k].cdf(x[:, k])
-        zc[:, k] = np.where(c < 0.5, st.norm.ppf(c), st.norm.isf(params[k].sf(x[:, k])))
+        zc[:, k] = np.where(c < 0.5, norm_ppf(c), norm_isf(params[k].sf(x[:, k])))
     from scipy.linalg import solve_triangular
 
     return solve_triangular(_cholesky(corr), zc.T, lower=True).T
