@@ -6,8 +6,19 @@
 2. The floor: `mujoco.batch.Batch.step` of the same compiled model, same
    timestep, same worlds and steps, same initial states, clamp released and
    parachute stowage released at the same steps, and the clearance sensor run
-   for the same number of world-steps, with no force injection and no Python
-   in the loop, on all threads.
+   for the same number of world-steps, with no force model and no Python in
+   the loop, on all threads. `xfrc_applied` is non-zero in the bodies the
+   engine loads (the stages throughout, the parachute from bag ejection): a
+   constant 1 mN, so that MuJoCo does the same force accumulation
+   (`mj_xfrcAccumulate` skips a body whose six entries are zero; callgrind
+   counts 5.7% more instructions per free-flight step with them non-zero).
+   The floor without it (every entry zero, the definition up to 2026-12-16)
+   is measured too, alternating chunk by chunk, and reported beside it.
+3. Where one chunk's time goes: the campaign's first chunk re-run in this
+   process on one thread under cProfile, split into MuJoCo's step, the
+   force pass, the kinematics and the rest. `ratio_bound_physics` is the
+   ratio the campaign would have if nothing but those three cost time:
+   step / (step + force pass + kinematics).
 
 Reports world-steps/s of each, their ratio, the campaign's wall time and the
 peak memory (ru_maxrss of this process and of the largest worker process; the
@@ -21,8 +32,9 @@ into a temporary venv (`git archive` + `python -m venv` + `pip install
 interpreter's site-packages), and the two campaigns, each with its own floor,
 run alternately in fresh processes, --pairs times (default 2). It reports
 each pair's speed-up (baseline wall / new wall) and their median, each side's
-ratio to its own floor, and each side's peak memory, main process plus
-workers.
+ratio to its own floor (each side's tool defines it: a side from before
+2026-12-16 steps its floor with xfrc_applied zero), and each side's peak
+memory, main process plus workers.
 
        python tools/bench_mc.py --runs 20000 --baseline bd07347 [--pairs 2]
 """
@@ -30,10 +42,12 @@ workers.
 from __future__ import annotations
 
 import argparse
+import cProfile
 import io
 import json
 import os
 import platform
+import pstats
 import resource
 import site
 import subprocess
@@ -53,11 +67,16 @@ from sepmj.sim import engine  # noqa: E402
 from sepmj.sim.sims import BatchSim  # noqa: E402
 from sepmj.uq import runner, store, uncertainty  # noqa: E402
 
+# the floor's stand-in load in the bodies the engine loads, N: its value does
+# not change MuJoCo's cost, only whether it is zero does
+FLOOR_XFRC_N = 1e-3
+
 
 def floor(
     sc, runs: int, chunk: int, sensor_world_steps: int, nthread: int, contact_world_steps: int
-) -> float:
-    """Seconds for the raw MuJoCo floor of the campaign's stepping.
+) -> tuple[float, float]:
+    """Seconds for the raw MuJoCo floor of the campaign's stepping: (with the
+    engine's bodies' xfrc_applied non-zero, with it all zero).
 
     The floor collides (and runs the constraint pipeline) for as many world-steps
     as the engine's collision gate let through, and senses for as many as its
@@ -70,36 +89,79 @@ def floor(
     k_release = int(round(sc.clamp.release_time_s / dt))
     k_eject = int(round((sc.clamp.release_time_s + sc.ejection_after_release_s) / dt))
     sensor_steps_per_world = sensor_world_steps / runs
-    total = 0.0
-    for a, b in store.chunk_ranges(runs, chunk):
-        n = b - a
-        x = uncertainty.sample(params, corr, sc.uncertainty.seed, np.arange(a, b))
-        eng = engine.Engine(sc, n, {q.path: x[:, k] for k, q in enumerate(params)}, nthread=nthread)
-        sim = BatchSim(eng.vehicle.model, n, nthread)
-        mv = eng.apply_model_values(sim)
-        eng.stow(sim, mv)
-        eng.initial_state(sim.qpos, sim.qvel)
-        v = eng.vehicle
-        sim.eq_active[:, v.eq["clamp"]] = 1.0
-        on = np.ones(n, bool)
-        off = np.zeros(n, bool)
-        sim.set_sensors(on)
-        sim.forward()
-        n_on = int(round(sensor_steps_per_world))
-        c_on = int(round(contact_world_steps / runs))
-        t0 = time.perf_counter()
-        for k in range(nsteps):
-            if k == k_release:
-                sim.eq_active[:, v.eq["clamp"]] = 0.0
-            if k == k_eject:
-                eng.unstow(sim, mv, np.arange(n))
-            if k == n_on:
-                sim.set_sensors(off)
-            if k == c_on:
-                sim.set_gates(on if k < n_on else off, off, off)
-            sim.step(None)
-        total += time.perf_counter() - t0
-    return total
+    total = [0.0, 0.0]
+    for i, (a, b) in enumerate(store.chunk_ranges(runs, chunk)):
+        for loaded in (True, False) if i % 2 == 0 else (False, True):
+            total[0 if loaded else 1] += _floor_chunk(
+                sc, params, corr, a, b, nthread, nsteps, k_release, k_eject,
+                sensor_steps_per_world, contact_world_steps / runs, loaded,
+            )  # fmt: skip
+    return total[0], total[1]
+
+
+def _floor_chunk(
+    sc, params, corr, a, b, nthread, nsteps, k_release, k_eject, sensor_steps_per_world,
+    contact_steps_per_world, loaded,
+) -> float:  # fmt: skip
+    """Seconds of the floor's stepping of chunk [a, b)."""
+    n = b - a
+    x = uncertainty.sample(params, corr, sc.uncertainty.seed, np.arange(a, b))
+    eng = engine.Engine(sc, n, {q.path: x[:, k] for k, q in enumerate(params)}, nthread=nthread)
+    sim = BatchSim(eng.vehicle.model, n, nthread)
+    mv = eng.apply_model_values(sim)
+    eng.stow(sim, mv)
+    eng.initial_state(sim.qpos, sim.qvel)
+    v = eng.vehicle
+    sim.eq_active[:, v.eq["clamp"]] = 1.0
+    on = np.ones(n, bool)
+    off = np.zeros(n, bool)
+    sim.set_sensors(on)
+    sim.forward()
+    n_on = int(round(sensor_steps_per_world))
+    c_on = int(round(contact_steps_per_world))
+    stages = [v.body["booster"], v.body["payload"]]
+    if loaded:
+        sim.xfrc_applied[:, stages, 2] = FLOOR_XFRC_N
+    t0 = time.perf_counter()
+    for k in range(nsteps):
+        if k == k_release:
+            sim.eq_active[:, v.eq["clamp"]] = 0.0
+        if k == k_eject:
+            eng.unstow(sim, mv, np.arange(n))
+            if loaded:
+                sim.xfrc_applied[:, v.body["chute"], 2] = FLOOR_XFRC_N
+        if k == n_on:
+            sim.set_sensors(off)
+        if k == c_on:
+            sim.set_gates(on if k < n_on else off, off, off)
+        sim.step(None)
+    return time.perf_counter() - t0
+
+
+# cProfile's names for the parts of a chunk's time (the rest is everything else)
+PARTS = {
+    "step": ("~", "<built-in method mujoco._batch.step>"),
+    "force_pass": ("stepforces.py", "_kernel"),
+    "kinematics": ("kinematics.py", "_positions"),
+}
+
+
+def _profiled(eng) -> tuple:
+    """eng.run() under cProfile: (its result, seconds per part of PARTS and "rest")."""
+    pr = cProfile.Profile()
+    t0 = time.perf_counter()
+    pr.enable()
+    r = eng.run()
+    pr.disable()
+    total = time.perf_counter() - t0
+    stats = pstats.Stats(pr).stats
+    parts = {}
+    for name, key in PARTS.items():
+        parts[name] = sum(
+            v[2] for (file, _line, fn), v in stats.items() if file.endswith(key[0]) and fn == key[1]
+        )
+    parts["rest"] = total - sum(parts.values())
+    return r, parts
 
 
 def install(rev: str, tmp: Path) -> tuple[Path, Path]:
@@ -184,6 +246,10 @@ def compare(a: argparse.Namespace) -> None:
         res[f"{side}_ratio_campaign_to_floor_each"] = [
             p[side]["ratio_campaign_to_floor"] for p in pairs
         ]
+        # figures an older side's tool does not report
+        for key in ("ratio_campaign_to_floor_xfrc_zero", "ratio_bound_physics"):
+            if all(key in p[side] for p in pairs):
+                res[f"{side}_{key}_each"] = [p[side][key] for p in pairs]
     for k, v in res.items():
         print(f"{k:40s} {v}")
     if a.json:
@@ -221,25 +287,19 @@ def main() -> None:
         table = store.load_samples(out)
     rss_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     child_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    # the engine's own count of sensor world-steps, re-run on one chunk per 10 for speed
-    sens = 0
-    probe = store.chunk_ranges(a.runs, chunk)
+    # the engine's own count of sensor and collision world-steps, and where a
+    # chunk's time goes: the first chunk re-run on one thread under cProfile
+    lo, hi = store.chunk_ranges(a.runs, chunk)[0]
     params = uncertainty.resolve(sc)
     corr = uncertainty.correlation_matrix(sc)
-    for lo, hi in probe:
-        x = uncertainty.sample(params, corr, sc.uncertainty.seed, np.arange(lo, hi))
-        r = (
-            engine.Engine(
-                sc, hi - lo, {q.path: x[:, k] for k, q in enumerate(params)}, nthread=threads
-            ).run()
-            if lo == 0
-            else None
-        )
-        if r is not None:
-            sens = r.sensor_world_steps * a.runs / (hi - lo)
-            cont = r.contact_world_steps * a.runs / (hi - lo)
-            break
-    t_floor = floor(sc, a.runs, chunk, int(sens), threads, int(cont))
+    x = uncertainty.sample(params, corr, sc.uncertainty.seed, np.arange(lo, hi))
+    ov = {q.path: x[:, k] for k, q in enumerate(params)}
+    # a small batch first: the compiled kernels load from numba's cache on first call
+    engine.Engine(sc, 2, {p: v[:2] for p, v in ov.items()}, nthread=1).run()
+    r, parts = _profiled(engine.Engine(sc, hi - lo, ov, nthread=1))
+    sens = r.sensor_world_steps * a.runs / (hi - lo)
+    cont = r.contact_world_steps * a.runs / (hi - lo)
+    t_floor, t_floor_zero = floor(sc, a.runs, chunk, int(sens), threads, int(cont))
     res = {
         "date": time.strftime("%Y-%m-%d"),
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs",
@@ -253,6 +313,12 @@ def main() -> None:
         "floor_wall_s": round(t_floor, 2),
         "floor_world_steps_per_s": round(world_steps / t_floor),
         "ratio_campaign_to_floor": round(t_floor / wall, 3),
+        "floor_wall_s_xfrc_zero": round(t_floor_zero, 2),
+        "ratio_campaign_to_floor_xfrc_zero": round(t_floor_zero / wall, 3),
+        "chunk_parts_s": {k: round(v, 3) for k, v in parts.items()},
+        "ratio_bound_physics": round(
+            parts["step"] / (parts["step"] + parts["force_pass"] + parts["kinematics"]), 3
+        ),
         "peak_rss_mib_main": round(rss_mib, 1),
         "peak_rss_mib_largest_worker": round(child_mib, 1),
         "peak_rss_mib_total_bound": round(rss_mib + threads * child_mib, 1),
