@@ -198,15 +198,9 @@ def test_fused_pass_equals_its_parts(t_s: float, wake_on: bool) -> None:
     released = np.arange(N) % 4 != 0
     ejected = np.arange(N) % 3 != 0
     eng, mv, kin, qvel = _state(sc, ejected)
-    prm, idx = eng.force_inputs(mv)
     # line stretch: never, just now, long ago (reefed, then past disreef)
     t_ls = np.where(np.arange(N) % 2 == 0, np.inf, t_s - np.linspace(0.0, 1.5, N))
-    xfrc = np.zeros((N, eng.vehicle.model.nbody, 6))
-    diag = np.zeros((N, len(stepforces.OUT_COLUMNS)))
-    stepforces.loads(
-        t_s, qvel, kin, released, ejected, t_ls, prm, idx, eng.environment,
-        eng.aero_b, eng.aero_p, xfrc, diag,
-    )  # fmt: skip
+    xfrc, diag = _pass(eng, mv, kin, qvel, released, ejected, t_ls, t_s)
     want, cols = _by_parts(eng, mv, kin, qvel, t_s, released, ejected, t_ls)
     scale = np.abs(want).max(axis=0, keepdims=True) + 1e-300
     np.testing.assert_array_less(np.abs(xfrc - want) / scale, FUSED_REL_TOL)
