@@ -31,15 +31,11 @@ def _floor_loads(bench, monkeypatch, loaded: bool) -> tuple[list[np.ndarray], in
 
     monkeypatch.setattr(bench, "BatchSim", Recording)
     sc = scenario.load(None, [])
-    dt = sc.integration.timestep_s
-    nsteps = int(np.ceil((sc.clamp.release_time_s + sc.analysis.end_after_release_s) / dt - 1e-9))
-    k_release = int(round(sc.clamp.release_time_s / dt))
-    k_eject = int(round((sc.clamp.release_time_s + sc.ejection_after_release_s) / dt))
+    nsteps, _, k_eject = bench.schedule(sc)
     params, corr = uncertainty.resolve(sc), uncertainty.correlation_matrix(sc)
-    t = bench._floor_chunk(
-        sc, params, corr, 0, N, 1, nsteps, k_release, k_eject, 30.0, 20.0, loaded
-    )
-    assert t > 0
+    x = uncertainty.sample(params, corr, sc.uncertainty.seed, np.arange(N))
+    eng = engine.Engine(sc, N, {q.path: x[:, k] for k, q in enumerate(params)})
+    assert bench._floor_chunk(eng, 1, 30.0, 20.0, loaded) > 0
     assert len(seen) == nsteps
     return seen, k_eject
 

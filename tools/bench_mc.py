@@ -72,6 +72,15 @@ from sepmj.uq import runner, store, uncertainty  # noqa: E402
 FLOOR_XFRC_N = 1e-3
 
 
+def schedule(sc) -> tuple[int, int, int]:
+    """The run's steps: (steps per run, clamp release step, bag ejection step)."""
+    dt = sc.integration.timestep_s
+    nsteps = int(np.ceil((sc.clamp.release_time_s + sc.analysis.end_after_release_s) / dt - 1e-9))
+    k_release = int(round(sc.clamp.release_time_s / dt))
+    k_eject = int(round((sc.clamp.release_time_s + sc.ejection_after_release_s) / dt))
+    return nsteps, k_release, k_eject
+
+
 def floor(
     sc, runs: int, chunk: int, sensor_world_steps: int, nthread: int, contact_world_steps: int
 ) -> tuple[float, float]:
@@ -84,34 +93,27 @@ def floor(
     """
     params = uncertainty.resolve(sc)
     corr = uncertainty.correlation_matrix(sc)
-    dt = sc.integration.timestep_s
-    nsteps = int(np.ceil((sc.clamp.release_time_s + sc.analysis.end_after_release_s) / dt - 1e-9))
-    k_release = int(round(sc.clamp.release_time_s / dt))
-    k_eject = int(round((sc.clamp.release_time_s + sc.ejection_after_release_s) / dt))
-    sensor_steps_per_world = sensor_world_steps / runs
     total = [0.0, 0.0]
     for i, (a, b) in enumerate(store.chunk_ranges(runs, chunk)):
+        x = uncertainty.sample(params, corr, sc.uncertainty.seed, np.arange(a, b))
+        eng = engine.Engine(sc, b - a, {q.path: x[:, k] for k, q in enumerate(params)})
         for loaded in (True, False) if i % 2 == 0 else (False, True):
             total[0 if loaded else 1] += _floor_chunk(
-                sc, params, corr, a, b, nthread, nsteps, k_release, k_eject,
-                sensor_steps_per_world, contact_world_steps / runs, loaded,
-            )  # fmt: skip
+                eng, nthread, sensor_world_steps / runs, contact_world_steps / runs, loaded
+            )
     return total[0], total[1]
 
 
 def _floor_chunk(
-    sc, params, corr, a, b, nthread, nsteps, k_release, k_eject, sensor_steps_per_world,
-    contact_steps_per_world, loaded,
-) -> float:  # fmt: skip
-    """Seconds of the floor's stepping of chunk [a, b)."""
-    n = b - a
-    x = uncertainty.sample(params, corr, sc.uncertainty.seed, np.arange(a, b))
-    eng = engine.Engine(sc, n, {q.path: x[:, k] for k, q in enumerate(params)}, nthread=nthread)
-    sim = BatchSim(eng.vehicle.model, n, nthread)
+    eng, nthread: int, sensor_steps_per_world: float, contact_steps_per_world: float, loaded: bool
+) -> float:
+    """Seconds of the floor's stepping of engine eng's worlds, on a batch of its own."""
+    n, v = eng.n, eng.vehicle
+    nsteps, k_release, k_eject = schedule(eng.scenario)
+    sim = BatchSim(v.model, n, nthread)
     mv = eng.apply_model_values(sim)
     eng.stow(sim, mv)
     eng.initial_state(sim.qpos, sim.qvel)
-    v = eng.vehicle
     sim.eq_active[:, v.eq["clamp"]] = 1.0
     on = np.ones(n, bool)
     off = np.zeros(n, bool)
@@ -119,9 +121,8 @@ def _floor_chunk(
     sim.forward()
     n_on = int(round(sensor_steps_per_world))
     c_on = int(round(contact_steps_per_world))
-    stages = [v.body["booster"], v.body["payload"]]
     if loaded:
-        sim.xfrc_applied[:, stages, 2] = FLOOR_XFRC_N
+        sim.xfrc_applied[:, [v.body["booster"], v.body["payload"]], 2] = FLOOR_XFRC_N
     t0 = time.perf_counter()
     for k in range(nsteps):
         if k == k_release:
@@ -275,7 +276,7 @@ def main() -> None:
     threads = a.threads or os.cpu_count() or 1
     chunk = sc.uncertainty.chunk_size
     dt = sc.integration.timestep_s
-    nsteps = int(np.ceil((sc.clamp.release_time_s + sc.analysis.end_after_release_s) / dt - 1e-9))
+    nsteps = schedule(sc)[0]
     world_steps = a.runs * nsteps
 
     with tempfile.TemporaryDirectory() as tmp:
