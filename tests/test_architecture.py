@@ -144,19 +144,22 @@ def test_the_circle_finder_finds_a_circle(tmp_path):
     assert any({"sepmj.core.errors", "sepmj.core.scenario"} <= set(c) for c in found), found
 
 
+def _fresh_python_prints(code: str) -> str:
+    """What code prints in a fresh interpreter (which has imported nothing yet)."""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    return r.stdout.strip()
+
+
 def test_the_command_line_loads_without_mujoco():
     """MuJoCo binds its OpenGL backend when imported, and `sepmj render` picks
     that backend after parsing: building the parser must not import MuJoCo."""
     code = "import sys, sepmj.cli.main as m; m.build_parser(); print('mujoco' in sys.modules)"
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr
-    assert r.stdout.strip() == "False"
+    assert _fresh_python_prints(code) == "False"
 
 
 def test_a_monte_carlo_worker_starts_without_scipy_stats():
     """A worker imports what a chunk needs (`sepmj.uq.mc`), and for normal and
     uniform laws that is not scipy.stats, over a second of every worker's start."""
     code = "import sys, sepmj.uq.mc; print('scipy.stats' in sys.modules)"
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr
-    assert r.stdout.strip() == "False"
+    assert _fresh_python_prints(code) == "False"
