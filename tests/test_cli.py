@@ -197,3 +197,13 @@ def test_stray_scene_xml_in_cwd_is_ignored(tmp_path, monkeypatch):
     from sepmj.sim.model import build
 
     assert build(sc).model.nv == 15
+
+
+def test_no_command_declares_an_argument_twice():
+    """A positional added twice swallows the first word (the `sweep FILE` bug)."""
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    for name, p in sub.choices.items():
+        dests = [a.dest for a in p._actions if a.dest != "help"]
+        dup = {d for d in dests if dests.count(d) > 1}
+        assert not dup, f"sepmj {name} declares {sorted(dup)} more than once"

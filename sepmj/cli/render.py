@@ -136,6 +136,10 @@ def run(args: argparse.Namespace) -> int:
         bar = Progress(len(times), label="render")
     tmp = out.with_name(f".{out.stem}.partial{out.suffix}")
     try:
+        out.parent.mkdir(parents=True, exist_ok=True)  # checked writable above
+    except OSError as e:
+        raise SepmjError(f"cannot create the directory of --out {out}: {e.strerror}") from None
+    try:
         n = render.write_video(
             tmp,
             (rr.frame(t) for t in times),
@@ -167,7 +171,8 @@ def run(args: argparse.Namespace) -> int:
             tmp.unlink()
     if not args.quiet:
         print(
-            f"rendered {n} frames at {spec.fps:g} fps ({n / spec.fps:.2f} s), "
+            f"rendered {n} frames of scenario '{sc.name}' "
+            f"at {spec.fps:g} fps ({n / spec.fps:.2f} s), "
             f"{spec.width}x{spec.height}"
             + (", sample beside nominal" if args.compare_nominal else "")
             + f", MUJOCO_GL={os.environ.get('MUJOCO_GL')}: "

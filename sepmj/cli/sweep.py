@@ -12,7 +12,6 @@ from sepmj.cli.common import (
     cluster_args,
     common_args,
     open_cluster,
-    scenario_arg,
 )
 from sepmj.core.errors import SepmjError
 from sepmj.uq.sweep import METHODS
@@ -29,7 +28,6 @@ def add_parser(sub) -> None:
         "Clopper-Pearson 95%% intervals for Monte Carlo), p_unsafe.png, and each point's "
         "results under DIR/points/. --resume DIR finishes an interrupted sweep.",
     )
-    scenario_arg(p)
     p.add_argument(
         "--grid",
         action="append",
