@@ -29,30 +29,34 @@ def paper_params(paper):
 def test_parse_events(paper, paper_params):
     e = events.parse_event("d_rel@3<safe", paper, paper_params)
     paths = [q.path for q in paper_params]
-    assert (e.output, e.time_index, e.below) == ("d_rel", 1, True)
+    assert (e.output, e.quantity.index, e.below) == ("d_rel", 1, True)
     assert e.threshold_param == paths.index("analysis.safe_distance_m")
     e = events.parse_event(" d_rel @ 0.6 < 20 ", paper, paper_params)
-    assert (e.time_index, e.threshold_m, e.threshold_param) == (0, 20.0, None)
+    assert (e.quantity.index, e.threshold, e.threshold_param) == (0, 20.0, None)
     e = events.parse_event("rel_z@3>1.5", paper, paper_params)
-    assert (e.output, e.below, e.threshold_m) == ("rel_z", False, 1.5)
+    assert (e.output, e.below, e.threshold) == ("rel_z", False, 1.5)
     e = events.parse_event("recontact", paper, paper_params)
-    assert e.threshold_m == paper.analysis.recontact_threshold_m
+    assert e.threshold == paper.analysis.recontact_threshold_m
     # a fixed safe distance when it is not dispersed
     fixed = [q for q in paper_params if q.path != "analysis.safe_distance_m"]
     e = events.parse_event("d_rel@3<safe", paper, fixed)
-    assert e.threshold_param is None and e.threshold_m == paper.analysis.safe_distance_m
+    assert e.threshold_param is None and e.threshold == paper.analysis.safe_distance_m
 
 
 @pytest.mark.parametrize(
     ("text", "msg"),
     [
-        ("speed@3<safe", "unknown output 'speed'"),
+        ("speed@3<safe", "unknown quantity 'speed'"),
         ("d_rel@2<safe", "not an analysis time"),
-        ("d_rel@x<safe", "not a number of seconds"),
+        ("d_rel@x<safe", "is not a finite number"),
         ("d_rel@3<far", "neither a finite number"),
         ("d_rel@3<inf", "neither a finite number"),
-        ("d_rel<safe", "is not OUTPUT@T<THRESHOLD"),
-        ("clash", "is not OUTPUT@T<THRESHOLD"),
+        ("d_rel<safe", "d_rel needs @T"),
+        ("clash", "is not QUANTITY<THRESHOLD"),
+        ("rel_angle@3<safe", "'safe' is a distance"),
+        ("min_clearance@0.1..3<0.05", "not a declared window"),
+        ("min_clearance@0.1<0.05", "a window is T0..T1"),
+        ("t_reach@20>1", "not a declared reach distance"),
     ],
 )
 def test_bad_events_raise_one_sentence(paper, paper_params, text, msg):

@@ -124,12 +124,13 @@ def test_cap_reached_reports_unmet_targets(tmp_path):
 @pytest.mark.parametrize(
     ("until", "msg"),
     [
-        ("mean:d_rel@0.6=1%", "did you mean d_rel_m"),
+        ("mean:d_rell@0.6=1%", "did you mean d_rel"),
+        ("p:clearance@0.5<1=10%", "not an analysis time"),
         ("mean:d_rel_m@2=1%", "not an analysis time"),
         ("p_unsafe@0.6=abc", "not a number"),
         ("p_unsafe@0.6=-1%", "positive"),
         ("median:d_rel_m@0.6=1%", "not a target"),
-        ("mean:min_clearance_m@0.6=1%", "not an output"),
+        ("mean:min_clearance_m@0.6=1%", "a window is T0..T1"),
     ],
 )
 def test_bad_until_is_a_clear_error_and_writes_nothing(tmp_path, capsys, until, msg):

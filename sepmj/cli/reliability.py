@@ -23,7 +23,7 @@ def add_parser(sub) -> None:
         "curvatures of one Hessian batch (Breitung, Hohenbichler, Tvedt); IS samples --runs "
         "worlds around FORM's design point (unbiased, 95% CI and CoV; failed worlds counted "
         "as safe and as failures). EVENT: d_rel@T<safe (the safe distance, dispersed if it "
-        "is a dispersion), d_rel@T<METRES, rel_x|rel_y|rel_z@T<METRES (or >), recontact. "
+        "is a dispersion), QUANTITY<THRESHOLD or QUANTITY>THRESHOLD of any quantity, recontact. "
         "Writes DIR/reliability.json.",
     )
     common_args(p, DEFAULT_RELIABILITY_OUT)
@@ -31,8 +31,9 @@ def add_parser(sub) -> None:
         "--event",
         required=True,
         metavar="EVENT",
-        help="the failure event, e.g. 'd_rel@3<safe', 'd_rel@0.6<20' or 'recontact' "
-        "(T must be one of analysis.times_after_release_s)",
+        help="the failure event, e.g. 'd_rel@3<safe', 'clearance@0.6<0.5', "
+        "'min_clearance@0.1..3<0.05', 'rel_angle@0.6>5', 't_reach@safe>0.5' or 'recontact' "
+        "(grammar: README 'Quantities and events')",
     )
     p.add_argument(
         "--method",

@@ -33,6 +33,15 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--seed", type=int, default=0, metavar="S", help="design and bootstrap seed (default 0)"
     )
+    p.add_argument(
+        "--output",
+        action="append",
+        default=[],
+        metavar="QUANTITY",
+        help="a quantity to analyse, e.g. d_rel@3, clearance@0.6, rel_angle@0.6 or "
+        "t_reach@safe (repeatable; default: d_rel at every analysis time and "
+        "min_clearance_after_stroke; grammar: README 'Quantities and events')",
+    )
     p.set_defaults(func=run)
 
 
@@ -44,7 +53,9 @@ def run(args: argparse.Namespace) -> int:
     sc = scenario.load(args.scenario, args.set)
     out = Path(args.out)
     check_writable(out)
-    res = sensitivity.run_sensitivity(sc, runs=args.runs, seed=args.seed, nthread=args.threads)
+    res = sensitivity.run_sensitivity(
+        sc, runs=args.runs, seed=args.seed, nthread=args.threads, outputs=tuple(args.output)
+    )
     with Staging(out) as tmp:
         (tmp / "sensitivity.json").write_text(json.dumps(res, indent=2) + "\n")
         sensitivityplots.sobol_figure(tmp / "sobol.png", res)

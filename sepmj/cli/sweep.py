@@ -37,6 +37,14 @@ def add_parser(sub) -> None:
         "--grid spring.stiffness_n_m=15000,20000,25000 (repeatable)",
     )
     p.add_argument(
+        "--event",
+        action="append",
+        default=[],
+        metavar="EVENT",
+        help="also report P(EVENT) at every point, e.g. 'clearance@0.6<0.5' or "
+        "'t_reach@safe>0.5' (repeatable; grammar: README 'Quantities and events')",
+    )
+    p.add_argument(
         "--method",
         choices=METHODS,
         default=None,
@@ -78,9 +86,9 @@ def run(args: argparse.Namespace) -> int:
     if args.target is not None and not 0 < args.target < 1:
         raise SepmjError("--target must be a probability in (0, 1)")
     if args.resume:
-        if args.scenario or args.set or args.grid or args.out != DEFAULT_SWEEP_OUT:
+        if args.scenario or args.set or args.grid or args.event or args.out != DEFAULT_SWEEP_OUT:
             raise SepmjError(
-                "--resume DIR continues a sweep: give no SCENARIO, --set, --grid or --out"
+                "--resume DIR continues a sweep: give no SCENARIO, --set, --grid, --event or --out"
             )
         if any(v is not None for v in (args.method, args.runs, args.seed, args.chunk_size)):
             raise SepmjError(
@@ -104,7 +112,9 @@ def run(args: argparse.Namespace) -> int:
             runs = args.runs if args.runs is not None else u.mc_runs
             seed = args.seed if args.seed is not None else u.seed
             chunk = args.chunk_size if args.chunk_size is not None else u.chunk_size
-        cfg = sweep.SweepConfig(method, axes, tuple(args.set), runs, seed, chunk)
+        cfg = sweep.SweepConfig(
+            method, axes, tuple(args.set), runs, seed, chunk, events=tuple(args.event)
+        )
         sweep.check_new(out, args.scenario, cfg)
     progress = not (args.no_progress or args.quiet)
     try:
@@ -155,6 +165,8 @@ def _print_sweep(result: dict) -> None:
             line += f" {p:14.3g}" if p is not None else f" {'-':>14s}"
         pr = r["p_recontact"]["p"]
         line += f" {pr:13.3g}" if pr is not None else f" {'-':>13s}"
+        for ev, pe in r.get("p_events", {}).items():
+            line += f"  P({ev}) = " + ("-" if pe["p"] is None else f"{pe['p']:.3g}")
         if r["meets_target"] is not None:
             line += "  meets target" if r["meets_target"] else ""
         print(line)

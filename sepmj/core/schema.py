@@ -231,6 +231,10 @@ class Analysis:
     trace_interval_s: float = _pos(default=0.005)
     # Clearance below this is reported as recontact (contact solver margin).
     recontact_threshold_m: float = _nonneg(default=0.0)
+    # Windows [t0, t1] after release over which the minimum clearance is measured.
+    clearance_windows_s: Table2 = ()
+    # Distances whose first-reach time is measured (the safe distance always is), m.
+    reach_distances_m: Table1 = ()
 
 
 LAWS = ("normal", "truncnormal", "uniform")

@@ -57,6 +57,18 @@ def validate(sc: Scenario, fname: str) -> None:
         raise ScenarioError(
             fname, "analysis.end_after_release_s", "must not come before the last analysis time"
         )
+    for w in a.clearance_windows_s:
+        if len(w) != 2 or not 0 <= w[0] < w[1] <= a.end_after_release_s:
+            raise ScenarioError(
+                fname, "analysis.clearance_windows_s",
+                f"each window is [t0, t1] with 0 <= t0 < t1 <= end_after_release_s, got {list(w)}",
+            )  # fmt: skip
+    if a.reach_distances_m and (
+        not _increasing(a.reach_distances_m) or a.reach_distances_m[0] <= 0
+    ):
+        raise ScenarioError(
+            fname, "analysis.reach_distances_m", "must be positive and strictly increasing"
+        )
     for sname in ("booster", "payload"):
         _validate_aero(getattr(sc.aero, sname), f"aero.{sname}", fname)
     _validate_wake(sc, fname)

@@ -185,6 +185,9 @@ class Engine:
 
         ib, ip, ic = v.body["booster"], v.body["payload"], v.body["chute"]
         s_stow = v.site["payload_chute_stowage"]
+        meas = setup.measures(sc, self.p, n, dt)
+        cutoff = sim.field("sensor_cutoff")[:, self._clearance_sensor]
+        base_cutoff = cutoff.copy()
         ev = Events.start(v, self.p, model_values, dt, kin.ten_length[:, v.tendon["riser"]])
         out = Outputs(
             sc,
@@ -203,6 +206,9 @@ class Engine:
         warn_prev = warn[:, :, 0].sum(axis=1).astype(np.int64)
         warned = np.zeros(n, bool)
         prm, idx = self.force_inputs(model_values)
+        dofs = tuple(
+            int(idx[stepforces.IDX_NAMES.index(f"dof_{b}")]) for b in ("booster", "payload")
+        )
         envk = self.environment
         diag = np.zeros((n, len(stepforces.OUT_COLUMNS)))
 
@@ -224,6 +230,11 @@ class Engine:
                 kin.xpos, ib, ip, r_sum, ev.released, failed, out.done_stroke,
                 out.min_clear_after, trace, contact_gate, sensor_on, contact_on, constraint_on,
             )  # fmt: skip
+            n_forced = 0
+            if meas.needs_sensor(k):  # exact clearances at analysis times and in windows
+                n_forced = meas.force_sensor(k, kin.xpos, ib, ip, r_sum, failed, sensor_on, cutoff)
+                if n_forced:
+                    n_sensed = int(np.count_nonzero(sensor_on))
             sim.set_gates(sensor_on, contact_on, constraint_on)
             sensor_world_steps += n_sensed
             contact_world_steps += n_contact
@@ -249,6 +260,7 @@ class Engine:
                 t, qv, kin, ev.released, ev.ejected, ev.t_ls, prm, idx, envk,
                 self.aero_b, self.aero_p, xfrc, diag,
             )  # fmt: skip
+            meas.rates(kin.xmat, qv, ib, ip, *dofs)  # qv: v(t), before the step
             restart = e if k else None
             if k == 0 or restart.size:
                 # The half kick: start the stored velocity at v(t) - a(t+) dt/2,
@@ -273,6 +285,7 @@ class Engine:
                     sim.sense(np.nonzero(sensor_on)[0])
                 clear = np.where(sensor_on, sens[:, v.clearance_adr], np.inf)
                 out.record(k, t, kin, clear, ev, diag)
+                meas.record(k, t, kin.xpos, kin.xmat, ib, ip, clear, ev.released)
                 break
 
             errors = sim.step(None if n_failed == 0 else np.nonzero(~failed)[0])
@@ -287,11 +300,16 @@ class Engine:
             # in worlds that failed in it, whose readings may be of a reset)
             clear = np.where(sensor_on & ~failed, sens[:, v.clearance_adr], np.inf)
             out.record(k, t, kin, clear, ev, diag)
+            meas.record(k, t, kin.xpos, kin.xmat, ib, ip, clear, ev.released)
+            if n_forced:
+                cutoff[:] = base_cutoff
             if step_callback is not None:
                 step_callback(k + 1, nsteps)
 
         res = out.result(ev, failed, fail_reason, fail_time, model_values, sensor_world_steps)
-        return dataclasses.replace(res, contact_world_steps=contact_world_steps)
+        return dataclasses.replace(
+            res, contact_world_steps=contact_world_steps, **meas.results(failed)
+        )
 
 
 def simulate(sc: Scenario, *, trace: bool = True, nthread: int = 1) -> RunResult:

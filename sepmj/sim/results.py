@@ -52,6 +52,14 @@ class RunResult:
         sensor_world_steps: world-steps that ran the clearance sensor (benchmarks).
         contact_world_steps: world-steps that ran collision (benchmarks).
         trace: the time series, or None.
+        clearance_at_m: (N, A) clearance at the analysis times, m.
+        rel_angle_deg: (N, A) angle between the stages' x axes at the analysis times.
+        rel_rate_deg_s: (N, A) |relative angular velocity| at the analysis times.
+        min_clearance_window_m, min_clearance_window_time_s: (N, W) smallest
+            clearance over each `analysis.clearance_windows_s` window, and when.
+        t_reach_s: (N, 1 + R) first time after release d_rel reaches the safe
+            distance, then each `analysis.reach_distances_m`, s (inf: never).
+        (see `sepmj.sim.measures`)
     """
 
     analysis_times_s: np.ndarray
@@ -74,3 +82,9 @@ class RunResult:
     sensor_world_steps: int = 0
     trace: Trace | None = None
     contact_world_steps: int = 0
+    clearance_at_m: np.ndarray | None = None
+    rel_angle_deg: np.ndarray | None = None
+    rel_rate_deg_s: np.ndarray | None = None
+    min_clearance_window_m: np.ndarray | None = None
+    min_clearance_window_time_s: np.ndarray | None = None
+    t_reach_s: np.ndarray | None = None

@@ -9,7 +9,7 @@ import numpy as np
 from sepmj.core.errors import SepmjError
 from sepmj.core.schema import Scenario
 from sepmj.exec import worker
-from sepmj.uq import uncertainty
+from sepmj.uq import quantities, uncertainty
 from sepmj.uq.mc import run_samples, sample_columns
 from sepmj.uq.mcstats import OUTPUT_NAMES, grid_times, outputs_at
 
@@ -96,6 +96,7 @@ def run_fosm(sc: Scenario, *, nthread: int = 0) -> dict:
         "safe_distance_m": {"mean": safe_mom[0], "std": safe_mom[1]},
         "min_clearance_m": {"mean": float(clear.mean), "std": float(clear.std)},
         "p_recontact": p_recontact,
+        "quantities": _quantity_moments(cols, sc, params, sigma, corr),
         "grid": {
             "t_s": grid_times(sc, len(grid.mean)),
             "mean": grid.mean.tolist(),
@@ -105,6 +106,29 @@ def run_fosm(sc: Scenario, *, nthread: int = 0) -> dict:
         "points": {"inputs": pts.tolist(), "d_rel_m": res.d_rel_m.tolist()},
     }
     return st
+
+
+def _quantity_moments(cols: dict, sc: Scenario, params, sigma, corr) -> dict:
+    """FOSM mean and std of every review quantity (`quantities.review_quantities`),
+    keyed by QUANTITY text; a quantity not finite at every point (a distance never
+    reached) has none."""
+    out = {}
+    for qt in quantities.review_quantities(sc):
+        f = qt.values(cols)
+        if not np.all(np.isfinite(f)):
+            out[qt.text] = {"unit": qt.unit, "mean": None, "std": None,
+                           "note": "not finite at every FOSM point"}  # fmt: skip
+            continue
+        mo = uncertainty.fosm_moments(f, sigma, corr)
+        out[qt.text] = {
+            "unit": qt.unit,
+            "mean": float(mo.mean),
+            "std": float(mo.std),
+            "minus3sigma": float(mo.mean - 3 * mo.std),
+            "plus3sigma": float(mo.mean + 3 * mo.std),
+            "importance": {q.path: float(v) for q, v in zip(params, mo.importance, strict=True)},
+        }
+    return out
 
 
 def fosm_task(sc: Scenario, nthread: int = 1) -> dict:

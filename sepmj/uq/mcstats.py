@@ -7,7 +7,7 @@ from dataclasses import asdict
 import numpy as np
 
 from sepmj.core.schema import Scenario
-from sepmj.uq import stats, stopping
+from sepmj.uq import quantities, stats, stopping
 from sepmj.uq.store import CampaignConfig
 
 
@@ -95,6 +95,7 @@ def mc_stats(table: dict, params, sc: Scenario, cfg: CampaignConfig) -> dict:
             ),
         },
         "min_clearance_after_stroke_m": stats.moments(table["min_clearance_after_stroke_m"][ok]),
+        "quantities": quantity_stats(table, ok, sc, rep, cfg.replicates if rqmc else None),
         "worst_clearance_sample": worst_sample(table),
         "grid": {
             "t_s": grid_times(sc, grid.shape[1]),
@@ -102,6 +103,28 @@ def mc_stats(table: dict, params, sc: Scenario, cfg: CampaignConfig) -> dict:
             "std": np.nanstd(grid, axis=0, ddof=1).tolist() if len(grid) > 1 else [],
         },
     }
+
+
+def quantity_stats(table: dict, ok: np.ndarray, sc: Scenario, rep, replicates) -> dict:
+    """Moments of every review quantity (`quantities.review_quantities`) over the good
+    samples, keyed by QUANTITY text; a campaign made before they were measured has
+    none. A time to reach a distance that was never reached is +inf: it is left out
+    of the moments and counted in `never`, with its probability."""
+    out = {}
+    for q in quantities.review_quantities(sc):
+        if q.column not in table:
+            continue
+        x = q.values(table)
+        m = stats.moments(x[ok])
+        m["unit"] = q.unit
+        if q.name == "t_reach":
+            m["never"] = stats.probability(np.isinf(x), ok)
+        elif replicates:
+            m |= _rqmc_moments(x, ok, rep, replicates)
+        elif ok.sum() > 1:
+            m["ci95_mean"] = list(stats.mean_ci(x[ok]))
+        out[q.text] = m
+    return out
 
 
 def grid_times(sc: Scenario, g: int) -> list[float]:

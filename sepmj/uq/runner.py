@@ -151,7 +151,7 @@ class Stopper:
         self.p = p
         cfg, sc = p.cfg, p.sc
         self.times = tuple(sc.analysis.times_after_release_s)
-        self.targets = [stopping.parse_target(x, self.times) for x in cfg.until]
+        self.targets = [stopping.parse_target(x, self.times, sc) for x in cfg.until]
         self.replicates = cfg.replicates  # RQMC: intervals from the replicates
         block = cfg.replicates or 1
         self.points = stopping.check_points(cfg.min_runs or 1, cfg.runs, block) if cfg.until else []

@@ -162,19 +162,33 @@ def sobol_physical(
 STUDY_CHUNK = 1024  # worlds per engine batch: bounds memory, results do not depend on it
 
 
-def run_sensitivity(sc, *, runs: int, seed: int, nthread: int = 0) -> dict:
-    """Sobol' indices of d_rel at every analysis time and of the minimum clearance after
-    the stroke, beside FOSM's importance factors; the sensitivity.json content.
+def output_name(q) -> str:
+    """A quantity's key in sensitivity.json: today's names for d_rel and the clearance
+    after the stroke (d_rel_m@0.6, min_clearance_after_stroke_m), else its text."""
+    if q.name == "d_rel":
+        return f"d_rel_m@{q.time_s:g}"
+    if q.name == "min_clearance_after_stroke":
+        return "min_clearance_after_stroke_m"
+    return q.text
+
+
+def run_sensitivity(
+    sc, *, runs: int, seed: int, nthread: int = 0, outputs: tuple[str, ...] = ()
+) -> dict:
+    """Sobol' indices of the outputs beside FOSM's importance factors; the
+    sensitivity.json content. The default outputs are d_rel at every analysis
+    time and the minimum clearance after the stroke.
 
     Args:
         sc: the scenario (a `sepmj.core.scenario.Scenario`).
         runs: world budget; the base size n is the largest power of 2 with n (P + 2) <= runs.
         seed: seeds the Sobol' design and the bootstrap.
         nthread: batch threads (0: all CPUs).
+        outputs: QUANTITY strings (`sepmj.uq.quantities`); empty: the default.
     """
     from sepmj.core.errors import SepmjError
     from sepmj.uq import fosm as fosm_method
-    from sepmj.uq import mc
+    from sepmj.uq import mc, quantities
 
     params = uncertainty.resolve(sc)
     p = len(params)
@@ -186,16 +200,26 @@ def run_sensitivity(sc, *, runs: int, seed: int, nthread: int = 0) -> dict:
     corr = uncertainty.correlation_matrix(sc)
     u = sobol_points(p, n=n, seed=seed)
     x = uncertainty.normal_to_physical(params, corr, u)
-    times = list(sc.analysis.times_after_release_s)
-    names = [f"d_rel_m@{t:g}" for t in times] + ["min_clearance_after_stroke_m"]
+    texts = outputs or [f"d_rel@{t:g}" for t in sc.analysis.times_after_release_s] + [
+        "min_clearance_after_stroke"
+    ]
+    qs = [quantities.parse_quantity(t, sc) for t in texts]
+    names = [output_name(q) for q in qs]
+    if len(set(names)) < len(names):
+        raise SepmjError(f"--output: a quantity is given twice ({', '.join(texts)})")
     y = np.empty((len(x), len(names)))
     for a in range(0, len(x), STUDY_CHUNK):
         res = mc.run_samples(sc, params, x[a : a + STUDY_CHUNK], nthread=nthread)
-        cols = np.column_stack([res.d_rel_m, res.min_clearance_after_stroke_m])
+        cols = np.column_stack([q.values(res) for q in qs])
         y[a : a + STUDY_CHUNK] = np.where(res.failed[:, None], np.nan, cols)
     si = sobol_from_values(y, p, n=n, seed=seed)
     fosm = fosm_method.run_fosm(sc, nthread=nthread)
-    fosm_imp = {f"d_rel_m@{t:g}": fosm["outputs"]["d_rel_m"][f"{t:g}"]["importance"] for t in times}
+    fosm_imp = {}
+    for q, name in zip(qs, names, strict=True):
+        if q.name == "d_rel":
+            fosm_imp[name] = fosm["outputs"]["d_rel_m"][f"{q.time_s:g}"]["importance"]
+        elif q.text in fosm["quantities"]:
+            fosm_imp[name] = fosm["quantities"][q.text].get("importance")
     outputs = {}
     for k, name in enumerate(names):
         outputs[name] = {

@@ -2,12 +2,14 @@
 
 A target is the relative half-width of a 95% confidence interval:
 
-    mean:OUTPUT@T=REL    E[OUTPUT] at analysis time T (s after release)
-    std:OUTPUT@T=REL     the standard deviation of OUTPUT at T
+    mean:QUANTITY=REL    E[QUANTITY], e.g. mean:d_rel@3=1% or mean:clearance@0.6=2%
+    std:QUANTITY=REL     the standard deviation of QUANTITY
+    p:EVENT=REL          P(EVENT), e.g. p:t_reach@safe>0.5=10%
     p_unsafe@T=REL       P(d_rel < safe distance) at T
     p_recontact=REL      P(recontact)
 
-OUTPUT is one of d_rel_m, rel_x_m, rel_y_m, rel_z_m; REL a fraction (0.005)
+QUANTITY and EVENT are those of `sepmj.uq.quantities` (the names of
+stats.json, d_rel_m@T and the like, are accepted too); REL a fraction (0.005)
 or a percentage (0.5%).
 
 The rule, and why it does not bias the estimates:
@@ -36,10 +38,12 @@ import numpy as np
 from scipy import stats as st
 
 from sepmj.core.errors import SepmjError
-from sepmj.uq import stats
+from sepmj.core.schema import Scenario
+from sepmj.uq import quantities, stats
+from sepmj.uq.quantities import Event, Quantity
 
 OUTPUTS = ("d_rel_m", "rel_x_m", "rel_y_m", "rel_z_m")
-KINDS = ("mean", "std", "p_unsafe", "p_recontact")
+KINDS = ("mean", "std", "p", "p_unsafe", "p_recontact")
 DEFAULT_MIN_RUNS = 1000
 LEVEL = 0.95
 RULE = (
@@ -49,8 +53,9 @@ RULE = (
 )
 
 _SYNTAX = (
-    "mean:OUTPUT@T=REL, std:OUTPUT@T=REL, p_unsafe@T=REL or p_recontact=REL "
-    f"(OUTPUT one of {', '.join(OUTPUTS)}; REL e.g. 0.01 or 1%)"
+    "mean:QUANTITY=REL, std:QUANTITY=REL, p:EVENT=REL, p_unsafe@T=REL or p_recontact=REL "
+    "(QUANTITY e.g. d_rel@3 or clearance@0.6, EVENT e.g. t_reach@safe>0.5: README "
+    "'Quantities and events'; REL e.g. 0.01 or 1%)"
 )
 
 
@@ -64,6 +69,8 @@ class Target:
         output: an OUTPUTS name (mean, std), else None.
         time_s: the analysis time after release, s (None for p_recontact).
         rel_halfwidth: the required relative half-width of the 95% interval.
+        quantity: the parsed QUANTITY of a mean or std target given a scenario.
+        event: the parsed EVENT of a p target.
     """
 
     text: str
@@ -71,10 +78,15 @@ class Target:
     output: str | None
     time_s: float | None
     rel_halfwidth: float
+    quantity: Quantity | None = None
+    event: Event | None = None
 
 
-def parse_target(text: str, times_s: tuple[float, ...]) -> Target:
+def parse_target(text: str, times_s: tuple[float, ...], sc: Scenario | None = None) -> Target:
     """Parse one --until TARGET against the scenario's analysis times.
+
+    Given the scenario, a mean or std target takes any QUANTITY and a p target
+    any EVENT (`sepmj.uq.quantities`); without it, the outputs at analysis times.
 
     Raises:
         SepmjError: bad syntax, an unknown kind or output, a time that is not an
@@ -88,6 +100,10 @@ def parse_target(text: str, times_s: tuple[float, ...]) -> Target:
     lhs = lhs.strip()
     if lhs == "p_recontact":
         return Target(text, "p_recontact", None, None, rel)
+    if sc is not None:
+        general = _parse_general(text, lhs, rel, sc)
+        if general is not None:
+            return general
     m = re.fullmatch(r"(mean|std)\s*:\s*(\w+)\s*@\s*(\S+)|(p_unsafe)\s*@\s*(\S+)", lhs)
     if m is None:
         kind = re.split(r"[:@]", lhs)[0]
@@ -112,6 +128,23 @@ def parse_target(text: str, times_s: tuple[float, ...]) -> Target:
         have = ", ".join(f"{x:g}" for x in times_s)
         raise SepmjError(f"{where}: {t:g} s is not an analysis time (the scenario's: {have} s)")
     return Target(text, kind, output, float(match[0]), rel)
+
+
+def _parse_general(text: str, lhs: str, rel: float, sc: Scenario) -> Target | None:
+    """A mean/std target on any QUANTITY, or a p:EVENT target; None for the others."""
+    kind, colon, rest = (x.strip() for x in lhs.partition(":"))
+    if not colon or kind not in ("mean", "std", "p"):
+        return None
+    try:
+        if kind == "p":
+            safe_path = quantities.SAFE_PATH
+            paths = [d.path for d in sc.dispersions]
+            ev = quantities.parse_event(rest, sc, [safe_path] if safe_path in paths else [])
+            return Target(text, "p", None, None, rel, event=ev)
+        q = quantities.parse_quantity(rest, sc)
+    except SepmjError as e:
+        raise SepmjError(f"--until {text}: {e}") from None
+    return Target(text, kind, q.stats_name, q.time_s, rel, quantity=q)
 
 
 def _fraction(text: str, where: str) -> float:
@@ -215,6 +248,14 @@ def evaluate(
     ok = ~failed
     if target.kind == "p_recontact":
         event = table["recontact"].astype(bool)
+    elif target.kind == "p":
+        ev = target.event
+        g = ev.margin(table, safe_m if ev.threshold_param is not None else None)
+        with np.errstate(invalid="ignore"):
+            event = g < 0
+    elif target.quantity is not None:
+        x = np.where(ok, target.quantity.values(table), np.nan)
+        return _moment_verdict(target, table, x, n, replicates)
     elif target.kind == "p_unsafe":
         j = times_s.index(target.time_s)
         event = table["d_rel_m"][:, j] < safe_m
@@ -223,12 +264,7 @@ def evaluate(
         k = OUTPUTS.index(target.output)
         x = table["d_rel_m"][:, j] if k == 0 else table["rel_pos_m"][:, j, k - 1]
         x = np.where(ok, x, np.nan)
-        if replicates:
-            rep = np.asarray(table["index"]) % replicates
-            est, h = replicate_mean_ci(_per_replicate(target.kind, x, rep, replicates))
-        else:
-            est, h = _iid(target.kind, x)
-        return _verdict(target, n, est, est - h, est + h)
+        return _moment_verdict(target, table, x, n, replicates)
     if replicates:
         rep = np.asarray(table["index"]) % replicates
         good = np.where(ok, event.astype(float), np.nan)
@@ -240,6 +276,16 @@ def evaluate(
     lo = p["ci95"][0]
     hi = max(p["ci95"][1], p["failed_counted_as_event"]["ci95"][1])
     return _verdict(target, n, p["p"], lo, hi)
+
+
+def _moment_verdict(target: Target, table: dict, x: np.ndarray, n: int, replicates) -> Evaluation:
+    """A mean or std target on the values x (n,), NaN where a sample failed."""
+    if replicates:
+        rep = np.asarray(table["index"]) % replicates
+        est, h = replicate_mean_ci(_per_replicate(target.kind, x, rep, replicates))
+    else:
+        est, h = _iid(target.kind, x)
+    return _verdict(target, n, est, est - h, est + h)
 
 
 def _verdict(target: Target, n: int, est, lo: float, hi: float) -> Evaluation:

@@ -96,7 +96,7 @@ def check_new(
     if min_runs is not None and min_runs < 1:
         raise SepmjError("--min-runs must be >= 1")
     for text in until:
-        stopping.parse_target(text, tuple(sc.analysis.times_after_release_s))
+        stopping.parse_target(text, tuple(sc.analysis.times_after_release_s), sc)
     check_design(runs, sampler, replicates, bool(until))
     if (out / CONFIG).exists():
         raise SepmjError(f"{out} already holds a campaign: use --resume {out}, or another --out")

@@ -26,6 +26,7 @@ P(d_rel < safe distance) and P(recontact):
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import itertools
 import json
@@ -77,6 +78,7 @@ class SweepConfig:
         axes: the grid, first axis slowest.
         overrides: --set overrides common to every point.
         runs, seed, chunk_size: Monte Carlo settings per point (None for FOSM).
+        events: EVENTs whose probability each point reports (`sepmj.uq.sweepevents`).
     """
 
     method: str
@@ -86,6 +88,7 @@ class SweepConfig:
     seed: int | None = None
     chunk_size: int | None = None
     format_version: int = FORMAT_VERSION
+    events: tuple[str, ...] = ()
 
     def points(self) -> list[tuple[float, ...]]:
         """Grid values of every point, (npoints,) tuples of len(axes)."""
@@ -106,6 +109,7 @@ class SweepConfig:
         raw = read_config(out, CONFIG, "sweep", FORMAT_VERSION)
         raw["axes"] = tuple(Axis(a["key"], tuple(a["values"])) for a in raw["axes"])
         raw["overrides"] = tuple(raw["overrides"])
+        raw["events"] = tuple(raw.get("events", ()))
         return cls(**raw)
 
 
@@ -177,6 +181,13 @@ def check_new(
     base = scn.load(scenario_path, cfg.overrides)
     if not base.dispersions:
         raise SepmjError("the scenario has no [[dispersions]]: nothing to disperse")
+    from sepmj.uq import sweepevents
+
+    evs = sweepevents.parse_events(cfg.events, base)
+    if cfg.method == "fosm":
+        for ev in evs:
+            if ev.quantity.name == "min_clearance_after_stroke":
+                raise SepmjError(f"--event {ev.text}: FOSM gives no moments of it; use --method mc")
     if cfg.method == "mc" and (cfg.runs < 1 or cfg.chunk_size < 1):
         raise SepmjError("--runs and --chunk-size must be >= 1")
     fixed = {d.path for d in base.dispersions if d.nominal is not None}
@@ -200,7 +211,7 @@ def prepare(out: Path, scenario_path: str | None, cfg: SweepConfig) -> SweepConf
     """Validate, then create the sweep directory (and each MC point's campaign)."""
     base = check_new(out, scenario_path, cfg)
     src, ov = scn.copy_inputs(scenario_path, base, cfg.overrides)
-    cfg = SweepConfig(cfg.method, cfg.axes, ov, cfg.runs, cfg.seed, cfg.chunk_size)
+    cfg = dataclasses.replace(cfg, overrides=ov)
     create_run_dir(out, "sweep", POINTS, src, cfg.save)
     if cfg.method == "mc":
         for k, values in enumerate(cfg.points()):

@@ -15,8 +15,11 @@ def _interval(p: dict) -> list[float] | None:
     return list(p["ci95"]) if p.get("ci95") is not None else None
 
 
-def point_row(cfg: SweepConfig, k: int, st: dict, target: float | None) -> dict:
-    """One row of the sweep table (sweep.json "points" entry)."""
+def point_row(
+    cfg: SweepConfig, k: int, st: dict, target: float | None, out: Path | None = None
+) -> dict:
+    """One row of the sweep table (sweep.json "points" entry); out is the sweep
+    directory, needed for its --event probabilities."""
     values = cfg.points()[k]
     row: dict = {
         "point": k,
@@ -44,8 +47,27 @@ def point_row(cfg: SweepConfig, k: int, st: dict, target: float | None) -> dict:
         "p_unsafe": p_unsafe,
         "p_recontact": p_recontact,
     }
+    row["p_events"] = _events(cfg, k, st, out)
     row["meets_target"] = None if target is None else meets(row, target)
     return row
+
+
+def _events(cfg: SweepConfig, k: int, st: dict, out: Path | None) -> dict:
+    """P(EVENT) of point k for each of the sweep's --event, by its method."""
+    if not cfg.events:
+        return {}
+    from sepmj.uq import sweepevents
+    from sepmj.uq.sweep import point_dir, point_scenario
+
+    sc = point_scenario(out, cfg, k)
+    res = {}
+    for ev in sweepevents.parse_events(cfg.events, sc):
+        if cfg.method == "fosm":
+            res[ev.text] = sweepevents.fosm_probability(st, ev)
+        else:
+            p = sweepevents.mc_probability(point_dir(out, k), sc, ev)
+            res[ev.text] = {"p": p["p"], "ci95": p["ci95"], "count": p.get("count")}
+    return res
 
 
 def _bound(p: dict) -> float | None:
@@ -73,7 +95,7 @@ TARGET_CRITERION = (
 def summarize(out: Path, stats: list[dict], target: float | None) -> dict:
     """sweep.json content: the grid, one row per point and the target's verdict."""
     cfg = SweepConfig.load(out)
-    rows = [point_row(cfg, k, st, target) for k, st in enumerate(stats)]
+    rows = [point_row(cfg, k, st, target, out) for k, st in enumerate(stats)]
     good = next((st for st in stats if "error" not in st), None)
     return {
         "method": cfg.method,

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from sepmj.core.schema import Scenario
+from sepmj.uq.quantities import review_quantities
 
 
 def write_csv(path: Path, table: dict, params, sc: Scenario) -> None:
@@ -19,6 +20,9 @@ def write_csv(path: Path, table: dict, params, sc: Scenario) -> None:
         cols.append((f"d_rel_m@{t:g}", table["d_rel_m"][:, j], ".17g"))
         for c, name in enumerate("xyz"):
             cols.append((f"rel_{name}_m@{t:g}", table["rel_pos_m"][:, j, c], ".17g"))
+    for q in review_quantities(sc):
+        if q.column in table:
+            cols.append((q.text, q.values(table), ".17g"))
     for k in (
         "min_clearance_m",
         "min_clearance_after_stroke_m",

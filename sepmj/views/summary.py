@@ -28,8 +28,26 @@ def summarize(res: RunResult, sc: Scenario, world: int = 0) -> dict:
                 "d_rel_m": _f(res.d_rel_m[i, j]),
                 "rel_pos_m": {"x": _f(x), "y": _f(y), "z": _f(z)},
                 "safe": bool(res.d_rel_m[i, j] >= sc.analysis.safe_distance_m),
+                "clearance_m": _f(res.clearance_at_m[i, j]),
+                "rel_angle_deg": _f(res.rel_angle_deg[i, j]),
+                "rel_rate_deg_s": _f(res.rel_rate_deg_s[i, j]),
             }
         )
+    a = sc.analysis
+    windows = [
+        {
+            "t0_s": float(w[0]),
+            "t1_s": float(w[1]),
+            "min_clearance_m": _f(res.min_clearance_window_m[i, j]),
+            "time_s": _f(res.min_clearance_window_time_s[i, j]),
+        }
+        for j, w in enumerate(a.clearance_windows_s)
+    ]
+    dists = [("safe", a.safe_distance_m)] + [(f"{d:g}", d) for d in a.reach_distances_m]
+    reach = {
+        key: {"distance_m": float(d), "t_s": _f(res.t_reach_s[i, j])}
+        for j, (key, d) in enumerate(dists)
+    }
     return {
         "scenario": sc.name,
         "description": sc.description,
@@ -39,6 +57,8 @@ def summarize(res: RunResult, sc: Scenario, world: int = 0) -> dict:
         "min_clearance_time_s": _f(res.min_clearance_time_s[i]),
         "min_clearance_after_stroke_m": _f(res.min_clearance_after_stroke_m[i]),
         "recontact": bool(res.recontact[i]),
+        "clearance_windows": windows,
+        "t_reach": reach,
         "spring_stroke_end_s": _f(res.stroke_end_s[i]),
         "line_stretch_s": _f(res.line_stretch_s[i]),
         "mach_at_separation": _f(res.mach_at_sep[i]),
@@ -50,6 +70,9 @@ def summarize(res: RunResult, sc: Scenario, world: int = 0) -> dict:
             "rel_pos_m": "launch-site frame: x downrange, y cross-range, z up",
             "min_clearance_m": "surface to surface between the stages' collision geometry",
             "times": "after clamp release",
+            "rel_angle_deg": "angle between the stages' body x axes",
+            "rel_rate_deg_s": "magnitude of the payload's minus the booster's angular velocity",
+            "t_reach": "first time d_rel reaches the distance (null: never within the run)",
         },
     }
 
@@ -85,4 +108,13 @@ def format_text(s: dict) -> str:
         f"after the stroke {_n(s['min_clearance_after_stroke_m'], '.3f')} m; "
         f"recontact: {'YES' if s['recontact'] else 'no'}"
     )
+    for w in s["clearance_windows"]:
+        lines.append(
+            f"  min clearance over +{w['t0_s']:g}..+{w['t1_s']:g} s: "
+            f"{_n(w['min_clearance_m'], '.4f')} m at +{_n(w['time_s'], '.3f')} s"
+        )
+    for key, r in s["t_reach"].items():
+        what = "the safe distance" if key == "safe" else "d_rel"
+        when = "never" if r["t_s"] is None else f"at +{r['t_s']:.3f} s"
+        lines.append(f"  {what} {r['distance_m']:g} m reached {when}")
     return "\n".join(lines)
