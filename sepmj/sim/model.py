@@ -16,6 +16,7 @@ import numpy as np
 from sepmj.core.errors import SepmjError
 from sepmj.core.paths import mjcf_path
 from sepmj.core.schema import Scenario
+from sepmj.sim.mjcf_required import check, names
 
 INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -23,17 +24,9 @@ INTEGRATORS = {
     "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
     "rk4": mujoco.mjtIntegrator.mjINT_RK4,
 }
-BODIES = ("booster", "payload", "chute")
-SITES = (
-    "booster_spring_seat",
-    "booster_nozzle",
-    "booster_aero_ref",
-    "payload_spring_seat",
-    "payload_riser_attach",
-    "payload_chute_stowage",
-    "payload_aero_ref",
-    "chute_apex",
-)
+# The names the engine resolves: one list, checked when the MJCF is loaded.
+BODIES = names("body")
+SITES = names("site")
 
 
 @dataclass(frozen=True)
@@ -131,9 +124,8 @@ def build_spec(sc: Scenario) -> mujoco.MjSpec:
         spec = mujoco.MjSpec.from_file(str(path))
     except ValueError as e:
         raise SepmjError(f"cannot load MJCF {path}: {e}") from None
+    check(spec, path)
     booster, payload, chute = (spec.body(n) for n in BODIES)
-    if booster is None or payload is None or chute is None:
-        raise SepmjError(f"{path} must define bodies {', '.join(BODIES)}")
 
     # Move geometry so each body frame stays at the scenario's CG.
     xb0, xp0 = _numeric(spec, "booster_x_cg"), _numeric(spec, "payload_x_cg")
@@ -200,14 +192,14 @@ def build(sc: Scenario) -> Vehicle:
     body = ids(mujoco.mjtObj.mjOBJ_BODY, BODIES)
     qpos_adr = {n: int(m.jnt_qposadr[m.body_jntadr[body[n]]]) for n in BODIES}
     qvel_adr = {n: int(m.jnt_dofadr[m.body_jntadr[body[n]]]) for n in BODIES}
-    sens = ids(mujoco.mjtObj.mjOBJ_SENSOR, ("clearance",))["clearance"]
-    tendon = ids(mujoco.mjtObj.mjOBJ_TENDON, ("spring", "riser"))
+    sens = ids(mujoco.mjtObj.mjOBJ_SENSOR, names("sensor"))["clearance"]
+    tendon = ids(mujoco.mjtObj.mjOBJ_TENDON, names("tendon"))
     return Vehicle(
         model=m,
         body=body,
         site=ids(mujoco.mjtObj.mjOBJ_SITE, SITES),
         tendon=tendon,
-        eq=ids(mujoco.mjtObj.mjOBJ_EQUALITY, ("clamp",)),
+        eq=ids(mujoco.mjtObj.mjOBJ_EQUALITY, names("equality")),
         qpos_adr=qpos_adr,
         qvel_adr=qvel_adr,
         clearance_adr=int(m.sensor_adr[sens]),
