@@ -34,6 +34,7 @@ from sepmj.core.schema import (
     Clamp,
     Environment,
     Integration,
+    Origin,
     Parachute,
     Scenario,
     Separation,
@@ -151,14 +152,26 @@ def load(path: str | Path | None = None, overrides: typing.Sequence[str] = ()) -
     mj = raw.get("mjcf")
     if isinstance(mj, str) and not Path(mj).is_absolute() and (p.parent / mj).is_file():
         raw["mjcf"] = str((p.parent / mj).resolve())  # relative to the scenario file
+    origin = Origin(fname, tuple(overrides))
     try:
-        return from_dict(raw, fname)
+        sc = from_dict(raw, fname)
     except ScenarioError as e:
-        for item in overrides:
-            key = item.partition("=")[0].strip()
-            if e.key == key or e.key.startswith(key + "."):
-                raise ScenarioError(f"--set {item.strip()} (on {fname})", e.key, e.reason) from None
-        raise
+        raise error_at(origin, e.key, e.reason) from None
+    return dataclasses.replace(sc, origin=origin)
+
+
+def error_at(origin: Origin, key: str, reason: str) -> ScenarioError:
+    """The ScenarioError for key of a scenario loaded from origin.
+
+    It names the --set override that gave the key, if one did, else the file:
+    the same message whether the check runs at load or later (`sepmj.sim.model`
+    checks the stages' CGs against the MJCF geometry).
+    """
+    for item in origin.overrides:
+        k = item.partition("=")[0].strip()
+        if key == k or key.startswith(k + "."):
+            return ScenarioError(f"--set {item.strip()} (on {origin.file})", key, reason)
+    return ScenarioError(origin.file, key, reason)
 
 
 def apply_override(raw: dict, item: str) -> None:
@@ -240,7 +253,7 @@ def _build(cls: type, raw: Any, prefix: str, fname: str) -> Any:
     if not isinstance(raw, dict):
         raise ScenarioError(fname, prefix.rstrip("."), f"expected a table (section), got {raw!r}")
     hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls)}
+    fields = {f.name: f for f in dataclasses.fields(cls) if not f.metadata.get("internal")}
     unknown = sorted(set(raw) - set(fields))
     if unknown:
         key = prefix + unknown[0]
@@ -303,6 +316,7 @@ __all__ = [
     "Wake",
     "Wind",
     "get_path",
+    "error_at",
     "load",
     "packaged_names",
     "packaged_scenario_path",

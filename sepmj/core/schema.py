@@ -275,6 +275,20 @@ class Uncertainty:
     chunk_size: int = 1000
 
 
+@dataclass(frozen=True)
+class Origin:
+    """Where a loaded scenario came from, for messages about it found later
+    (e.g. when the MJCF is loaded): not a TOML key, not compared.
+
+    Attributes:
+        file: the scenario file as given to `scenario.load`.
+        overrides: the --set "section.key=value" strings applied to it.
+    """
+
+    file: str = "<dict>"
+    overrides: tuple[str, ...] = ()
+
+
 @dataclass(frozen=True, kw_only=True)
 class Scenario:
     name: str
@@ -294,6 +308,9 @@ class Scenario:
     dispersions: tuple[Dispersion, ...] = ()
     correlations: tuple[Correlation, ...] = ()
     mjcf: str = "scene.xml"
+    origin: Origin = field(
+        default_factory=Origin, compare=False, repr=False, metadata={"internal": True}
+    )
 
     @property
     def ejection_after_release_s(self) -> float:

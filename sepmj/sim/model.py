@@ -15,6 +15,7 @@ import numpy as np
 
 from sepmj.core.errors import SepmjError
 from sepmj.core.paths import mjcf_path
+from sepmj.core.scenario import error_at
 from sepmj.core.schema import Scenario
 from sepmj.sim.mjcf_required import check, names
 
@@ -177,6 +178,7 @@ def build(sc: Scenario) -> Vehicle:
         m = spec.compile()
     except ValueError as e:
         raise SepmjError(f"MJCF does not compile with this scenario: {e}") from None
+    _check_cg_inside(sc, m)
     if m.nv != 15:
         raise SepmjError(f"the model must have 15 DOF, it has {m.nv}")
 
@@ -208,6 +210,45 @@ def build(sc: Scenario) -> Vehicle:
         payload=_split_of(sc, m),
         stowage_x_m=_stowage_x(m),
     )
+
+
+def stage_extent(m: mujoco.MjModel, body: str) -> tuple[float, float]:
+    """(aftmost, foremost) x of body's geoms in its frame (the CG), m.
+
+    The geoms' bounding boxes, rotated into the body frame: exact for the
+    axis-aligned shapes a stage is drawn with, a bound for any other.
+    """
+    b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)
+    lo, hi = np.inf, -np.inf
+    for g in np.nonzero(m.geom_bodyid == b)[0]:
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, m.geom_quat[g])
+        r = rot.reshape(3, 3)
+        c = m.geom_pos[g] + r @ m.geom_aabb[g, :3]
+        h = np.abs(r) @ m.geom_aabb[g, 3:]
+        lo, hi = min(lo, c[0] - h[0]), max(hi, c[0] + h[0])
+    return float(lo), float(hi)
+
+
+def _check_cg_inside(sc: Scenario, m: mujoco.MjModel) -> None:
+    """Each stage's CG (x_cg_m aft of its forward end) must lie inside its geometry.
+
+    The geometry has been moved so that the body frame sits at the scenario's
+    CG; a CG past either end is bad input in the scenario, named by its key.
+    """
+    for name in ("booster", "payload"):
+        lo, hi = stage_extent(m, name)
+        if lo < 0.0 < hi:
+            continue
+        x = getattr(sc, name).x_cg_m
+        side = "behind its aft end" if lo >= 0.0 else "ahead of its forward end"
+        raise error_at(
+            sc.origin,
+            f"{name}.x_cg_m",
+            f"{x:g} m puts the CG {side}: the {name} drawn in the MJCF "
+            f"({mjcf_path(sc.mjcf).name}) is {hi - lo:.4g} m long, so x_cg_m must lie "
+            f"strictly between 0 and {hi - lo:.4g} m",
+        )
 
 
 def _stowage_x(m: mujoco.MjModel) -> float:

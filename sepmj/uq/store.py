@@ -87,6 +87,9 @@ def check_new(
 ) -> None:
     """The checks `prepare` makes before writing anything, for callers that
     must fail early (before connecting to a cluster)."""
+    from sepmj.sim.model import build
+
+    build(sc)  # the MJCF has every element the engine needs, each CG lies in its stage
     if not sc.dispersions:
         raise SepmjError("the scenario has no [[dispersions]]: nothing to disperse")
     if runs < 1 or chunk_size < 1:
