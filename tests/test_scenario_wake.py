@@ -41,6 +41,8 @@ def test_wake_scenario_is_the_paper_case_but_for_the_wake():
     assert WAKE_TEXT == _tool().wake_text(PAPER_TEXT), "rerun tools/make_wake_scenario.py"
     p, w = tomllib.loads(PAPER_TEXT), tomllib.loads(WAKE_TEXT)
     assert w["aero"]["wake"] == {**p["aero"]["wake"], "enabled": True}
+    assert "reference" in p and "reference" not in w  # the wake case is not the paper's physics
+    p.pop("reference")
     for raw in (p, w):
         raw["aero"].pop("wake")
         raw.pop("name"), raw.pop("description")

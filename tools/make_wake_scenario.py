@@ -1,7 +1,10 @@
 """Regenerate sepmj/scenarios/wake.toml: the paper case with the wake on.
 
 The `wake` scenario is the packaged paper case, every line the same, but for its
-name, its description, a header note and `[aero.wake] enabled = true`.
+name, its description, a header note, `[aero.wake] enabled = true`, and the
+paper's `[reference]` block (paper.toml's last block, from its REFERENCE marker
+line on), left out: the wake case is not the paper's physics, so its reports
+carry no paper rows or captions.
 `tests/test_scenario_wake.py` requires the packaged file to equal what this tool
 makes from the current paper.toml, so rerun it whenever paper.toml changes
 (e.g. after tools/tune_paper.py):
@@ -26,6 +29,7 @@ NOTE = """\
 # canopy's wakes, the parachute in the payload's (README "Proximity aerodynamics").
 #
 """
+REFERENCE = "# ---- reference:"
 OFF = "enabled = false                 # [paper] no proximity aerodynamics in SepPak"
 ON = "enabled = true                  # [ours] the wake scenario: proximity aerodynamics on"
 
@@ -33,6 +37,12 @@ ON = "enabled = true                  # [ours] the wake scenario: proximity aero
 def wake_text(paper: str) -> str:
     """The wake scenario's text from the paper case's."""
     lines = paper.splitlines(keepends=True)
+    cut = next((i for i, line in enumerate(lines) if line.startswith(REFERENCE)), len(lines))
+    if any(line.startswith("[reference") for line in lines[:cut]):
+        raise SystemExit(f"paper.toml's [reference] must come last, after a {REFERENCE!r} line")
+    lines = lines[:cut]
+    while lines and not lines[-1].strip():
+        lines.pop()
     out, in_wake, done = [NOTE], False, set()
     for line in lines:
         if line.startswith("["):

@@ -271,6 +271,10 @@ def _build(cls: type, raw: Any, prefix: str, fname: str) -> Any:
                 raise ScenarioError(fname, key, "required key is missing")
             continue
         value = raw[name]
+        if typing.get_origin(tp) is types.UnionType:  # an optional section: X | None
+            inner = [a for a in typing.get_args(tp) if a is not type(None)]
+            if len(inner) == 1 and dataclasses.is_dataclass(inner[0]):
+                tp = inner[0]
         if typing.get_origin(tp) is tuple and dataclasses.is_dataclass(typing.get_args(tp)[0]):
             if not isinstance(value, list):
                 raise ScenarioError(fname, key, "expected an array of tables ([[...]])")

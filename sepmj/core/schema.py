@@ -12,6 +12,8 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any
 
+from sepmj.core.reference import Reference
+
 Table1 = tuple[float, ...]
 Table2 = tuple[tuple[float, ...], ...]
 
@@ -244,6 +246,8 @@ class Dispersion:
     truncated normal: the +-3 sigma range, absolute or in % of the nominal) or
     half_width / half_width_pct (uniform). A truncated normal is cut at
     +-truncate_sigma sigma. nominal defaults to the scenario's value at path.
+    source says where the law and spread come from (shown in the compare
+    report's dispersion table).
     """
 
     path: str
@@ -255,6 +259,7 @@ class Dispersion:
     half_width: float | None = None
     half_width_pct: float | None = None
     truncate_sigma: float = _pos(default=3.0)
+    source: str = ""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -308,6 +313,7 @@ class Scenario:
     dispersions: tuple[Dispersion, ...] = ()
     correlations: tuple[Correlation, ...] = ()
     mjcf: str = "scene.xml"
+    reference: Reference | None = None
     origin: Origin = field(
         default_factory=Origin, compare=False, repr=False, metadata={"internal": True}
     )

@@ -9,6 +9,7 @@ be sampled.
 from __future__ import annotations
 
 from sepmj.core.errors import ScenarioError
+from sepmj.core.reference import REFERENCE_METHODS, REFERENCE_OUTPUTS
 from sepmj.core.schema import INTEGRATORS, LAWS, Aero, Scenario, Stage, Table1, scalar_paths
 
 
@@ -61,6 +62,7 @@ def validate(sc: Scenario, fname: str) -> None:
         _validate_aero(getattr(sc.aero, sname), f"aero.{sname}", fname)
     _validate_wake(sc, fname)
     _validate_dispersions(sc, fname)
+    _validate_reference(sc, fname)
     w = sc.environment.wind_profile
     wk = "environment.wind_profile"
     n = len(w.altitude_m)
@@ -168,3 +170,34 @@ def _validate_wake(sc: Scenario, fname: str) -> None:
         )
     if any(not f > 0 for f in w.spread_factor):
         raise ScenarioError(fname, f"{key}.spread_factor", "half-width factors must be > 0")
+
+
+def _validate_reference(sc: Scenario, fname: str) -> None:
+    """[reference]: each value of a known output and method, given once.
+
+    A value at a time the scenario does not analyse (e.g. after --set
+    analysis.times_after_release_s) is not an error: the report shows the
+    values at the times it has.
+    """
+    ref = sc.reference
+    if ref is None:
+        return
+    if not ref.label.strip():
+        raise ScenarioError(fname, "reference.label", "must not be empty")
+    seen = set()
+    for i, v in enumerate(ref.values):
+        key = f"reference.values[{i}]"
+        if v.output not in REFERENCE_OUTPUTS:
+            raise ScenarioError(
+                fname, f"{key}.output", f"must be one of {', '.join(REFERENCE_OUTPUTS)}"
+            )
+        if v.method not in REFERENCE_METHODS:
+            raise ScenarioError(fname, f"{key}.method", 'must be "fosm", "mc" or ""')
+        if len(v.values) != 3 or not v.values[0] <= v.values[1] <= v.values[2]:
+            raise ScenarioError(
+                fname, f"{key}.values", "must be [E - 3 sigma, E, E + 3 sigma], in that order"
+            )
+        ident = (v.output, round(v.time_after_release_s, 9), v.method)
+        if ident in seen:
+            raise ScenarioError(fname, key, "the same output, time and method is given twice")
+        seen.add(ident)
