@@ -1,4 +1,4 @@
-"""`sepmj compare`: FOSM against Monte Carlo, next to the paper's tables."""
+"""`sepmj compare`: FOSM against Monte Carlo, next to the scenario's reference values."""
 
 from __future__ import annotations
 
@@ -15,9 +15,11 @@ from sepmj.cli.common import (
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "compare",
-        help="FOSM against Monte Carlo, next to the paper's Tables 3-5",
+        help="FOSM against Monte Carlo, with the dispersed inputs, next to the scenario's "
+        "[reference] values if it declares them (the paper case: the paper's Tables 3-5)",
         description="Write DIR/report.md, comparison.json and envelope_compare.png from a "
-        "FOSM and a Monte Carlo directory.",
+        "FOSM and a Monte Carlo directory. Reference rows appear only for a scenario that "
+        "declares a [reference] section.",
     )
     p.add_argument("fosm_dir", metavar="FOSM_DIR", help="output directory of `sepmj fosm`")
     p.add_argument("mc_dir", metavar="MC_DIR", help="output directory of `sepmj mc`")
@@ -51,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
         uqplots.envelope(
             tmp / "envelope_compare.png",
             mc["grid"],
-            15.0,
+            fosm["safe_distance_m"]["mean"],
             "E and E ± 3σ of d_rel: Monte Carlo (band) and FOSM",
             other=fosm["grid"],
             other_label="FOSM",

@@ -9,7 +9,7 @@ import numpy as np
 from sepmj.core.errors import SepmjError
 from sepmj.core.schema import Scenario
 from sepmj.exec import worker
-from sepmj.uq import uncertainty
+from sepmj.uq import review, uncertainty
 from sepmj.uq.mc import run_samples, sample_columns
 from sepmj.uq.mcstats import OUTPUT_NAMES, grid_times, outputs_at
 
@@ -91,6 +91,8 @@ def run_fosm(sc: Scenario, *, nthread: int = 0) -> dict:
         "step_sigma": uncertainty.FOSM_STEP_SIGMA,
         "analysis_times_s": list(times),
         "parameters": [asdict(q) for q in params],
+        "dispersions": review.dispersion_table(sc),
+        "reference": review.reference_of(sc),
         "outputs": outputs,
         "p_unsafe": p_unsafe,
         "safe_distance_m": {"mean": safe_mom[0], "std": safe_mom[1]},

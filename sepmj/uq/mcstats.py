@@ -7,7 +7,7 @@ from dataclasses import asdict
 import numpy as np
 
 from sepmj.core.schema import Scenario
-from sepmj.uq import stats, stopping
+from sepmj.uq import review, stats, stopping
 from sepmj.uq.store import CampaignConfig
 
 
@@ -78,6 +78,8 @@ def mc_stats(table: dict, params, sc: Scenario, cfg: CampaignConfig) -> dict:
         "chunk_size": int(cfg.chunk_size),
         "analysis_times_s": list(times),
         "parameters": [asdict(q) for q in params],
+        "dispersions": review.dispersion_table(sc),
+        "reference": review.reference_of(sc),
         "outputs": outputs,
         "p_unsafe": p_unsafe,
         "p_recontact": (

@@ -1,4 +1,12 @@
-"""FOSM against Monte Carlo, side by side with the paper (Tables 3, 4, 5)."""
+"""FOSM against Monte Carlo, side by side with the scenario's reference, if any.
+
+A scenario that declares a `[reference]` (the packaged paper case: the paper's
+Tables 3, 4 and 5) gets its values beside ours, labelled with its label and
+tables; any other scenario gets the same report under its own name, with no
+reference rows. The dispersion table (each parameter's law, nominal, sigma or
+bounds and source) comes first: a review needs the inputs too. Both the
+reference and the dispersions come from the campaigns' stats.json.
+"""
 
 from __future__ import annotations
 
@@ -6,16 +14,6 @@ import json
 from pathlib import Path
 
 from sepmj.core.errors import SepmjError
-
-# The paper's own numbers (E - 3 sigma, E, E + 3 sigma).
-PAPER_TABLE3 = {
-    "rel_x_m": (17.4, 26.2, 35.0),
-    "rel_y_m": (-1.2, 2.50, 6.3),
-    "rel_z_m": (13.7, 19.3, 24.9),
-}
-PAPER_TABLE4 = {"0.6": (22.2, 32.64, 43.40), "3": (43.0, 63.4, 83.8)}  # FOSM
-PAPER_TABLE5 = {"0.6": (22.10, 33.89, 45.50), "3": (43.50, 64.40, 85.30)}  # MC
-PAPER_AGREEMENT = {"0.6": {"mean_pct": 2.0, "std_pct": 3.0}, "3": {"mean_pct": 3.5, "std_pct": 5.0}}
 
 
 def _load(d: Path, name: str, made_by: str) -> dict:
@@ -47,15 +45,63 @@ def _pct(a: float, b: float) -> float:
     return 100.0 * (a - b) / b
 
 
+def _key(keys, t: float) -> str | None:
+    """The stats.json time key ("0.6", "3") of time t, s, or None."""
+    return next((k for k in keys if abs(float(k) - t) <= 1e-9), None)
+
+
+def _reference(fosm: dict, mc: dict) -> dict | None:
+    """The campaigns' reference (both come from one scenario), or None."""
+    ref = mc.get("reference") or fosm.get("reference")
+    return ref or None
+
+
+def _ref_value(ref: dict | None, output: str, key: str, method: str) -> dict | None:
+    for v in (ref or {}).get("values", ()):
+        if v["output"] == output and v["method"] == method:
+            if _key([key], v["time_after_release_s"]) is not None:
+                return v
+    return None
+
+
+def dispersions(fosm: dict, mc: dict) -> list[dict]:
+    """The dispersion table of the campaigns (stats.json "dispersions"; from
+    "parameters", without sources, for a directory written before it existed)."""
+    rows = mc.get("dispersions") or fosm.get("dispersions")
+    if rows:
+        return rows
+    return [
+        {**{k: q[k] for k in ("path", "label", "law", "nominal", "sigma")}, "lo": None,
+         "hi": None, "spread": "", "source": ""}
+        for q in mc.get("parameters", ())
+    ]  # fmt: skip
+
+
 def compare(fosm: dict, mc: dict) -> dict:
-    """Side-by-side numbers; keys are analysis times as in stats.json."""
+    """Side-by-side numbers; keys are analysis times as in stats.json.
+
+    reference_* entries are the scenario's reference values (None where it
+    declares none); "reference" is its label and source, or None.
+    """
     if fosm.get("method") != "fosm" or mc.get("method") != "mc":
         raise SepmjError("compare needs a FOSM directory then a Monte Carlo directory")
-    out = {"times": {}, "table3": {}}
+    ref = _reference(fosm, mc)
+    out = {
+        "scenario": mc["scenario"],
+        "reference": None if ref is None else {k: ref[k] for k in ("label", "source")},
+        "dispersions": dispersions(fosm, mc),
+        "times": {},
+    }
     for key in fosm["outputs"]["d_rel_m"]:
         if key not in mc["outputs"]["d_rel_m"]:
             continue
         f, m = fosm["outputs"]["d_rel_m"][key], mc["outputs"]["d_rel_m"][key]
+        agree = next(
+            (a for a in (ref or {}).get("agreement", ())
+             if _key([key], a["time_after_release_s"]) is not None),
+            None,
+        )  # fmt: skip
+        rf, rm = (_ref_value(ref, "d_rel_m", key, x) for x in ("fosm", "mc"))
         out["times"][key] = {
             "fosm": _trip(f),
             "mc": _trip(m),
@@ -63,19 +109,26 @@ def compare(fosm: dict, mc: dict) -> dict:
             "std_diff_pct": _pct(f["std"], m["std"]),
             "fosm_second_order_term_m": f["second_order_term"],
             "mc_skew_hint_m": m["percentiles"]["p50"] - m["mean"],
-            "paper_fosm": PAPER_TABLE4.get(key),
-            "paper_mc": PAPER_TABLE5.get(key),
-            "paper_agreement": PAPER_AGREEMENT.get(key),
+            "reference_fosm": rf,
+            "reference_mc": rm,
+            "reference_agreement": (
+                None if agree is None else {k: agree[k] for k in ("mean_pct", "std_pct")}
+            ),
             "p_unsafe_fosm": fosm["p_unsafe"][key]["p"],
             "p_unsafe_mc": mc["p_unsafe"][key],
         }
-    first = next(iter(fosm["outputs"]["rel_x_m"]))
+    keys = list(fosm["outputs"]["rel_x_m"])
+    ref_pos = [v for v in (ref or {}).get("values", ()) if v["output"].startswith("rel_")]
+    at = _key(keys, ref_pos[0]["time_after_release_s"]) if ref_pos else None
+    at = at or keys[0]
+    rows = {}
     for name in ("rel_x_m", "rel_y_m", "rel_z_m"):
-        out["table3"][name] = {
-            "fosm": _trip(fosm["outputs"][name][first]),
-            "mc": _trip(mc["outputs"][name][first]),
-            "paper": PAPER_TABLE3[name],
+        rows[name] = {
+            "fosm": _trip(fosm["outputs"][name][at]),
+            "mc": _trip(mc["outputs"][name][at]),
+            "reference": _ref_value(ref, name, at, ""),
         }
+    out["relative_position"] = {"time": at, "rows": rows}
     out["p_recontact_mc"] = mc["p_recontact"]
     out["mc_runs"], out["mc_failed"] = mc["runs"], mc["failed"]
     return out
@@ -105,43 +158,95 @@ def reliability_rows(results: list[dict]) -> list[str]:
     return L
 
 
+def _tables(vals) -> str:
+    """ "Tables 4 and 5" / "Table 3" of reference values (those that say)."""
+    t = list(dict.fromkeys(v["table"] for v in vals if v and v["table"]))
+    if not t:
+        return ""
+    nums = [x.removeprefix("Table ").strip() for x in t]
+    if all(x != y for x, y in zip(t, nums, strict=True)):
+        return ("Table " if len(t) == 1 else "Tables ") + " and ".join(nums)
+    return " and ".join(t)
+
+
+def _num(x) -> str:
+    return "–" if x is None else f"{x:.6g}"
+
+
+def dispersion_rows(rows: list[dict]) -> list[str]:
+    """Markdown of the dispersion table: one row per dispersed parameter."""
+    L = [
+        "## Dispersed inputs",
+        "",
+        "Nominal and σ in the parameter's units (the unit ends its path); bounds "
+        "where the law has them.",
+        "",
+        "| parameter | path | law | nominal | σ | bounds | spread (declared) | source |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        bounds = (
+            "–" if r["lo"] is None and r["hi"] is None else f"[{_num(r['lo'])}, {_num(r['hi'])}]"
+        )
+        L.append(
+            f"| {r['label']} | `{r['path']}` | {r['law']} | {_num(r['nominal'])} | "
+            f"{_num(r['sigma'])} | {bounds} | {r['spread'] or '–'} | {r['source'] or '–'} |"
+        )
+    return L
+
+
 def markdown(
     c: dict, fosm: dict, mc: dict, figures: list[str], reliability: list[dict] = ()
 ) -> str:
-    """report.md text."""
-    first = next(iter(c["times"]))
-    L = ["# sepmj uncertainty report: FOSM (Eq. 7.1) against Monte Carlo", ""]
+    """report.md text: reference rows and captions only where c["reference"] is set."""
+    ref = c.get("reference")
+    lab = ref["label"] if ref else ""
+    ours = " (ours)" if ref else ""
+    L = [f"# sepmj uncertainty report: FOSM (Eq. 7.1) against Monte Carlo, `{c['scenario']}`", ""]
     L.append(
         f"Scenario `{mc['scenario']}`. Monte Carlo: {mc['runs']} runs, seed {mc['seed']}, "
         f"{mc['failed']} failed. FOSM: {fosm['runs']} runs (2P + 1, step "
         f"{fosm['step_sigma']:g} sigma). Times are after separation (clamp release)."
     )
+    if ref:
+        L += ["", f"Reference values ({lab}): {ref['source']}."]
+    L += [""] + dispersion_rows(c["dispersions"])
+    tv = c["times"].values()
+    has_f = any(v["reference_fosm"] for v in tv)
+    has_m = any(v["reference_mc"] for v in tv)
+    tabs = _tables([v["reference_fosm"] for v in tv] + [v["reference_mc"] for v in tv])
+    head = f" ({lab} {tabs})" if tabs else (f" ({lab})" if has_f or has_m else "")
+    cols = ["t", f"FOSM{ours}", f"MC{ours}"]
+    if has_f:
+        cols.append(f"FOSM ({lab}, {_tables([v['reference_fosm'] for v in tv]) or 'reference'})")
+    if has_m:
+        cols.append(f"MC ({lab}, {_tables([v['reference_mc'] for v in tv]) or 'reference'})")
     L += [
         "",
-        "## Relative distance at the critical times (paper Tables 4 and 5)",
+        f"## Relative distance at the critical times{head}",
         "",
         "E − 3σ / E / E + 3σ, m.",
         "",
-        "| t | FOSM (ours) | MC (ours) | FOSM (paper, Table 4) | MC (paper, Table 5) |",
-        "|---|---|---|---|---|",
+        "| " + " | ".join(cols) + " |",
+        "|" + "---|" * len(cols),
     ]
     for key, v in c["times"].items():
-        pf = _fmt3(v["paper_fosm"]) if v["paper_fosm"] else "–"
-        pm = _fmt3(v["paper_mc"]) if v["paper_mc"] else "–"
-        L.append(f"| +{key} s | {_fmt3(v['fosm'])} | {_fmt3(v['mc'])} | {pf} | {pm} |")
-    L += [
-        "",
-        "## Agreement between the methods",
-        "",
-        "| t | mean: FOSM vs MC | σ: FOSM vs MC | paper's mean diff | paper's σ diff |",
-        "|---|---|---|---|---|",
-    ]
+        row = [f"+{key} s", _fmt3(v["fosm"]), _fmt3(v["mc"])]
+        for has, r in ((has_f, v["reference_fosm"]), (has_m, v["reference_mc"])):
+            if has:
+                row.append(_fmt3(r["values"]) if r else "–")
+        L.append("| " + " | ".join(row) + " |")
+    has_a = any(v["reference_agreement"] for v in tv)
+    cols = ["t", "mean: FOSM vs MC", "σ: FOSM vs MC"]
+    cols += [f"{lab}'s mean diff", f"{lab}'s σ diff"] if has_a else []
+    L += ["", "## Agreement between the methods", "", "| " + " | ".join(cols) + " |"]
+    L.append("|" + "---|" * len(cols))
     for key, v in c["times"].items():
-        pa = v["paper_agreement"] or {}
-        L.append(
-            f"| +{key} s | {v['mean_diff_pct']:+.2f}% | {v['std_diff_pct']:+.2f}% | "
-            f"{pa.get('mean_pct', '–')}% | {pa.get('std_pct', '–')}% |"
-        )
+        row = [f"+{key} s", f"{v['mean_diff_pct']:+.2f}%", f"{v['std_diff_pct']:+.2f}%"]
+        if has_a:
+            pa = v["reference_agreement"] or {}
+            row += [f"{pa[k]}%" if k in pa else "–" for k in ("mean_pct", "std_pct")]
+        L.append("| " + " | ".join(row) + " |")
     L += [
         "",
         "FOSM's mean is second order (Eq. 7.1: Φ(x̄) + ½ Σ var(xᵢ) ∂²Φ/∂xᵢ²). "
@@ -155,15 +260,20 @@ def markdown(
         L.append(
             f"| +{key} s | {v['fosm_second_order_term_m']:+.3f} m | {v['mc_skew_hint_m']:+.3f} m |"
         )
-    L += [
-        "",
-        f"## Relative position at +{first} s, parachute inflation (paper Table 3)",
-        "",
-        "| | FOSM (ours) | MC (ours) | paper |",
-        "|---|---|---|---|",
-    ]
-    for name, v in c["table3"].items():
-        L.append(f"| {name[4]} [m] | {_fmt3(v['fosm'])} | {_fmt3(v['mc'])} | {_fmt3(v['paper'])} |")
+    rp = c["relative_position"]
+    refs = [r["reference"] for r in rp["rows"].values()]
+    has_r = any(refs)
+    event = next((r["event"] for r in refs if r and r["event"]), "")
+    head = f"## Relative position at +{rp['time']} s" + (f", {event}" if event else "")
+    if has_r:
+        head += f" ({lab} {_tables(refs)})" if _tables(refs) else f" ({lab})"
+    cols = ["", f"FOSM{ours}", f"MC{ours}"] + ([lab] if has_r else [])
+    L += ["", head, "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for name, v in rp["rows"].items():
+        row = [f"{name[4]} [m]", _fmt3(v["fosm"]), _fmt3(v["mc"])]
+        if has_r:
+            row.append(_fmt3(v["reference"]["values"]) if v["reference"] else "–")
+        L.append("| " + " | ".join(row) + " |")
     L += [
         "",
         "## Probabilities a design review needs",

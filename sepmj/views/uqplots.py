@@ -2,7 +2,9 @@
 
 Analogues of the paper's figures: Fig. 2b (E and E +- 3 sigma of d_rel against
 time), Fig. 3 (running mean), Fig. 4 (distributions of d_rel), Fig. 5 (payload
-drag distribution).
+drag distribution). A title names the paper's figure only for a scenario whose
+`[reference.figures]` declares it (`caption`); any other figure is titled with
+its scenario's name.
 """
 
 from __future__ import annotations
@@ -64,6 +66,14 @@ def envelope(
     return _save(fig, path)
 
 
+def caption(title: str, sc, figure: str) -> str:
+    """title, with "(<label> <figure>)" where sc's reference declares the figure
+    (field `figure` of `[reference.figures]`), else with the scenario's name."""
+    ref = sc.reference
+    fig = getattr(ref.figures, figure) if ref is not None else ""
+    return f"{title} ({ref.label} {fig})" if fig else f"{title}: {sc.name}"
+
+
 def mc_figures(out: Path, table: dict, params, sc, st_json: dict) -> list[Path]:
     """convergence.png, histograms.png, payload_drag_pdf.png and envelope.png."""
     ok = ~table["failed"].astype(bool)
@@ -82,7 +92,7 @@ def mc_figures(out: Path, table: dict, params, sc, st_json: dict) -> list[Path]:
         ax.set_ylabel(f"E(d_rel) at +{t:g} s [m]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle("Monte Carlo convergence (paper Fig. 3)")
+    fig.suptitle(caption("Monte Carlo convergence", sc, "convergence"))
     paths.append(_save(fig, out / "convergence.png"))
 
     fig, axes = plt.subplots(1, len(times), figsize=(5 * len(times), 3.8), dpi=110, squeeze=False)
@@ -95,7 +105,7 @@ def mc_figures(out: Path, table: dict, params, sc, st_json: dict) -> list[Path]:
         ax.set_ylabel("PDF")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle("Distribution of the relative distance (paper Fig. 4)")
+    fig.suptitle(caption("Distribution of the relative distance", sc, "histograms"))
     paths.append(_save(fig, out / "histograms.png"))
 
     fig, ax = plt.subplots(figsize=(6, 3.8), dpi=110)
@@ -103,7 +113,7 @@ def mc_figures(out: Path, table: dict, params, sc, st_json: dict) -> list[Path]:
     _hist_with_normal(ax, x)
     ax.set_xlabel("payload axial force at separation [N]")
     ax.set_ylabel("PDF")
-    ax.set_title("Payload drag distribution (paper Fig. 5)")
+    ax.set_title(caption("Payload drag distribution", sc, "payload_drag"))
     ax.grid(alpha=0.3)
     paths.append(_save(fig, out / "payload_drag_pdf.png"))
 
