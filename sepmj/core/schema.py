@@ -12,6 +12,8 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any
 
+from sepmj.core.reference import Reference
+
 Table1 = tuple[float, ...]
 Table2 = tuple[tuple[float, ...], ...]
 
@@ -248,6 +250,8 @@ class Dispersion:
     truncated normal: the +-3 sigma range, absolute or in % of the nominal) or
     half_width / half_width_pct (uniform). A truncated normal is cut at
     +-truncate_sigma sigma. nominal defaults to the scenario's value at path.
+    source says where the law and spread come from (shown in the compare
+    report's dispersion table).
     """
 
     path: str
@@ -259,6 +263,7 @@ class Dispersion:
     half_width: float | None = None
     half_width_pct: float | None = None
     truncate_sigma: float = _pos(default=3.0)
+    source: str = ""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -277,6 +282,20 @@ class Uncertainty:
     mc_runs: int = 20000
     seed: int = 20261213
     chunk_size: int = 1000
+
+
+@dataclass(frozen=True)
+class Origin:
+    """Where a loaded scenario came from, for messages about it found later
+    (e.g. when the MJCF is loaded): not a TOML key, not compared.
+
+    Attributes:
+        file: the scenario file as given to `scenario.load`.
+        overrides: the --set "section.key=value" strings applied to it.
+    """
+
+    file: str = "<dict>"
+    overrides: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -298,6 +317,10 @@ class Scenario:
     dispersions: tuple[Dispersion, ...] = ()
     correlations: tuple[Correlation, ...] = ()
     mjcf: str = "scene.xml"
+    reference: Reference | None = None
+    origin: Origin = field(
+        default_factory=Origin, compare=False, repr=False, metadata={"internal": True}
+    )
 
     @property
     def ejection_after_release_s(self) -> float:

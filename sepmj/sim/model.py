@@ -15,7 +15,9 @@ import numpy as np
 
 from sepmj.core.errors import SepmjError
 from sepmj.core.paths import mjcf_path
+from sepmj.core.scenario import error_at
 from sepmj.core.schema import Scenario
+from sepmj.sim.mjcf_required import check, names
 
 INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -23,17 +25,9 @@ INTEGRATORS = {
     "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
     "rk4": mujoco.mjtIntegrator.mjINT_RK4,
 }
-BODIES = ("booster", "payload", "chute")
-SITES = (
-    "booster_spring_seat",
-    "booster_nozzle",
-    "booster_aero_ref",
-    "payload_spring_seat",
-    "payload_riser_attach",
-    "payload_chute_stowage",
-    "payload_aero_ref",
-    "chute_apex",
-)
+# The names the engine resolves: one list, checked when the MJCF is loaded.
+BODIES = names("body")
+SITES = names("site")
 
 
 @dataclass(frozen=True)
@@ -131,9 +125,8 @@ def build_spec(sc: Scenario) -> mujoco.MjSpec:
         spec = mujoco.MjSpec.from_file(str(path))
     except ValueError as e:
         raise SepmjError(f"cannot load MJCF {path}: {e}") from None
+    check(spec, path)
     booster, payload, chute = (spec.body(n) for n in BODIES)
-    if booster is None or payload is None or chute is None:
-        raise SepmjError(f"{path} must define bodies {', '.join(BODIES)}")
 
     # Move geometry so each body frame stays at the scenario's CG.
     xb0, xp0 = _numeric(spec, "booster_x_cg"), _numeric(spec, "payload_x_cg")
@@ -185,6 +178,7 @@ def build(sc: Scenario) -> Vehicle:
         m = spec.compile()
     except ValueError as e:
         raise SepmjError(f"MJCF does not compile with this scenario: {e}") from None
+    _check_cg_inside(sc, m)
     if m.nv != 15:
         raise SepmjError(f"the model must have 15 DOF, it has {m.nv}")
 
@@ -200,14 +194,14 @@ def build(sc: Scenario) -> Vehicle:
     body = ids(mujoco.mjtObj.mjOBJ_BODY, BODIES)
     qpos_adr = {n: int(m.jnt_qposadr[m.body_jntadr[body[n]]]) for n in BODIES}
     qvel_adr = {n: int(m.jnt_dofadr[m.body_jntadr[body[n]]]) for n in BODIES}
-    sens = ids(mujoco.mjtObj.mjOBJ_SENSOR, ("clearance",))["clearance"]
-    tendon = ids(mujoco.mjtObj.mjOBJ_TENDON, ("spring", "riser"))
+    sens = ids(mujoco.mjtObj.mjOBJ_SENSOR, names("sensor"))["clearance"]
+    tendon = ids(mujoco.mjtObj.mjOBJ_TENDON, names("tendon"))
     return Vehicle(
         model=m,
         body=body,
         site=ids(mujoco.mjtObj.mjOBJ_SITE, SITES),
         tendon=tendon,
-        eq=ids(mujoco.mjtObj.mjOBJ_EQUALITY, ("clamp",)),
+        eq=ids(mujoco.mjtObj.mjOBJ_EQUALITY, names("equality")),
         qpos_adr=qpos_adr,
         qvel_adr=qvel_adr,
         clearance_adr=int(m.sensor_adr[sens]),
@@ -216,6 +210,45 @@ def build(sc: Scenario) -> Vehicle:
         payload=_split_of(sc, m),
         stowage_x_m=_stowage_x(m),
     )
+
+
+def stage_extent(m: mujoco.MjModel, body: str) -> tuple[float, float]:
+    """(aftmost, foremost) x of body's geoms in its frame (the CG), m.
+
+    The geoms' bounding boxes, rotated into the body frame: exact for the
+    axis-aligned shapes a stage is drawn with, a bound for any other.
+    """
+    b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body)
+    lo, hi = np.inf, -np.inf
+    for g in np.nonzero(m.geom_bodyid == b)[0]:
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, m.geom_quat[g])
+        r = rot.reshape(3, 3)
+        c = m.geom_pos[g] + r @ m.geom_aabb[g, :3]
+        h = np.abs(r) @ m.geom_aabb[g, 3:]
+        lo, hi = min(lo, c[0] - h[0]), max(hi, c[0] + h[0])
+    return float(lo), float(hi)
+
+
+def _check_cg_inside(sc: Scenario, m: mujoco.MjModel) -> None:
+    """Each stage's CG (x_cg_m aft of its forward end) must lie inside its geometry.
+
+    The geometry has been moved so that the body frame sits at the scenario's
+    CG; a CG past either end is bad input in the scenario, named by its key.
+    """
+    for name in ("booster", "payload"):
+        lo, hi = stage_extent(m, name)
+        if lo < 0.0 < hi:
+            continue
+        x = getattr(sc, name).x_cg_m
+        side = "behind its aft end" if lo >= 0.0 else "ahead of its forward end"
+        raise error_at(
+            sc.origin,
+            f"{name}.x_cg_m",
+            f"{x:g} m puts the CG {side}: the {name} drawn in the MJCF "
+            f"({mjcf_path(sc.mjcf).name}) is {hi - lo:.4g} m long, so x_cg_m must lie "
+            f"strictly between 0 and {hi - lo:.4g} m",
+        )
 
 
 def _stowage_x(m: mujoco.MjModel) -> float:
