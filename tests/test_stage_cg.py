@@ -77,3 +77,12 @@ def test_a_cg_error_found_at_model_load_names_the_file(tmp_path):
     with pytest.raises(ScenarioError) as e:
         build(sc)
     assert e.value.file == str(f) and e.value.key == "booster.x_cg_m"
+
+
+def test_sweep_grid_point_with_its_cg_outside_is_bad_input(tmp_path, capsys):
+    """A grid value that moves a CG off its stage stops the sweep before it writes."""
+    out = tmp_path / "sw"
+    rc = main(["sweep", "--grid", "booster.x_cg_m=0.7,12", "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "booster.x_cg_m" in err and "Traceback" not in err
+    assert not out.exists()

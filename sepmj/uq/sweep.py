@@ -197,10 +197,13 @@ def check_new(
                 f"--grid {a.key}: that key is dispersed with an explicit nominal, which "
                 "overrides the grid value in every run; remove the nominal to sweep it"
             )
+    from sepmj.sim.model import build
+
     for values in cfg.points():
         ov = cfg.point_overrides(values)
         try:
-            scn.load(scenario_path, ov)
+            # the MJCF has every element the engine needs, each CG lies in its stage
+            build(scn.load(scenario_path, ov))
         except SepmjError as e:
             where = ", ".join(f"{a.key}={v:g}" for a, v in zip(cfg.axes, values, strict=True))
             raise SepmjError(f"grid point {where}: {e}") from None
