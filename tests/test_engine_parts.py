@@ -141,10 +141,14 @@ def test_outputs_interpolate_the_analysis_times_and_the_stroke_end(parts):
     want = speed * np.asarray(sc.analysis.times_after_release_s)
     assert np.allclose(out.d_at, want[None, :], rtol=1e-9)  # step-position rounding
     assert np.allclose(out.stroke_end, 0.1, atol=1e-9)
-    # minimum clearance after release is the first step after it
-    assert np.allclose(out.min_clear, 0.05 + DT, atol=1e-9)
-    assert np.allclose(out.min_clear_after, 0.05 + 0.1 + DT, atol=DT + 1e-9)
-    assert not out.recontact.any()
+    # the minimum clearance is the gap at release, once it has opened beyond the
+    # threshold (it has: 0.05 m > 0), and after the stroke the clearance at its end,
+    # interpolated between the steps (README "Recontact")
+    assert np.allclose(out.min_clear, 0.05, atol=1e-12)
+    assert np.allclose(out.min_clear_t, 0.0, atol=1e-12) and out.opened.all()
+    assert np.allclose(out.min_clear_after, 0.05 + 0.1, atol=1e-9)
+    assert np.allclose(out.min_clear_after_t, 0.1, atol=1e-9)
+    assert not (out.min_clear <= sc.analysis.recontact_threshold_m).any()
 
 
 def test_sensor_runs_only_where_it_can_matter(parts):

@@ -36,7 +36,7 @@ def test_parse_events(paper, paper_params):
     e = events.parse_event("rel_z@3>1.5", paper, paper_params)
     assert (e.output, e.below, e.threshold) == ("rel_z", False, 1.5)
     e = events.parse_event("recontact", paper, paper_params)
-    assert e.threshold == paper.analysis.recontact_threshold_m
+    assert e.threshold > paper.analysis.recontact_threshold_m == 0.0  # the next float up
     # a fixed safe distance when it is not dispersed
     fixed = [q for q in paper_params if q.path != "analysis.safe_distance_m"]
     e = events.parse_event("d_rel@3<safe", paper, fixed)
@@ -69,6 +69,7 @@ def test_margin_signs_thresholds_and_failures(paper, paper_params):
         d_rel_m=np.array([[10.0, 30.0], [20.0, 12.0], [1.0, 1.0]]),
         rel_pos_m=np.zeros((3, 2, 3)) + np.array([0.0, 0.0, 2.0]),
         min_clearance_after_stroke_m=np.array([0.5, -0.01, 0.2]),
+        min_clearance_m=np.array([0.5, 0.0, 0.2]),
         failed=np.array([False, False, True]),
     )
     x = np.tile([q.nominal for q in paper_params], (3, 1))
@@ -81,7 +82,8 @@ def test_margin_signs_thresholds_and_failures(paper, paper_params):
     g = events.margin(events.parse_event("rel_z@3>1.5", paper, paper_params), res, x)
     assert g[:2] == pytest.approx([-0.5, -0.5])
     g = events.margin(events.parse_event("recontact", paper, paper_params), res, x)
-    assert g[:2] == pytest.approx([0.5, -0.01])
+    # recontact is min_clearance AT or below the threshold (0): the touching world fails
+    assert g[0] == pytest.approx(0.5) and g[1] < 0
 
 
 def test_reliability_command_writes_json(tmp_path, paper):

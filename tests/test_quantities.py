@@ -56,9 +56,13 @@ def test_clearance_at_times_and_window_minima_match_the_trace(runs):
         assert res.clearance_at_m[0, j] == pytest.approx(np.interp(tj, t, c), abs=INTERP_TOL)
         assert 0 < res.clearance_at_m[0, j] < res.d_rel_m[0, j]
     for j, (a, b) in enumerate(sc.analysis.clearance_windows_s):
+        # the readings inside, and the clearance interpolated to the window's ends
+        # (the clearance rises through these windows: no interior minimum to refine)
         m = (t >= a - 1e-9) & (t <= b + 1e-9)
-        assert res.min_clearance_window_m[0, j] == c[m].min()
-        assert res.min_clearance_window_time_s[0, j] == pytest.approx(t[m][np.argmin(c[m])])
+        tt = np.r_[a, t[m], b]
+        cc = np.r_[np.interp(a, t, c), c[m], np.interp(b, t, c)]
+        assert res.min_clearance_window_m[0, j] == pytest.approx(cc.min(), abs=INTERP_TOL)
+        assert res.min_clearance_window_time_s[0, j] == pytest.approx(tt[np.argmin(cc)])
     # a window that starts later cannot have a smaller minimum
     assert res.min_clearance_window_m[0, 1] >= res.min_clearance_window_m[0, 0]
 

@@ -8,7 +8,8 @@ and rate at the analysis times, and the time d_rel first reaches a distance.
   steps, with its cutoff raised above an upper bound of the clearance
   (d + r_sum + slack), so the reading is exact however far apart the stages are.
 * **Minimum clearance over a window** [t0, t1] (m, and when): the smallest
-  sensed clearance at the steps inside the window. The sensor runs in a window
+  sensed clearance at the steps inside the window, refined between steps
+  (`sepmj.sim.minima`). The sensor runs in a window
   wherever the lower bound d - r_sum reaches the window's smallest reading so
   far (and at its first step), with the exact cutoff, so the minimum is the
   minimum over every step of the window, not over the gated ones.
@@ -30,6 +31,8 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+
+from sepmj.sim import minima
 
 # An upper bound of the clearance: any two points of the stages are within
 # d + r_sum of each other (r_sum bounds the geometry about the CGs); the slack
@@ -53,9 +56,13 @@ class Measures:
         s = (np.asarray(times_s, float) + self.t_release[0]) / dt
         self.at_k0 = np.floor(s + 1e-9).astype(np.int64)
         self.at_w1 = s - self.at_k0
-        w = np.asarray(windows_s, float).reshape(-1, 2) + self.t_release[0]
+        # each window's span (absolute s) and the steps that bracket it: the
+        # step at or before t0 and the step at or after t1
+        self.win_t = np.ascontiguousarray(
+            np.asarray(windows_s, float).reshape(-1, 2) + self.t_release[0]
+        )
         self.win_k = np.column_stack(
-            [np.ceil(w[:, 0] / dt - 1e-9), np.floor(w[:, 1] / dt + 1e-9)]
+            [np.floor(self.win_t[:, 0] / dt + 1e-9), np.ceil(self.win_t[:, 1] / dt - 1e-9)]
         ).astype(np.int64)
         self.reach = np.ascontiguousarray(reach_m, dtype=float)
         na, nw, nr = len(self.at_k0), len(self.win_k), self.reach.shape[1]
@@ -63,10 +70,12 @@ class Measures:
         self.angle_at = np.full((n, na), np.nan)
         self.rate_at = np.full((n, na), np.nan)
         self.win_min = np.full((n, nw), np.inf)
-        self.win_t = np.full((n, nw), np.nan)
+        self.win_min_t = np.full((n, nw), np.nan)
         self.t_reach = np.full((n, nr), np.inf)
         self.prev = np.full((n, 3), np.nan)  # clearance, angle, rate at the last step
         self.prev_d = np.full(n, np.nan)
+        self.prev2 = np.full(n, np.inf)  # the clearance two steps before (inf: not sensed)
+        self.win_prev = np.zeros((n, nw), bool)  # each window's minimum is the last reading
         self.rate_now = np.zeros(n)  # rad/s, set by `rates` each step
 
     def needs_sensor(self, k: int) -> bool:
@@ -115,7 +124,8 @@ class Measures:
             k, t, self.dt, xpos, xmat, self.rate_now, ib, ip,
             np.ascontiguousarray(clear_m, float), released, self.t_release, self.at_k0,
             self.at_w1, self.win_k, self.reach, self.clear_at, self.angle_at, self.rate_at,
-            self.win_min, self.win_t, self.t_reach, self.prev, self.prev_d,
+            self.win_min, self.win_min_t, self.t_reach, self.prev, self.prev_d, self.prev2,
+            self.win_prev, self.win_t,
         )  # fmt: skip
 
     def results(self, failed: np.ndarray) -> dict[str, np.ndarray]:
@@ -126,7 +136,7 @@ class Measures:
             "rel_angle_deg": self.angle_at,
             "rel_rate_deg_s": self.rate_at,
             "min_clearance_window_m": win,
-            "min_clearance_window_time_s": self.win_t,
+            "min_clearance_window_time_s": self.win_min_t,
             "t_reach_s": self.t_reach,
         }
         for a in out.values():
@@ -149,7 +159,9 @@ def _forced(k, at_k0, at_w1, win_k, xpos, ib, ip, r_sum, failed, win_min, slack,
             if k == at_k0[j] or (k == at_k0[j] + 1 and at_w1[j] >= 1e-9):
                 f = True
         for j in range(win_k.shape[0]):
-            if win_k[j, 0] <= k <= win_k[j, 1] and (k == win_k[j, 0] or d - r_sum <= win_min[w, j]):
+            ks, ke = win_k[j, 0], win_k[j, 1]
+            edge = k == ks or k == ks + 1 or k == ke - 1 or k == ke
+            if ks <= k <= ke and (edge or d - r_sum <= win_min[w, j]):
                 f = True
         if f:
             on[w] = True
@@ -176,7 +188,8 @@ def _rates(xmat, qv, ib, ip, db, dp, out):
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _measure(
     k, t, dt, xpos, xmat, rate_now, ib, ip, clear, released, t_release, at_k0, at_w1, win_k,
-    reach, clear_at, angle_at, rate_at, win_min, win_t, t_reach, prev, prev_d,
+    reach, clear_at, angle_at, rate_at, win_min, win_min_t, t_reach, prev, prev_d, prev2,
+    win_prev, win_t,
 ):  # fmt: skip
     rad2deg = 180.0 / np.pi
     for w in range(xpos.shape[0]):
@@ -199,10 +212,26 @@ def _measure(
                 angle_at[w, j] = (1 - w1) * prev[w, 1] + w1 * now[1]
                 rate_at[w, j] = (1 - w1) * prev[w, 2] + w1 * now[2]
         c = clear[w]
+        c1, c2 = prev[w, 0], prev2[w]
+        tr = t - t_release[w]
         for j in range(win_k.shape[0]):
-            if win_k[j, 0] <= k <= win_k[j, 1] and c < win_min[w, j]:
-                win_min[w, j] = c
-                win_t[w, j] = t - t_release[w]
+            if c != c or not win_k[j, 0] <= k <= win_k[j, 1]:
+                continue
+            t0, t1 = win_t[j, 0], win_t[j, 1]
+            lo, hi = t0 - t_release[w], t1 - t_release[w]
+            m, mt, ap = win_min[w], win_min_t[w], win_prev[w]
+            if k == win_k[j, 0] + 1 and t - dt < t0 - 1e-9 and c1 < np.inf and c < np.inf:
+                # the window's start between the steps: the clearance there
+                minima.take(m, mt, ap, j, c1 + (t0 - (t - dt)) / dt * (c - c1), lo, False)
+            if t0 - 1e-9 <= t <= t1 + 1e-9:
+                minima.refine(m, mt, ap, j, c, c1, c2, tr - dt, dt, lo, hi)
+                minima.take(m, mt, ap, j, c, tr, True)
+            elif t > t1 and k == win_k[j, 1]:
+                # the step after the window: the right neighbour of its last
+                # reading, and the clearance at its end between the steps
+                minima.refine(m, mt, ap, j, c, c1, c2, tr - dt, dt, lo, hi)
+                if c1 < np.inf and c < np.inf:
+                    minima.take(m, mt, ap, j, c1 + (t1 - (t - dt)) / dt * (c - c1), hi, False)
         if released[w] and t > t_release[w]:
             pd = prev_d[w]
             for j in range(reach.shape[1]):
@@ -211,5 +240,6 @@ def _measure(
                     if pd == pd and d > pd and pd < reach[w, j]:
                         frac = (reach[w, j] - pd) / (d - pd)
                     t_reach[w, j] = (k - 1 + frac) * dt - t_release[w]
+        prev2[w] = prev[w, 0]
         prev[w, 0], prev[w, 1], prev[w, 2] = now[0], now[1], now[2]
         prev_d[w] = d

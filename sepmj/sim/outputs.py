@@ -15,7 +15,7 @@ import numpy as np
 
 from sepmj.core.schema import Scenario
 from sepmj.physics import vec
-from sepmj.sim import gates
+from sepmj.sim import gates, minima
 from sepmj.sim.events import Events
 from sepmj.sim.kinematics import Kinematics
 from sepmj.sim.model import Vehicle
@@ -84,7 +84,15 @@ class Outputs:
         self.min_clear = np.full(n, np.inf)
         self.min_clear_t = np.full(n, np.nan)
         self.min_clear_after = np.full(n, np.inf)
+        self.min_clear_after_t = np.full(n, np.nan)
         self.recontact = np.zeros(n, bool)
+        # the clearance has opened beyond the threshold; the last two readings
+        # (inf: not sensed); whether each minimum is the last reading (`minima`)
+        self.opened = np.zeros(n, bool)
+        self._c1 = np.full(n, np.inf)
+        self._c2 = np.full(n, np.inf)
+        self._mc_prev = np.zeros(n, bool)
+        self._mca_prev = np.zeros(n, bool)
         self.mach_sep = np.full(n, np.nan)
         self.axial_sep = np.full(n, np.nan)
         self.d_at = np.full((n, len(self.times)), np.nan)
@@ -157,6 +165,8 @@ class Outputs:
             self.stroke_end, self.prev_spring, self.min_clear, self.min_clear_t,
             self.min_clear_after, self.recontact, self.done_stroke, self.mach_sep,
             self.axial_sep, self.d_at, self.rel_at, self.d_grid, self.prev_rel,
+            self.opened, self._c1, self._c2, self._mc_prev, self._mca_prev,
+            self.min_clear_after_t,
         )  # fmt: skip
         if self.trace is not None and (k % self.trace_every == 0 or k == self.nsteps):
             ib, ip = v.body["booster"], v.body["payload"]
@@ -207,7 +217,11 @@ class Outputs:
         sensor_world_steps: int,
     ) -> RunResult:
         """The run's outputs; failed worlds' measurements are NaN."""
-        for arr in (self.d_at, self.d_grid, self.min_clear, self.min_clear_after, self.stroke_end):
+        # one definition: recontact is the reported minimum at the threshold
+        with np.errstate(invalid="ignore"):
+            self.recontact[:] = self.min_clear <= self.sc.analysis.recontact_threshold_m
+        for arr in (self.d_at, self.d_grid, self.min_clear, self.min_clear_after, self.stroke_end,
+                    self.min_clear_after_t):  # fmt: skip
             arr[failed] = np.nan
         self.rel_at[failed] = np.nan
         return RunResult(
@@ -217,6 +231,7 @@ class Outputs:
             min_clearance_m=self.min_clear,
             min_clearance_time_s=self.min_clear_t,
             min_clearance_after_stroke_m=self.min_clear_after,
+            min_clearance_after_stroke_time_s=self.min_clear_after_t,
             recontact=self.recontact,
             stroke_end_s=self.stroke_end,
             line_stretch_s=ev.t_ls - ev.t_release_s,
@@ -239,6 +254,7 @@ def _record(
     L_free, diag, col_mach, col_axial, at_k0, at_w1, j_grid,
     stroke_end, prev_spring, min_clear, min_clear_t, min_clear_after, recontact,
     done_stroke, mach_sep, axial_sep, d_at, rel_at, d_grid, prev_rel,
+    opened, c1, c2, mc_prev, mca_prev, min_clear_after_t,
 ):  # fmt: skip
     """`Outputs.record`'s measurements, world by world, in place (same formulas and
     operation order as the numpy expressions they replace)."""
@@ -249,12 +265,18 @@ def _record(
         d = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
         c = clear[w]
         tr_rel = t - t_release[w]
-        after = released[w] and tr_rel > 0
-        if after and c < min_clear[w]:
-            min_clear[w] = c
-            min_clear_t[w] = tr_rel
-        if after and c <= threshold:
-            recontact[w] = True
+        # recontact (README "Recontact"): the clearance falls to the threshold
+        # after it has first opened beyond it; min_clear is the smallest since
+        # then, from the release instant on (before opening: since release)
+        if released[w] and tr_rel > -1e-12:
+            if not opened[w] and threshold < c < np.inf:
+                opened[w] = True
+                min_clear[w] = c
+                min_clear_t[w] = tr_rel
+                mc_prev[w] = True
+            else:
+                minima.update(min_clear, min_clear_t, mc_prev, w, c, c1[w], c2[w], tr_rel, dt,
+                              False)  # fmt: skip
         sl = ten[w, ts]
         prev = prev_spring[w]
         if released[w] and stroke_end[w] != stroke_end[w] and sl >= L_free[w]:
@@ -264,15 +286,20 @@ def _record(
             elif frac > 1.0:
                 frac = 1.0
             stroke_end[w] = (k - 1 + frac) * dt - t_release[w]
+            # the clearance at the stroke's end, between this step and the last
+            # (both sensed: the sensor runs through the stroke)
+            ce = c1[w] + frac * (c - c1[w]) if c < np.inf and c1[w] < np.inf else c
+            min_clear_after[w] = ce
+            min_clear_after_t[w] = stroke_end[w]
+            mca_prev[w] = False
         prev_spring[w] = sl
         done = stroke_end[w] == stroke_end[w]
         done_stroke[w] = done
-        if done:
-            m = min_clear_after[w]
-            if m != m or c != c:  # np.minimum propagates NaN
-                min_clear_after[w] = np.nan
-            elif c < m:
-                min_clear_after[w] = c
+        if done:  # a NaN reading makes it NaN, as np.minimum did
+            minima.update(min_clear_after, min_clear_after_t, mca_prev, w, c, c1[w], c2[w],
+                          tr_rel, dt, True)  # fmt: skip
+        c2[w] = c1[w]
+        c1[w] = c
         if k == k_release[w]:
             mach_sep[w] = diag[w, col_mach]
             axial_sep[w] = diag[w, col_axial]

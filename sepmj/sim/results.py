@@ -39,9 +39,13 @@ class RunResult:
         d_rel_m: (N, A) CG-to-CG distance (Eq. 5.12) at the analysis times, m.
         rel_pos_m: (N, A, 3) payload CG minus booster CG, launch-site frame, m.
         min_clearance_m, min_clearance_time_s: (N,) smallest surface-to-surface
-            distance after release, and when (after release).
-        min_clearance_after_stroke_m: (N,) the same, after the spring stroke ends.
-        recontact: (N,) bool, clearance reached the recontact threshold.
+            distance from release on, once it has first opened beyond the
+            recontact threshold (README "Recontact"), and when (after release);
+            minima are refined between steps (`sepmj.sim.minima`).
+        min_clearance_after_stroke_m, min_clearance_after_stroke_time_s: (N,)
+            the same, from the spring stroke's end on, and when.
+        recontact: (N,) bool, min_clearance_m at or below the recontact threshold:
+            the clearance fell to it after it first opened beyond it.
         stroke_end_s: (N,) spring stroke end after release, s (interpolated).
         line_stretch_s: (N,) line stretch after release, s (inf if never).
         mach_at_sep, payload_axial_n_at_sep: (N,) at clamp release.
@@ -88,3 +92,4 @@ class RunResult:
     min_clearance_window_m: np.ndarray | None = None
     min_clearance_window_time_s: np.ndarray | None = None
     t_reach_s: np.ndarray | None = None
+    min_clearance_after_stroke_time_s: np.ndarray | None = None

@@ -75,6 +75,7 @@ def sample_columns(res: RunResult) -> dict[str, np.ndarray]:
         "min_clearance_m": res.min_clearance_m,
         "min_clearance_time_s": res.min_clearance_time_s,
         "min_clearance_after_stroke_m": res.min_clearance_after_stroke_m,
+        "min_clearance_after_stroke_time_s": res.min_clearance_after_stroke_time_s,
         "recontact": res.recontact,
         "stroke_end_s": res.stroke_end_s,
         "line_stretch_s": res.line_stretch_s,

@@ -15,9 +15,11 @@ QUANTITY                       unit    meaning
 ``min_clearance@T0..T1``       m       smallest clearance over the window
                                        [T0, T1] (declared in
                                        ``analysis.clearance_windows_s``)
-``min_clearance``              m       smallest clearance after release
-``min_clearance_after_stroke`` m       smallest clearance after the spring
-                                       stroke (what ``recontact`` tests)
+``min_clearance``              m       smallest clearance after release, once
+                                       it has opened beyond the recontact
+                                       threshold (what ``recontact`` tests)
+``min_clearance_after_stroke`` m       smallest clearance from the spring
+                                       stroke's end on
 ``t_reach@D``                  s       first time d_rel reaches D m (declared
                                        in ``analysis.reach_distances_m``);
                                        ``t_reach@safe``: the (dispersed) safe
@@ -29,7 +31,9 @@ The names of stats.json (``d_rel_m``, ``rel_x_m``, ...) are accepted too.
 
 An EVENT (a failure) is ``QUANTITY<THRESHOLD`` or ``QUANTITY>THRESHOLD``, the
 threshold in the quantity's unit, or ``safe`` for the safe distance (``d_rel``
-and ``clearance`` only); or ``recontact``. Its limit state is the margin
+and ``clearance`` only); or ``recontact``, ``min_clearance`` at or below
+``analysis.recontact_threshold_m``: the engine's recontact flag. Its limit
+state is the margin
 g = value - threshold (``<``) or threshold - value (``>``): g < 0 is the event.
 """
 
@@ -222,8 +226,8 @@ class Event:
 
     Attributes:
         text: the EVENT as given.
-        quantity: what it tests (None for recontact, which reads the engine's flag
-            through min_clearance_after_stroke).
+        quantity: what it tests (recontact: min_clearance, against the next float
+            above the threshold, so that g < 0 is exactly the engine's flag).
         below: True when the event is quantity < threshold.
         threshold: the fixed threshold in the quantity's unit (None when it is
             the dispersed safe distance).
@@ -267,8 +271,10 @@ def parse_event(text: str, sc: Scenario, param_paths: list[str]) -> Event:
     """
     s = text.strip()
     if s == "recontact":
-        q = parse_quantity("min_clearance_after_stroke", sc)
-        return Event(s, q, True, float(sc.analysis.recontact_threshold_m), None)
+        # the engine's flag, min_clearance <= threshold: g < 0 exactly then
+        q = parse_quantity("min_clearance", sc)
+        thr = float(np.nextafter(sc.analysis.recontact_threshold_m, np.inf))
+        return Event(s, q, True, thr, None)
     m = _EVENT.match(s)
     if not m:
         raise SepmjError(

@@ -1,0 +1,60 @@
+"""Running minima of a sensed series that do not depend on where the steps fall.
+
+A clearance is sensed at the steps; its minimum between two steps is missed by
+up to |c''| dt^2 / 8, and its time by up to dt / 2. Each minimum here is kept
+as the smallest reading, refined by the vertex of the parabola through the
+three consecutive readings around it once the reading after it arrives: an
+O(dt^3) estimate of the value and O(dt^2) of the time. A minimum at the edge of
+its span, or one whose neighbours were not sensed (inf), stays the reading.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def refine(m, mt, at_prev, w, c, c1, c2, t1, dt, t_lo, t_hi):
+    """Refine m[w] by the parabola through the readings c2, c1, c at t1 - dt, t1,
+    t1 + dt (s) when the minimum is c1 (at_prev[w]); a vertex outside [t_lo, t_hi]
+    is not taken. Clears at_prev[w]."""
+    if at_prev[w] and c >= c1 and c < np.inf and c1 < np.inf and c2 < np.inf:
+        a = 0.5 * (c - 2.0 * c1 + c2)
+        b = 0.5 * (c - c2)
+        if a > 0.0:
+            x = -b / (2.0 * a)
+            tx = t1 + x * dt
+            if -1.0 <= x <= 1.0 and t_lo <= tx <= t_hi:
+                p = c1 - b * b / (4.0 * a)
+                if p < m[w]:
+                    m[w] = p
+                    mt[w] = tx
+    at_prev[w] = False
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def take(m, mt, at_prev, w, c, t, reading):
+    """A value c at t (s) into the running minimum; reading: c is a step's reading
+    (a candidate parabola centre), not a value interpolated to a span's edge."""
+    if c < m[w]:
+        m[w] = c
+        mt[w] = t
+        at_prev[w] = reading
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def update(m, mt, at_prev, w, c, c1, c2, t, dt, nan_propagates):
+    """One reading c at time t (s) of world w into the running minimum m[w], its
+    time mt[w] (s) and at_prev[w] (the minimum is the previous step's reading).
+
+    Args:
+        c1, c2: the readings one and two steps before (inf where not sensed), m.
+        dt: the step, s; nan_propagates: a NaN reading makes the minimum NaN.
+    """
+    if c != c or m[w] != m[w]:
+        if nan_propagates:
+            m[w] = np.nan
+        return
+    refine(m, mt, at_prev, w, c, c1, c2, t - dt, dt, -np.inf, np.inf)
+    take(m, mt, at_prev, w, c, t, True)
