@@ -56,6 +56,7 @@ def summarize(res: RunResult, sc: Scenario, world: int = 0) -> dict:
         "min_clearance_m": _f(res.min_clearance_m[i]),
         "min_clearance_time_s": _f(res.min_clearance_time_s[i]),
         "min_clearance_after_stroke_m": _f(res.min_clearance_after_stroke_m[i]),
+        "min_clearance_after_stroke_time_s": _f(res.min_clearance_after_stroke_time_s[i]),
         "recontact": bool(res.recontact[i]),
         "clearance_windows": windows,
         "t_reach": reach,
@@ -68,7 +69,9 @@ def summarize(res: RunResult, sc: Scenario, world: int = 0) -> dict:
         "notes": {
             "d_rel": "CG to CG (paper Eq. 5.12), payload stage CG (Table 2 point) minus booster CG",
             "rel_pos_m": "launch-site frame: x downrange, y cross-range, z up",
-            "min_clearance_m": "surface to surface between the stages' collision geometry",
+            "min_clearance_m": "surface to surface between the stages' collision geometry, "
+            "from release on once it has opened beyond the recontact threshold; recontact: "
+            "min_clearance_m <= analysis.recontact_threshold_m",
             "times": "after clamp release",
             "rel_angle_deg": "angle between the stages' body x axes",
             "rel_rate_deg_s": "magnitude of the payload's minus the booster's angular velocity",
@@ -105,7 +108,8 @@ def format_text(s: dict) -> str:
     lines.append(
         f"  min clearance {_n(s['min_clearance_m'], '.4f')} m at "
         f"+{_n(s['min_clearance_time_s'], '.3f')} s; "
-        f"after the stroke {_n(s['min_clearance_after_stroke_m'], '.3f')} m; "
+        f"after the stroke {_n(s['min_clearance_after_stroke_m'], '.3f')} m "
+        f"at +{_n(s['min_clearance_after_stroke_time_s'], '.3f')} s; "
         f"recontact: {'YES' if s['recontact'] else 'no'}"
     )
     for w in s["clearance_windows"]:
