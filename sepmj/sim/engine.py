@@ -32,7 +32,7 @@ import numpy as np
 from sepmj.core.errors import SepmjError
 from sepmj.core.schema import Scenario, replace_path
 from sepmj.physics.aero import AeroTable
-from sepmj.sim import gates, kinematics, setup, stepforces
+from sepmj.sim import gates, kinematics, measures, setup, stepforces
 from sepmj.sim.events import Events
 from sepmj.sim.model import Vehicle, build
 from sepmj.sim.outputs import Outputs
@@ -185,7 +185,7 @@ class Engine:
 
         ib, ip, ic = v.body["booster"], v.body["payload"], v.body["chute"]
         s_stow = v.site["payload_chute_stowage"]
-        meas = setup.measures(sc, self.p, n, dt)
+        meas = measures.for_run(sc, self.p, n, dt)
         cutoff = sim.field("sensor_cutoff")[:, self._clearance_sensor]
         base_cutoff = cutoff.copy()
         ev = Events.start(v, self.p, model_values, dt, kin.ten_length[:, v.tendon["riser"]])

@@ -40,6 +40,21 @@ from sepmj.sim import minima
 EXACT_CUTOFF_SLACK_M = 1.0
 
 
+def for_run(sc, p, n: int, dt: float) -> Measures:
+    """The run's `Measures`: analysis times, clearance windows, and the reach
+    distances (the per-world safe distance first, then
+    `analysis.reach_distances_m`), from the scenario sc and its batched copy p
+    (`setup.batched_scenario`)."""
+    a = sc.analysis
+    reach = np.column_stack(
+        [np.broadcast_to(p.analysis.safe_distance_m, (n,))]
+        + [np.full(n, float(r)) for r in a.reach_distances_m]
+    )
+    return Measures(
+        n, dt, p.clamp.release_time_s, a.times_after_release_s, a.clearance_windows_s, reach
+    )
+
+
 class Measures:
     """The per-world review quantities of a run of N worlds.
 

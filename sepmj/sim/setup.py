@@ -382,18 +382,3 @@ def force_inputs(
     )
     return prm, idx
 
-
-def measures(sc: Scenario, p: Scenario, n: int, dt: float):
-    """The run's `measures.Measures`: analysis times, clearance windows, and the
-    reach distances (the per-world safe distance first, then
-    `analysis.reach_distances_m`), from the scenario sc and its batched copy p."""
-    from sepmj.sim.measures import Measures
-
-    a = sc.analysis
-    reach = np.column_stack(
-        [np.broadcast_to(p.analysis.safe_distance_m, (n,))]
-        + [np.full(n, float(r)) for r in a.reach_distances_m]
-    )
-    return Measures(
-        n, dt, p.clamp.release_time_s, a.times_after_release_s, a.clearance_windows_s, reach
-    )
