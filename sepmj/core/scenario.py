@@ -119,6 +119,10 @@ def copy_inputs(
     ov = list(overrides)
     if Path(sc.mjcf).is_absolute():
         ov.append(f'mjcf="{sc.mjcf}"')
+    for stage in AERO_STAGES:  # CSV tables next to the original file, by absolute path
+        csv_path = getattr(sc.aero, stage).table_csv
+        if csv_path:
+            ov.append(f'aero.{stage}.table_csv="{csv_path}"')
     return src, tuple(ov)
 
 
@@ -154,10 +158,43 @@ def load(path: str | Path | None = None, overrides: typing.Sequence[str] = ()) -
         raw["mjcf"] = str((p.parent / mj).resolve())  # relative to the scenario file
     origin = Origin(fname, tuple(overrides))
     try:
+        _read_aero_csv(raw, p.parent, fname)
+    except ScenarioError as e:
+        if e.file != fname:  # the CSV file's own error: its file, line and column
+            raise
+        raise error_at(origin, e.key, e.reason) from None
+    try:
         sc = from_dict(raw, fname)
     except ScenarioError as e:
         raise error_at(origin, e.key, e.reason) from None
     return dataclasses.replace(sc, origin=origin)
+
+
+AERO_STAGES = ("booster", "payload")
+_AERO_TABLE_KEYS = ("mach", "alpha_deg", "ca", "cn", "cm", "cmq", "clp", "cl0")
+
+
+def _read_aero_csv(raw: dict, base: Path, fname: str) -> None:
+    """Fill each stage's `table_csv` tables into raw, in place; the path becomes
+    absolute (a relative one is relative to the scenario file)."""
+    from sepmj.core import aerocsv
+
+    for stage in AERO_STAGES:
+        t = raw.get("aero", {}).get(stage)
+        if not isinstance(t, dict) or "table_csv" not in t:
+            continue
+        key = f"aero.{stage}.table_csv"
+        if not isinstance(t["table_csv"], str) or not t["table_csv"]:
+            raise ScenarioError(fname, key, f"expected a CSV file's path, got {t['table_csv']!r}")
+        inline = [k for k in _AERO_TABLE_KEYS if k in t]
+        if inline:
+            raise ScenarioError(
+                fname, key, f"the tables come from the CSV file: remove the inline {inline[0]!r}"
+            )
+        path = Path(t["table_csv"])
+        path = (path if path.is_absolute() else base / path).resolve()
+        t.update(aerocsv.read_table(path, key))
+        t["table_csv"] = str(path)
 
 
 def error_at(origin: Origin, key: str, reason: str) -> ScenarioError:

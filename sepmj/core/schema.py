@@ -153,6 +153,9 @@ class Aero:
     clp: Table1 = ()
     cl0: Table1 = ()
     ca_scale: float = _pos(default=1.0)
+    # The tables from a long-format CSV file instead (`sepmj.core.aerocsv`); its
+    # absolute path once loaded.
+    table_csv: str = ""
 
 
 @dataclass(frozen=True, kw_only=True)
