@@ -90,6 +90,9 @@ OUT_COLUMNS = (
     "riser_damping_force_n",
     "wake_q_ratio_booster",
     "wake_q_ratio_chute",
+    "alt_booster_m",
+    "alt_payload_m",
+    "alt_chute_m",
 )
 PARAM = {name: i for i, name in enumerate(PARAM_COLUMNS)}
 OUT = {name: i for i, name in enumerate(OUT_COLUMNS)}
@@ -254,6 +257,7 @@ def _kernel(
             x, y, z = pt[j, 0], pt[j, 1], pt[j, 2]
             zc = z + R_EARTH_M
             alt = np.sqrt(x * x + y * y + zc * zc) - R_EARTH_M
+            out[w, 24 + j] = alt  # alt_*_m: the altitude the environment is read at
             if env[1]:
                 _, _, rh, a, _ = atmosphere.state_at(alt)
             else:
