@@ -223,7 +223,7 @@ class Integration:
 
 @dataclass(frozen=True, kw_only=True)
 class Analysis:
-    """Critical times (after clamp release) and recording settings."""
+    """Critical times (after clamp release), recording settings, and how strict a run is."""
 
     times_after_release_s: Table1 = (0.6, 3.0)
     end_after_release_s: float = _pos(default=3.0)
@@ -231,6 +231,10 @@ class Analysis:
     trace_interval_s: float = _pos(default=0.005)
     # Clearance below this is reported as recontact (contact solver margin).
     recontact_threshold_m: float = _nonneg(default=0.0)
+    # A table queried outside its grid (aerodynamic Mach or incidence, wind
+    # altitude, wake Mach) is held at its end value; true makes a run that did
+    # so an error instead of a warning (`sepmj.sim.tablerange`, --strict-tables).
+    strict_tables: bool = False
 
 
 LAWS = ("normal", "truncnormal", "uniform")

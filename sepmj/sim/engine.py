@@ -32,7 +32,7 @@ import numpy as np
 from sepmj.core.errors import SepmjError
 from sepmj.core.schema import Scenario, replace_path
 from sepmj.physics.aero import AeroTable
-from sepmj.sim import gates, kinematics, setup, stepforces
+from sepmj.sim import gates, kinematics, setup, stepforces, tablerange
 from sepmj.sim.events import Events
 from sepmj.sim.model import Vehicle, build
 from sepmj.sim.outputs import Outputs
@@ -205,6 +205,7 @@ class Engine:
         prm, idx = self.force_inputs(model_values)
         envk = self.environment
         diag = np.zeros((n, len(stepforces.OUT_COLUMNS)))
+        tables = tablerange.Counter(sc, n)
 
         for k in range(nsteps + 1):
             t = k * dt
@@ -249,6 +250,7 @@ class Engine:
                 t, qv, kin, ev.released, ev.ejected, ev.t_ls, prm, idx, envk,
                 self.aero_b, self.aero_p, xfrc, diag,
             )  # fmt: skip
+            tables.update(diag, failed)  # tables queried outside their grids
             restart = e if k else None
             if k == 0 or restart.size:
                 # The half kick: start the stored velocity at v(t) - a(t+) dt/2,
@@ -291,6 +293,9 @@ class Engine:
                 step_callback(k + 1, nsteps)
 
         res = out.result(ev, failed, fail_reason, fail_time, model_values, sensor_world_steps)
+        frac, queried = tables.result()
+        tablerange.check_strict(sc, frac, queried, failed)  # analysis.strict_tables
+        res = dataclasses.replace(res, table_outside_fraction=frac, table_queried_range=queried)
         return dataclasses.replace(res, contact_world_steps=contact_world_steps)
 
 

@@ -52,6 +52,11 @@ class RunResult:
         sensor_world_steps: world-steps that ran the clearance sensor (benchmarks).
         contact_world_steps: world-steps that ran collision (benchmarks).
         trace: the time series, or None.
+        table_outside_fraction: table axis key (`sepmj.sim.tablerange.axes`) ->
+            (N,) fraction of the world's steps that queried it outside its grid,
+            in [0, 1] (the steps a world ran: none after it failed).
+        table_queried_range: the same keys -> (N, 2) the smallest and largest
+            value queried, in the key's units (incidence in deg).
     """
 
     analysis_times_s: np.ndarray
@@ -74,3 +79,5 @@ class RunResult:
     sensor_world_steps: int = 0
     trace: Trace | None = None
     contact_world_steps: int = 0
+    table_outside_fraction: dict = field(default_factory=dict)
+    table_queried_range: dict = field(default_factory=dict)
