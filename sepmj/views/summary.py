@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from sepmj.core.schema import Scenario
+from sepmj.sim import tablerange
 from sepmj.sim.engine import RunResult
 
 
@@ -45,13 +46,44 @@ def summarize(res: RunResult, sc: Scenario, world: int = 0) -> dict:
         "payload_axial_force_at_separation_n": _f(res.payload_axial_n_at_sep[i]),
         "failed": bool(res.failed[i]),
         "fail_reason": res.fail_reason[i],
+        "tables_outside_grid": tables_outside_grid(res, sc, i),
         "notes": {
             "d_rel": "CG to CG (paper Eq. 5.12), payload stage CG (Table 2 point) minus booster CG",
             "rel_pos_m": "launch-site frame: x downrange, y cross-range, z up",
             "min_clearance_m": "surface to surface between the stages' collision geometry",
             "times": "after clamp release",
+            "tables_outside_grid": "per table axis: the fraction of steps it was queried "
+            "outside its grid (held at the end value there), the grid's ends and the range "
+            "queried, in the key's units",
         },
     }
+
+
+def tables_outside_grid(res: RunResult, sc: Scenario, world: int = 0) -> dict:
+    """Per table axis (`tablerange.axes`) of one world: {"fraction_of_steps",
+    "grid": [lo, hi], "queried": [min, max], "unit"}, in the key's units."""
+    out = {}
+    for ax in tablerange.axes(sc):
+        q = res.table_queried_range[ax.key][world]
+        out[ax.key] = {
+            "fraction_of_steps": _f(res.table_outside_fraction[ax.key][world]),
+            "grid": list(ax.grid),
+            "queried": [_f(q[0]), _f(q[1])],
+            "unit": ax.unit,
+        }
+    return out
+
+
+def table_warnings(entries: dict) -> list[str]:
+    """The console's warning line per axis of `tables_outside_grid` used outside
+    its grid; none when every table stayed inside."""
+    return [
+        "warning: "
+        + tablerange.describe(k, e["grid"], e["queried"], e["fraction_of_steps"], e["unit"])
+        + "; --strict-tables makes this an error"
+        for k, e in entries.items()
+        if e["fraction_of_steps"]
+    ]
 
 
 def _n(x: float | None, fmt: str, scale: float = 1.0) -> str:
