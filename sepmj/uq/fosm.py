@@ -11,7 +11,7 @@ from sepmj.core.schema import Scenario
 from sepmj.exec import worker
 from sepmj.uq import uncertainty
 from sepmj.uq.mc import run_samples, sample_columns
-from sepmj.uq.mcstats import OUTPUT_NAMES, grid_times, outputs_at
+from sepmj.uq.mcstats import OUTPUT_NAMES, grid_times, outputs_at, tables_outside_grid
 
 
 def normal_below(x: float, mean: float, std: float) -> dict:
@@ -103,6 +103,8 @@ def run_fosm(sc: Scenario, *, nthread: int = 0) -> dict:
             "nominal": grid.value0.tolist(),
         },
         "points": {"inputs": pts.tolist(), "d_rel_m": res.d_rel_m.tolist()},
+        # over the 2P + 1 points, "index" a point's row in points.inputs
+        "tables_outside_grid": tables_outside_grid({"index": np.arange(len(pts)), **cols}, sc),
     }
     return st
 

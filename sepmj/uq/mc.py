@@ -15,6 +15,7 @@ import numpy as np
 
 from sepmj.core.schema import Scenario
 from sepmj.exec import worker
+from sepmj.sim import tablerange
 from sepmj.sim.engine import Engine, RunResult
 from sepmj.uq import samplers, uncertainty
 
@@ -85,7 +86,22 @@ def sample_columns(res: RunResult) -> dict[str, np.ndarray]:
         "fail_time_s": res.fail_time_s,
         "fail_reason": np.array(res.fail_reason, dtype="U200"),
         **{f"model:{k}": v for k, v in res.model_values.items()},
+        **table_columns(res),
     }
+
+
+# Samples-table columns of the tables queried outside their grids, per axis key
+# (`sepmj.sim.tablerange`): the (n,) fraction of steps, the (n, 2) range queried.
+TABLE_OUTSIDE, TABLE_QUERIED = "table_outside:", "table_queried:"
+
+
+def table_columns(res: RunResult) -> dict[str, np.ndarray]:
+    """The run's use of its tables outside their grids as named sample columns."""
+    out = {}
+    for k, f in res.table_outside_fraction.items():
+        out[TABLE_OUTSIDE + k] = f
+        out[TABLE_QUERIED + k] = res.table_queried_range[k]
+    return out
 
 
 def run_samples(
@@ -125,7 +141,10 @@ def compute_chunk(
         The chunk's columns: "index" (n,), "inputs" (n, P) and `sample_columns`.
     """
     x = draw_inputs(params, corr, seed, np.arange(start, stop_), design)
-    res = run_samples(sc, params, x, nthread=1, step_callback=step_callback)
+    try:
+        res = run_samples(sc, params, x, nthread=1, step_callback=step_callback)
+    except tablerange.TablesOutsideGrid as e:  # name the samples, not the chunk's worlds
+        raise tablerange.TablesOutsideGrid(tablerange.name_worlds(str(e), start)) from None
     return {"index": np.arange(start, stop_), "inputs": x, **sample_columns(res)}
 
 

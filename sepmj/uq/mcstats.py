@@ -96,12 +96,55 @@ def mc_stats(table: dict, params, sc: Scenario, cfg: CampaignConfig) -> dict:
         },
         "min_clearance_after_stroke_m": stats.moments(table["min_clearance_after_stroke_m"][ok]),
         "worst_clearance_sample": worst_sample(table),
+        "tables_outside_grid": tables_outside_grid(table, sc),
         "grid": {
             "t_s": grid_times(sc, grid.shape[1]),
             "mean": np.nanmean(grid, axis=0).tolist() if len(grid) else [],
             "std": np.nanstd(grid, axis=0, ddof=1).tolist() if len(grid) > 1 else [],
         },
     }
+
+
+def tables_outside_grid(table: dict, sc: Scenario) -> dict:
+    """Per table axis (`sepmj.sim.tablerange.axes`) the samples table measured:
+    the share of the good samples that queried it outside its grid (with the
+    count), and the worst of them (the largest fraction of steps: its index,
+    fraction and queried range); grid and ranges in the key's units.
+
+    A campaign older than the columns has none: {}.
+    """
+    from sepmj.sim import tablerange
+    from sepmj.uq.mc import TABLE_OUTSIDE, TABLE_QUERIED
+
+    ok = ~table["failed"].astype(bool)
+    n = int(ok.sum())
+    out = {}
+    for ax in tablerange.axes(sc):
+        if TABLE_OUTSIDE + ax.key not in table:
+            continue
+        f = np.where(ok, np.nan_to_num(table[TABLE_OUTSIDE + ax.key]), 0.0)
+        q = table[TABLE_QUERIED + ax.key]
+        hit = f > 0
+        k = int(hit.sum())
+        worst = None
+        if k:
+            i = int(np.argmax(f))
+            worst = {
+                "index": int(table["index"][i]),
+                "fraction_of_steps": float(f[i]),
+                "queried": [float(q[i, 0]), float(q[i, 1])],
+            }
+        qs = q[ok]
+        out[ax.key] = {
+            "samples_affected": k,
+            "n": n,
+            "share_of_samples": k / n if n else None,
+            "grid": list(ax.grid),
+            "unit": ax.unit,
+            "queried": [float(np.nanmin(qs[:, 0])), float(np.nanmax(qs[:, 1]))] if n else None,
+            "worst_sample": worst,
+        }
+    return out
 
 
 def grid_times(sc: Scenario, g: int) -> list[float]:

@@ -245,7 +245,10 @@ def load_samples(out: Path, n: int | None = None) -> dict[str, np.ndarray]:
             raise SepmjError(f"campaign {out} is incomplete: chunk {(a, b)} missing (use --resume)")
         with np.load(p) as z:
             parts.append({k: z[k][: n - a] for k in z.files})
-    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    # a campaign begun before a column existed has it in its newer chunks only:
+    # the table keeps the columns every chunk has
+    keys = [k for k in parts[0] if all(k in p for p in parts)]
+    return {k: np.concatenate([p[k] for p in parts]) for k in keys}
 
 
 def is_complete(out: Path, cfg: CampaignConfig) -> bool:

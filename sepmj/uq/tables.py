@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from sepmj.core.schema import Scenario
+from sepmj.uq.mc import TABLE_OUTSIDE, TABLE_QUERIED
 
 
 def write_csv(path: Path, table: dict, params, sc: Scenario) -> None:
@@ -28,6 +29,11 @@ def write_csv(path: Path, table: dict, params, sc: Scenario) -> None:
         "payload_axial_n_at_sep",
     ):
         cols.append((k, table[k], ".17g"))
+    for k in (k for k in table if k.startswith(TABLE_OUTSIDE)):
+        key = k[len(TABLE_OUTSIDE) :]
+        cols.append((k, table[k], ".17g"))
+        for c, end in enumerate(("min", "max")):
+            cols.append((f"{TABLE_QUERIED}{key}:{end}", table[TABLE_QUERIED + key][:, c], ".17g"))
     cols += [
         ("recontact", table["recontact"].astype(int), "d"),
         ("failed", table["failed"].astype(int), "d"),
