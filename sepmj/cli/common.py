@@ -84,6 +84,25 @@ def replay(args: argparse.Namespace):
     )
 
 
+def table_warnings(st: dict) -> list[str]:
+    """A warning line per table axis of stats.json that some sample queried
+    outside its grid; none when every sample stayed inside."""
+    from sepmj.sim.tablerange import describe
+
+    lines = []
+    for key, e in st.get("tables_outside_grid", {}).items():
+        w = e["worst_sample"]
+        if w is None:
+            continue
+        what = describe(key, e["grid"], w["queried"], w["fraction_of_steps"], e["unit"])
+        lines.append(
+            f"warning: {e['samples_affected']} of {e['n']} samples "
+            f"({100 * e['share_of_samples']:.3g}%) queried {key} outside its grid; the worst, "
+            f"sample {w['index']}: {what}; --strict-tables makes this an error"
+        )
+    return lines
+
+
 def print_stats(st: dict) -> None:
     print(f"{st['method'].upper()} of {st['scenario']}: {st['runs']} runs, {st['failed']} failed")
     if "stopping" in st:
@@ -135,8 +154,12 @@ def scenario_arg(p: argparse.ArgumentParser) -> None:
     )
 
 
+# What --strict-tables adds to the --set overrides.
+STRICT_TABLES_SET = "analysis.strict_tables=true"
+
+
 def set_arg(p: argparse.ArgumentParser) -> None:
-    """Repeatable --set SECTION.KEY=VALUE overrides."""
+    """Repeatable --set SECTION.KEY=VALUE overrides, and --strict-tables (one of them)."""
     p.add_argument(
         "--set",
         action="append",
@@ -145,6 +168,30 @@ def set_arg(p: argparse.ArgumentParser) -> None:
         help="override one scenario value, e.g. --set spring.stiffness_n_m=25000 "
         "(VALUE is parsed as TOML; repeatable)",
     )
+    p.add_argument(
+        "--strict-tables",
+        action="append_const",
+        dest="set",
+        const=STRICT_TABLES_SET,
+        help="a run that queries a table (aerodynamic Mach or incidence, wind altitude, wake "
+        "Mach) outside its grid is an error (exit 2, nothing written) instead of a warning: "
+        f"--set {STRICT_TABLES_SET}",
+    )
+
+
+def scenario_file(args: argparse.Namespace) -> str | None:
+    """The scenario file a command's run reads, where known (for error messages)."""
+    for d in ("from_dir", "resume"):
+        if getattr(args, d, None):
+            return str(Path(getattr(args, d)) / SCENARIO_COPY)
+    if not hasattr(args, "scenario"):
+        return None
+    from sepmj.core import scenario
+
+    try:
+        return str(scenario.resolve(args.scenario))
+    except SepmjError:
+        return None
 
 
 def cluster_args(p: argparse.ArgumentParser) -> None:
@@ -201,6 +248,13 @@ def run_inputs(args: argparse.Namespace):
     the scenario (with --set), or one campaign sample (--from)."""
     from sepmj.core import scenario
 
+    if STRICT_TABLES_SET in args.set and (args.from_dir or getattr(args, "design_point", False)):
+        # a replay takes no --set, but may be strict: its scenario, made strict
+        from sepmj.core.schema import replace_path
+
+        rest = [x for x in args.set if x != STRICT_TABLES_SET]
+        sc, ov, k, stored = run_inputs(argparse.Namespace(**{**vars(args), "set": rest}))
+        return replace_path(sc, "analysis.strict_tables", True), ov, k, stored
     if getattr(args, "design_point", False):
         if not args.from_dir:
             raise SepmjError("--design-point needs --from DIR, a `sepmj reliability` directory")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from sepmj.cli.common import (
@@ -11,6 +12,7 @@ from sepmj.cli.common import (
     check_writable,
     common_args,
     print_stats,
+    table_warnings,
 )
 
 
@@ -39,6 +41,8 @@ def run(args: argparse.Namespace) -> int:
     with Staging(out) as tmp:
         (tmp / "stats.json").write_text(json.dumps(st, indent=2) + "\n")
         uqplots.fosm_figures(tmp, st, sc.analysis.safe_distance_m)
+    for line in table_warnings(st):
+        print(line, file=sys.stderr)
     if not args.quiet:
         print_stats(st)
         print(f"  wrote {out}/: stats.json, envelope.png, importance.png")

@@ -43,6 +43,19 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _where(args: argparse.Namespace, e: SepmjError) -> str:
+    """'scenario FILE: ' before an error of a run's tables (`tablerange`), which
+    the engine raises without knowing the file; '' for any other error."""
+    from sepmj.sim.tablerange import TablesOutsideGrid
+
+    if not isinstance(e, TablesOutsideGrid):
+        return ""
+    from sepmj.cli.common import scenario_file
+
+    f = scenario_file(args)
+    return f"scenario {f}: " if f else ""
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -56,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         quiet_mujoco()
         return args.func(args)
     except SepmjError as e:
-        print(f"sepmj: error: {e}", file=sys.stderr)
+        print(f"sepmj: error: {_where(args, e)}{e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("sepmj: interrupted", file=sys.stderr)

@@ -14,6 +14,7 @@ from sepmj.cli.common import (
     common_args,
     open_cluster,
     print_stats,
+    table_warnings,
 )
 from sepmj.core.errors import SepmjError
 
@@ -97,6 +98,7 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from sepmj.core import scenario
+    from sepmj.sim.tablerange import TablesOutsideGrid
     from sepmj.uq import runner, store
     from sepmj.views import uqplots
 
@@ -124,6 +126,7 @@ def run(args: argparse.Namespace) -> int:
             out, base, runs, chunk, tuple(args.until), args.min_runs, args.sampler, replicates
         )
     progress = not (args.no_progress or args.quiet)
+    existed = out.exists()
     try:
         # Connect first: an unreachable scheduler must leave nothing behind.
         with open_cluster(args) as client:
@@ -150,6 +153,10 @@ def run(args: argparse.Namespace) -> int:
             )
         if not complete:  # every chunk was handed out, so this is a defect, said plainly
             raise SepmjError(f"campaign {out} ended incomplete; resume it: sepmj mc --resume {out}")
+    except TablesOutsideGrid:
+        if not args.resume:  # strict tables: the new campaign is an error, not a result
+            _remove_campaign(out, existed)
+        raise
     except KeyboardInterrupt:
         if not (out / store.CONFIG).exists():
             raise
@@ -163,10 +170,31 @@ def run(args: argparse.Namespace) -> int:
         from sepmj.views.campaign_record import write_campaign_recording
 
         write_campaign_recording(out / "campaign.rrd", out)
+    st = json.loads((out / "stats.json").read_text())
+    for line in table_warnings(st):
+        print(line, file=sys.stderr)
     if not args.quiet:
-        print_stats(json.loads((out / "stats.json").read_text()))
+        print_stats(st)
         print(
             f"  wrote {out}/: samples.npz, samples.csv, stats.json, convergence.png, "
             "histograms.png, payload_drag_pdf.png, envelope.png"
         )
     return 0
+
+
+def _remove_campaign(out: Path, existed: bool) -> None:
+    """Remove what `store.prepare` and the chunks wrote to a new campaign
+    directory out (and out itself, if this run created it)."""
+    import shutil
+
+    from sepmj.core.files import SCENARIO_COPY
+    from sepmj.uq import store
+
+    shutil.rmtree(out / store.CHUNKS, ignore_errors=True)
+    for name in (store.CONFIG, SCENARIO_COPY, store.STOP):
+        (out / name).unlink(missing_ok=True)
+    if not existed:
+        try:
+            out.rmdir()
+        except OSError:
+            pass

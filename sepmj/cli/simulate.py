@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from sepmj.cli.common import (
@@ -90,6 +91,8 @@ def run(args: argparse.Namespace) -> int:
         record.write_recording(tmp / "separation.rrd", res, eng.vehicle, sc, frames=frames)
         plots.relative_distance(tr, tmp / "relative_distance.png", sc.analysis.safe_distance_m)
         plots.inertial_positions(tr, tmp / "inertial_positions.png")
+    for line in summary.table_warnings(s["tables_outside_grid"]):
+        print(line, file=sys.stderr)
     if not args.quiet:
         print(summary.format_text(s))
         if "design_point" in s:
