@@ -373,3 +373,18 @@ def test_fosm_reports_its_points(cut):
     e = st["tables_outside_grid"]["aero.payload.mach"]
     assert e["samples_affected"] == e["n"] == st["runs"]
     assert mc.TABLE_OUTSIDE == "table_outside:"
+
+
+def test_strict_tables_sweep_and_fosm_exit_2(cut, tmp_path, capsys):
+    f, _sc, _res = cut
+    short = []
+    for x in ("analysis.end_after_release_s=0.3", "analysis.times_after_release_s=[0.3]"):
+        short += ["--set", x]
+    for cmd in (["fosm"], ["sweep", "--grid", "spring.stiffness_n_m=20000,25000"]):
+        out = tmp_path / cmd[0]
+        rc = main([*cmd[:1], str(f), *cmd[1:], *short, "--strict-tables", "--threads", "1",
+                   "--quiet", "--out", str(out)])  # fmt: skip
+        assert rc == 2, cmd
+        msg = _error_paragraph(capsys)
+        assert msg.startswith(f"sepmj: error: scenario {f}: analysis.strict_tables: "), msg
+        assert "aero.payload.mach queried up to" in msg

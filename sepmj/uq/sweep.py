@@ -288,11 +288,14 @@ def _run_fosm_points(out: Path, cfg: SweepConfig, client, threads: int, progress
     def on_done(k: int, f) -> None:
         try:
             st, err = f.result(), None
+        except TablesOutsideGrid:  # --strict-tables: an error, not a result
+            raise
         except SepmjError as e:  # a diverged FOSM point is a result of the study
             st, err = None, str(e)
         _save_fosm_point(point_dir(out, k), st, err)
         bar.add(1)
 
+    from sepmj.sim.tablerange import TablesOutsideGrid
     from sepmj.uq import runner
     from sepmj.uq.fosm import fosm_task
 
