@@ -91,7 +91,8 @@ def run(args: argparse.Namespace) -> int:
         record.write_recording(tmp / "separation.rrd", res, eng.vehicle, sc, frames=frames)
         plots.relative_distance(tr, tmp / "relative_distance.png", sc.analysis.safe_distance_m)
         plots.inertial_positions(tr, tmp / "inertial_positions.png")
-    for line in summary.table_warnings(s["tables_outside_grid"]):
+    # a run that diverged says so instead (its last steps query anything)
+    for line in [] if res.failed[0] else summary.table_warnings(s["tables_outside_grid"]):
         print(line, file=sys.stderr)
     if not args.quiet:
         print(summary.format_text(s))
