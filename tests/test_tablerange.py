@@ -297,6 +297,7 @@ def test_a_campaign_without_the_columns_still_loads(campaign, tmp_path):
     sc = store.campaign_scenario(out, cfg)
     assert mcstats.mc_stats(table, params, sc, cfg)["tables_outside_grid"] == {}
     runner.finish_mc(out, cfg, sc, params)  # samples.npz, csv and stats rewritten
+    assert main(["record", str(out), "--out", str(tmp_path / "c.rrd")]) == 0
     assert main(["simulate", "--from", str(out), "--sample", "2", "--out",
                  str(tmp_path / "replay"), "--quiet"]) == 0  # fmt: skip
 
@@ -352,6 +353,9 @@ def test_every_scenario_command_takes_strict_tables():
         more = required.get(cmd, [])
         args = ap.parse_args([cmd, *more, "--strict-tables", "--set", "spring.compression_m=0.1"])
         assert args.set == [STRICT_TABLES_SET, "spring.compression_m=0.1"], cmd
+        assert args.strict_tables is True, cmd
+        args = ap.parse_args([cmd, *more, "--set", "spring.compression_m=0.1", "--strict-tables"])
+        assert args.set == ["spring.compression_m=0.1", STRICT_TABLES_SET], cmd
         assert ap.parse_args([cmd, *more]).set == [], cmd
 
 

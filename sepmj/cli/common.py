@@ -158,6 +158,18 @@ def scenario_arg(p: argparse.ArgumentParser) -> None:
 STRICT_TABLES_SET = "analysis.strict_tables=true"
 
 
+class _StrictTables(argparse.Action):
+    """--strict-tables: sets strict_tables, and adds STRICT_TABLES_SET to the
+    --set overrides, where every command reads its scenario from."""
+
+    def __init__(self, option_strings, dest, **kw) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=False, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        setattr(namespace, self.dest, True)
+        namespace.set = [*(getattr(namespace, "set", None) or []), STRICT_TABLES_SET]
+
+
 def set_arg(p: argparse.ArgumentParser) -> None:
     """Repeatable --set SECTION.KEY=VALUE overrides, and --strict-tables (one of them)."""
     p.add_argument(
@@ -170,9 +182,7 @@ def set_arg(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--strict-tables",
-        action="append_const",
-        dest="set",
-        const=STRICT_TABLES_SET,
+        action=_StrictTables,
         help="a run that queries a table (aerodynamic Mach or incidence, wind altitude, wake "
         "Mach) outside its grid is an error (exit 2, nothing written) instead of a warning: "
         f"--set {STRICT_TABLES_SET}",
