@@ -366,17 +366,23 @@ def test_strict_tables_key_is_checked():
         scenario.load(None, ["analysis.strict_tables=1"])
 
 
-def test_fosm_reports_its_points(cut):
+def test_fosm_reports_its_points(cut, tmp_path, capsys):
     from sepmj.uq import fosm
 
-    _f, sc, _res = cut
-    st = fosm.run_fosm(scenario.load(_f, ["separation.mach=1.1"]), nthread=1)
+    f, sc, _res = cut
+    st = fosm.run_fosm(scenario.load(f, ["separation.mach=1.1"]), nthread=1)
     e = st["tables_outside_grid"]["aero.payload.mach"]
     assert e["samples_affected"] == 0 and e["n"] == st["runs"]
     st = fosm.run_fosm(sc, nthread=1)
     e = st["tables_outside_grid"]["aero.payload.mach"]
-    assert e["samples_affected"] == e["n"] == st["runs"]
+    assert e["samples_affected"] == e["n"] == st["runs"] == 13
     assert mc.TABLE_OUTSIDE == "table_outside:"
+    # its console: one warning line, in points
+    short = ["--set", "analysis.end_after_release_s=0.3"]
+    short += ["--set", "analysis.times_after_release_s=[0.3]"]
+    assert main(["fosm", str(f), *short, "--quiet", "--out", str(tmp_path / "f")]) == 0
+    lines = [x for x in capsys.readouterr().err.splitlines() if x.startswith("warning:")]
+    assert len(lines) == 1 and lines[0].startswith("warning: 13 of 13 points (100%) queried")
 
 
 def test_strict_tables_sweep_and_fosm_exit_2(cut, tmp_path, capsys):

@@ -90,15 +90,16 @@ def table_warnings(st: dict) -> list[str]:
     from sepmj.sim.tablerange import describe
 
     lines = []
+    what_ = "points" if st.get("method") == "fosm" else "samples"
     for key, e in st.get("tables_outside_grid", {}).items():
         w = e["worst_sample"]
         if w is None:
             continue
         what = describe(key, e["grid"], w["queried"], w["fraction_of_steps"], e["unit"])
         lines.append(
-            f"warning: {e['samples_affected']} of {e['n']} samples "
+            f"warning: {e['samples_affected']} of {e['n']} {what_} "
             f"({100 * e['share_of_samples']:.3g}%) queried {key} outside its grid; the worst, "
-            f"sample {w['index']}: {what}; --strict-tables makes this an error"
+            f"{what_[:-1]} {w['index']}: {what}; --strict-tables makes this an error"
         )
     return lines
 
