@@ -398,3 +398,20 @@ def test_strict_tables_sweep_and_fosm_exit_2(cut, tmp_path, capsys):
         msg = _error_paragraph(capsys)
         assert msg.startswith(f"sepmj: error: scenario {f}: analysis.strict_tables: "), msg
         assert "aero.payload.mach queried up to" in msg
+
+
+def test_strict_tables_replay_of_a_sample(campaign, tmp_path, capsys):
+    _f, src = campaign
+    with np.load(src / "samples.npz") as z:
+        frac = z["table_outside:aero.payload.mach"]
+    inside, outside = int(np.argmin(frac)), int(np.argmax(frac))
+    assert frac[inside] == 0 < frac[outside]
+    out = tmp_path / "r"
+    base = ["simulate", "--from", str(src), "--strict-tables", "--quiet", "--out", str(out)]
+    assert main([*base, "--sample", str(inside)]) == 0
+    assert main([*base, "--sample", str(outside)]) == 2
+    msg = _error_paragraph(capsys)
+    assert msg.startswith(f"sepmj: error: scenario {src / 'scenario.toml'}: analysis.strict_tables")
+    # a campaign keeps its overrides: resume takes none
+    assert main(["mc", "--resume", str(src), "--strict-tables"]) == 2
+    assert "--strict-tables" in _error_paragraph(capsys)

@@ -104,7 +104,10 @@ def run(args: argparse.Namespace) -> int:
 
     if args.resume:
         if args.scenario or args.set or args.out != DEFAULT_MC_OUT:
-            raise SepmjError("--resume DIR continues a campaign: give no SCENARIO, --set or --out")
+            raise SepmjError(
+                "--resume DIR continues a campaign: give no SCENARIO, --set, --strict-tables or "
+                "--out (a campaign keeps the overrides it began with)"
+            )
         if args.until or args.min_runs is not None or args.sampler != "random" or args.replicates:
             raise SepmjError(
                 "--resume DIR continues a campaign: it keeps its --until, --sampler, --replicates"

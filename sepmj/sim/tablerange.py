@@ -45,6 +45,7 @@ class Axis:
         columns: the diagnostics columns (`stepforces.OUT_COLUMNS`) of the values
             the force pass queried it with; a step is outside if any is.
         lo, hi: the grid's ends, in the table's own units (incidence in rad).
+        grid: the same ends as the scenario gives them, in the key's units.
         unit: the key's unit ("" for Mach, "deg", "m").
         scale: the factor from the table's units to the key's (deg per rad, or 1).
     """
@@ -53,13 +54,9 @@ class Axis:
     columns: tuple[str, ...]
     lo: float
     hi: float
+    grid: tuple[float, float]
     unit: str = ""
     scale: float = 1.0
-
-    @property
-    def grid(self) -> tuple[float, float]:
-        """The grid's ends in the key's units."""
-        return self.lo * self.scale, self.hi * self.scale
 
 
 def axes(sc: Scenario) -> tuple[Axis, ...]:
@@ -68,22 +65,25 @@ def axes(sc: Scenario) -> tuple[Axis, ...]:
     deg = math.degrees(1.0)
     for stage in ("booster", "payload"):
         a = getattr(sc.aero, stage)
-        out.append(Axis(f"aero.{stage}.mach", (f"mach_{stage}",), a.mach[0], a.mach[-1]))
+        m = (a.mach[0], a.mach[-1])
+        out.append(Axis(f"aero.{stage}.mach", (f"mach_{stage}",), *m, m))
         # in rad as `AeroTable` holds it, so that the comparison is the lookup's own
         al = np.radians(np.asarray(a.alpha_deg, dtype=float))
+        g = (a.alpha_deg[0], a.alpha_deg[-1])
         out.append(
             Axis(
                 f"aero.{stage}.alpha_deg", (f"alpha_{stage}_rad",),
-                float(al[0]), float(al[-1]), "deg", deg,
+                float(al[0]), float(al[-1]), g, "deg", deg,
             )
         )  # fmt: skip
     if sc.environment.wind:
         w = sc.environment.wind_profile.altitude_m
         alts = ("alt_booster_m", "alt_payload_m", "alt_chute_m")
-        out.append(Axis("environment.wind_profile.altitude_m", alts, w[0], w[-1], "m"))
+        g = (w[0], w[-1])
+        out.append(Axis("environment.wind_profile.altitude_m", alts, *g, g, "m"))
     if sc.aero.wake.enabled:
-        m = sc.aero.wake.mach
-        out.append(Axis("aero.wake.mach", ("mach_payload",), m[0], m[-1]))
+        m = (sc.aero.wake.mach[0], sc.aero.wake.mach[-1])
+        out.append(Axis("aero.wake.mach", ("mach_payload",), *m, m))
     return tuple(out)
 
 
