@@ -104,20 +104,19 @@ def _count(diag, cols, lo, hi, failed, outside, qmin, qmax, steps):
             continue
         steps[w] += 1
         for a in range(na):
-            off = False
+            lo_a, hi_a = lo[a], hi[a]
+            mn, mx = qmin[w, a], qmax[w, a]
+            off = 0
             for c in range(nc):
                 j = cols[a, c]
                 if j < 0:
                     break
                 v = diag[w, j]
-                if v < qmin[w, a]:
-                    qmin[w, a] = v
-                if v > qmax[w, a]:
-                    qmax[w, a] = v
-                if v < lo[a] or v > hi[a]:
-                    off = True
-            if off:
-                outside[w, a] += 1
+                mn = min(mn, v)  # a NaN (a diverging world) leaves them as they are
+                mx = max(mx, v)
+                off |= (v < lo_a) | (v > hi_a)  # a grid end is inside
+            qmin[w, a], qmax[w, a] = mn, mx
+            outside[w, a] += off
 
 
 class Counter:
