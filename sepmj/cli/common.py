@@ -84,6 +84,26 @@ def replay(args: argparse.Namespace):
     )
 
 
+def table_warnings(st: dict) -> list[str]:
+    """A warning line per table axis of stats.json that some sample queried
+    outside its grid; none when every sample stayed inside."""
+    from sepmj.sim.tablerange import describe
+
+    lines = []
+    what_ = "points" if st.get("method") == "fosm" else "samples"
+    for key, e in st.get("tables_outside_grid", {}).items():
+        w = e["worst_sample"]
+        if w is None:
+            continue
+        what = describe(key, e["grid"], w["queried"], w["fraction_of_steps"], e["unit"])
+        lines.append(
+            f"warning: {e['samples_affected']} of {e['n']} {what_} "
+            f"({100 * e['share_of_samples']:.3g}%) queried {key} outside its grid; the worst, "
+            f"{what_[:-1]} {w['index']}: {what}; --strict-tables makes this an error"
+        )
+    return lines
+
+
 def print_stats(st: dict) -> None:
     print(f"{st['method'].upper()} of {st['scenario']}: {st['runs']} runs, {st['failed']} failed")
     if "stopping" in st:
@@ -135,8 +155,24 @@ def scenario_arg(p: argparse.ArgumentParser) -> None:
     )
 
 
+# What --strict-tables adds to the --set overrides.
+STRICT_TABLES_SET = "analysis.strict_tables=true"
+
+
+class _StrictTables(argparse.Action):
+    """--strict-tables: sets strict_tables, and adds STRICT_TABLES_SET to the
+    --set overrides, where every command reads its scenario from."""
+
+    def __init__(self, option_strings, dest, **kw) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=False, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        setattr(namespace, self.dest, True)
+        namespace.set = [*(getattr(namespace, "set", None) or []), STRICT_TABLES_SET]
+
+
 def set_arg(p: argparse.ArgumentParser) -> None:
-    """Repeatable --set SECTION.KEY=VALUE overrides."""
+    """Repeatable --set SECTION.KEY=VALUE overrides, and --strict-tables (one of them)."""
     p.add_argument(
         "--set",
         action="append",
@@ -145,6 +181,28 @@ def set_arg(p: argparse.ArgumentParser) -> None:
         help="override one scenario value, e.g. --set spring.stiffness_n_m=25000 "
         "(VALUE is parsed as TOML; repeatable)",
     )
+    p.add_argument(
+        "--strict-tables",
+        action=_StrictTables,
+        help="a run that queries a table (aerodynamic Mach or incidence, wind altitude, wake "
+        "Mach) outside its grid is an error (exit 2, nothing written) instead of a warning: "
+        f"--set {STRICT_TABLES_SET}",
+    )
+
+
+def scenario_file(args: argparse.Namespace) -> str | None:
+    """The scenario file a command's run reads, where known (for error messages)."""
+    for d in ("from_dir", "resume"):
+        if getattr(args, d, None):
+            return str(Path(getattr(args, d)) / SCENARIO_COPY)
+    if not hasattr(args, "scenario"):
+        return None
+    from sepmj.core import scenario
+
+    try:
+        return str(scenario.resolve(args.scenario))
+    except SepmjError:
+        return None
 
 
 def cluster_args(p: argparse.ArgumentParser) -> None:
@@ -201,6 +259,13 @@ def run_inputs(args: argparse.Namespace):
     the scenario (with --set), or one campaign sample (--from)."""
     from sepmj.core import scenario
 
+    if STRICT_TABLES_SET in args.set and (args.from_dir or getattr(args, "design_point", False)):
+        # a replay takes no --set, but may be strict: its scenario, made strict
+        from sepmj.core.schema import replace_path
+
+        rest = [x for x in args.set if x != STRICT_TABLES_SET]
+        sc, ov, k, stored = run_inputs(argparse.Namespace(**{**vars(args), "set": rest}))
+        return replace_path(sc, "analysis.strict_tables", True), ov, k, stored
     if getattr(args, "design_point", False):
         if not args.from_dir:
             raise SepmjError("--design-point needs --from DIR, a `sepmj reliability` directory")

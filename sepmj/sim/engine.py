@@ -32,7 +32,7 @@ import numpy as np
 from sepmj.core.errors import SepmjError
 from sepmj.core.schema import Scenario, replace_path
 from sepmj.physics.aero import AeroTable
-from sepmj.sim import gates, kinematics, measures, setup, stepforces
+from sepmj.sim import gates, kinematics, measures, setup, stepforces, tablerange
 from sepmj.sim.events import Events
 from sepmj.sim.model import Vehicle, build
 from sepmj.sim.outputs import Outputs
@@ -211,6 +211,7 @@ class Engine:
         )
         envk = self.environment
         diag = np.zeros((n, len(stepforces.OUT_COLUMNS)))
+        tables = tablerange.Counter(sc, n)
 
         for k in range(nsteps + 1):
             t = k * dt
@@ -261,6 +262,7 @@ class Engine:
                 self.aero_b, self.aero_p, xfrc, diag,
             )  # fmt: skip
             meas.rates(kin.xmat, qv, ib, ip, *dofs)  # qv: v(t), before the step
+            tables.update(diag, failed)  # tables queried outside their grids
             restart = e if k else None
             if k == 0 or restart.size:
                 # The half kick: start the stored velocity at v(t) - a(t+) dt/2,
@@ -307,8 +309,14 @@ class Engine:
                 step_callback(k + 1, nsteps)
 
         res = out.result(ev, failed, fail_reason, fail_time, model_values, sensor_world_steps)
+        frac, queried = tables.result()
+        tablerange.check_strict(sc, frac, queried, failed)  # analysis.strict_tables
         return dataclasses.replace(
-            res, contact_world_steps=contact_world_steps, **meas.results(failed)
+            res,
+            contact_world_steps=contact_world_steps,
+            table_outside_fraction=frac,
+            table_queried_range=queried,
+            **meas.results(failed),
         )
 
 

@@ -64,6 +64,11 @@ class RunResult:
         t_reach_s: (N, 1 + R) first time after release d_rel reaches the safe
             distance, then each `analysis.reach_distances_m`, s (inf: never).
         (see `sepmj.sim.measures`)
+        table_outside_fraction: table axis key (`sepmj.sim.tablerange.axes`) ->
+            (N,) fraction of the world's steps that queried it outside its grid,
+            in [0, 1] (the steps a world ran: none after it failed).
+        table_queried_range: the same keys -> (N, 2) the smallest and largest
+            value queried, in the key's units (incidence in deg).
     """
 
     analysis_times_s: np.ndarray
@@ -93,3 +98,5 @@ class RunResult:
     min_clearance_window_time_s: np.ndarray | None = None
     t_reach_s: np.ndarray | None = None
     min_clearance_after_stroke_time_s: np.ndarray | None = None
+    table_outside_fraction: dict = field(default_factory=dict)
+    table_queried_range: dict = field(default_factory=dict)
