@@ -70,8 +70,11 @@ def test_inline_tables_and_a_csv_together_are_bad_input(tmp_path, capsys, paper)
 @pytest.mark.parametrize(
     ("edit", "line", "msg"),
     [
-        (lambda r: ["mach,alpha_deg,ca,cm", *(x.rsplit(",", 2)[0] + ",0" for x in r[1:])], 1,
-         "missing column 'cn'"),
+        (
+            lambda r: ["mach,alpha_deg,ca,cm", *(x.rsplit(",", 2)[0] + ",0" for x in r[1:])],
+            1,
+            "missing column 'cn'",
+        ),
         (lambda r: [*r[:3], "2,0,abc,0,0", r[4]], 4, "column 'ca': 'abc' is not a finite number"),
         (lambda r: [r[0], r[3], r[4], r[1], r[2]], 4, "strictly increasing Mach"),
         (lambda r: [r[0], r[2], r[1], r[3], r[4]], 3, "increase strictly within each Mach"),

@@ -381,4 +381,3 @@ def force_inputs(
         dtype=np.int64,
     )
     return prm, idx
-

@@ -127,6 +127,9 @@ def quantity_stats(table: dict, ok: np.ndarray, sc: Scenario, rep, replicates) -
         elif ok.sum() > 1:
             m["ci95_mean"] = list(stats.mean_ci(x[ok]))
         out[q.text] = m
+    return out
+
+
 def tables_outside_grid(table: dict, sc: Scenario) -> dict:
     """Per table axis (`sepmj.sim.tablerange.axes`) the samples table measured:
     the share of the good samples that queried it outside its grid (with the

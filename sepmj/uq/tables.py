@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from sepmj.core.schema import Scenario
-from sepmj.uq.quantities import review_quantities
 from sepmj.uq.mc import TABLE_OUTSIDE, TABLE_QUERIED
+from sepmj.uq.quantities import review_quantities
 
 
 def write_csv(path: Path, table: dict, params, sc: Scenario) -> None:
