@@ -15,7 +15,6 @@ in a few minutes; the spring decides d_rel there.
 from __future__ import annotations
 
 import json
-import os
 import re
 import subprocess
 import sys
@@ -102,16 +101,20 @@ ORDERS = ("first", "last", "between")
 NO_WAKE = {"reliability"}
 
 
+def _ordered(scen: str, opts: list[list[str]], order: str) -> list[str]:
+    """The scenario first, last, or between the first option and the rest."""
+    if order == "first":
+        parts = [[scen], *opts]
+    elif order == "last":
+        parts = [*opts, [scen]]
+    else:
+        parts = [opts[0], [scen], *opts[1:]]
+    return [a for p in parts for a in p]
+
+
 def _argv(cmd: str, scen: str, out: Path, order: str, sets=()) -> list[str]:
     opts = [("--out", str(out)), *COMMANDS[cmd][0], *(("--set", s) for s in sets)]
-    flat = [[f] if v is None else [f, v] for f, v in opts]
-    if order == "first":
-        parts = [[scen], *flat]
-    elif order == "last":
-        parts = [*flat, [scen]]
-    else:
-        parts = [flat[0], [scen], *flat[1:]]
-    return [cmd] + [a for p in parts for a in p]
+    return [cmd, *_ordered(scen, [[f] if v is None else [f, v] for f, v in opts], order)]
 
 
 def _short_sets() -> list[str]:
@@ -167,15 +170,8 @@ def _render(scen: str, out: Path, order: str, sets=()) -> tuple[str, bytes]:
         ["--keyframe-at", "0.5"],
         *(["--set", s] for s in sets),
     ]
-    if order == "first":
-        parts = [[scen], *opts]
-    elif order == "last":
-        parts = [*opts, [scen]]
-    else:
-        parts = [opts[0], [scen], *opts[1:]]
-    argv = [sys.executable, "-m", "sepmj", "render", *(a for p in parts for a in p)]
-    env = dict(os.environ)
-    r = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=300)
+    argv = [sys.executable, "-m", "sepmj", "render", *_ordered(scen, opts, order)]
+    r = subprocess.run(argv, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     m = re.search(r"of scenario '([^']+)'", r.stdout)
     assert m, r.stdout
