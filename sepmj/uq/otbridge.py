@@ -1,0 +1,204 @@
+"""The OpenTURNS bridge: a scenario's dispersions and outputs as OpenTURNS objects.
+
+OpenTURNS is the library reliability engineers trust; through this bridge its
+algorithms (subset simulation, NAIS, FORM, Sobol' estimators, ...) run on the
+sepmj model:
+
+* `joint_distribution(sc)`: the `[[dispersions]]` as an `ot.JointDistribution`
+  with the same marginal laws (normal, truncated normal, uniform), bounds, and
+  the Gaussian copula of `uncertainty.correlation_matrix` (an `ot.NormalCopula`
+  of the same correlation of the underlying normal scores). Its inverse
+  iso-probabilistic transform (generalized Nataf: lower Cholesky factor, normal
+  CDF, marginal quantiles) is `uncertainty.normal_to_physical`.
+* `model_function(sc, text)`: an `ot.Function` of the physical inputs x (P,)
+  whose sample evaluation runs the whole sample as batched MuJoCo worlds,
+  chunk by chunk, as tasks on the one executor interface (`sepmj.exec`): in
+  process, or on a Dask cluster given a `distributed.Client`. Its output is a
+  QUANTITY (in its unit) or an EVENT's margin g (g < 0 is the event; the
+  quantity's unit), grammar in `sepmj.uq.quantities`.
+* `vectorized_function(g, dim)`: the same wrapping of any vectorized numpy
+  g (n, P) -> (n,), counting the points it evaluates.
+
+A world that fails numerically gives NaN, as everywhere in sepmj. The rare-event
+methods (`sepmj.uq.reliability.rare`) count a NaN margin as a failure for the
+estimate they steer by, and report the estimate with it counted as safe too.
+
+Pure statistics: nothing here draws.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import openturns as ot
+
+from sepmj.core.errors import SepmjError
+from sepmj.core.schema import Scenario
+from sepmj.exec import worker
+from sepmj.exec.base import make_executor
+from sepmj.uq import mc, quantities, uncertainty
+from sepmj.uq.uncertainty import Param
+
+# Worlds per engine batch (one executor task): bounds memory; results do not depend on it.
+BRIDGE_CHUNK = 1024
+
+
+def marginal(q: Param) -> ot.Distribution:
+    """One resolved dispersion as an OpenTURNS 1-d distribution, same law and support."""
+    if q.law == "normal":
+        return ot.Normal(q.nominal, q.scale)
+    if q.law == "uniform":
+        return ot.Uniform(q.lo, q.hi)
+    if q.law == "truncnormal":
+        return ot.TruncatedNormal(q.nominal, q.scale, q.lo, q.hi)
+    raise SepmjError(f"{q.path}: law {q.law!r} has no OpenTURNS counterpart in the bridge")
+
+
+def joint_distribution(sc: Scenario) -> ot.JointDistribution:
+    """The scenario's dispersions, in file order, as one `ot.JointDistribution`.
+
+    Marginals by `marginal`; the copula is `ot.NormalCopula` of
+    `uncertainty.correlation_matrix(sc)` (the correlation of the normal scores,
+    as ours), or the independent copula without correlations.
+
+    Raises:
+        SepmjError: no dispersions.
+    """
+    params = uncertainty.resolve(sc)
+    if not params:
+        raise SepmjError("the scenario has no [[dispersions]]: nothing is random")
+    margs = [marginal(q) for q in params]
+    for m, q in zip(margs, params, strict=True):
+        m.setDescription([q.path])
+    corr = uncertainty.correlation_matrix(sc)
+    if np.array_equal(corr, np.eye(len(params))):
+        return ot.JointDistribution(margs)
+    r = ot.CorrelationMatrix(len(params))
+    for i in range(len(params)):
+        for j in range(i):
+            r[i, j] = float(corr[i, j])
+    return ot.JointDistribution(margs, ot.NormalCopula(r))
+
+
+def vectorized_function(
+    g: Callable[[np.ndarray], np.ndarray], dim: int, *, name: str = "g"
+) -> tuple[ot.Function, list[int]]:
+    """A vectorized numpy g (n, dim) -> (n,) as an `ot.Function` of dim inputs, one output.
+
+    Returns:
+        (the function, a counter [points evaluated]: OpenTURNS copies functions
+        inside its algorithms, so their own call counters can read 0).
+    """
+    count = [0]
+
+    def sample(x) -> np.ndarray:
+        xa = np.asarray(x, dtype=float).reshape(-1, dim)
+        count[0] += len(xa)
+        return np.asarray(g(xa), dtype=float).reshape(-1, 1)
+
+    f = ot.PythonFunction(dim, 1, func_sample=sample)
+    f.setOutputDescription([name])
+    return f, count
+
+
+def batch_task(sc: Scenario, x: np.ndarray, what, nthread: int) -> tuple[np.ndarray, int]:
+    """The task an executor runs: the worlds x (n, P) as one batch.
+
+    Args:
+        what: a `quantities.Quantity` or `quantities.Event`.
+
+    Returns:
+        ((n,) the quantity or the event's margin, NaN where a world failed;
+        the number of failed worlds).
+    """
+    worker.setup()
+    params = uncertainty.resolve(sc)
+    res = mc.run_samples(sc, params, x, nthread=nthread)
+    if isinstance(what, quantities.Event):
+        k = what.threshold_param
+        y = what.margin(res, x[:, k] if k is not None else None)
+    else:
+        y = np.where(res.failed, np.nan, what.values(res))
+    return np.asarray(y, dtype=float), int(np.count_nonzero(res.failed))
+
+
+class EngineModel:
+    """The sepmj model as a vectorized function of physical inputs x (n, P) -> (n,).
+
+    Each call runs the n worlds in chunks of `chunk`, one executor task each
+    (`make_executor`: in process on a batch of `nthread` threads, or one
+    single-threaded batch per task on the Dask cluster of `client`). Counts
+    the worlds it ran (`runs`) and those that failed (`failed`).
+
+    Args:
+        sc: the scenario; its dispersions, in file order, are the inputs.
+        text: a QUANTITY, or an EVENT (then the output is its margin g, in the
+            quantity's unit; `event` is set).
+        client: a `distributed.Client`, or None (in process).
+        nthread: batch threads in process (0: all CPUs).
+        chunk: worlds per task.
+    """
+
+    def __init__(
+        self,
+        sc: Scenario,
+        text: str,
+        *,
+        client=None,
+        nthread: int = 0,
+        chunk: int = BRIDGE_CHUNK,
+    ) -> None:
+        self.sc, self.client, self.chunk = sc, client, int(chunk)
+        self.nthread = 1 if client is not None else nthread
+        self.params = uncertainty.resolve(sc)
+        if not self.params:
+            raise SepmjError("the scenario has no [[dispersions]]: nothing is random")
+        paths = [q.path for q in self.params]
+        if _looks_like_event(text):
+            self.event = quantities.parse_event(text, sc, paths)
+            self.what = self.event
+            self.name = f"g[{self.event.text}]"
+        else:
+            self.event = None
+            self.what = quantities.parse_quantity(text, sc)
+            self.name = self.what.text
+        self.runs = 0
+        self.failed = 0
+
+    @property
+    def dim(self) -> int:
+        return len(self.params)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        y = np.empty(len(x))
+        spans = [(a, min(a + self.chunk, len(x))) for a in range(0, len(x), self.chunk)]
+        tasks = ((s, batch_task, (self.sc, x[s[0] : s[1]], self.what, self.nthread)) for s in spans)
+
+        def on_done(s, f) -> None:
+            vals, nfail = f.result()
+            y[s[0] : s[1]] = vals
+            self.failed += nfail
+
+        from sepmj.uq import runner
+
+        with make_executor(client=self.client, threads=1, tasks=len(spans)) as ex:
+            runner.run_tasks(ex, tasks, on_done)
+        self.runs += len(x)
+        return y
+
+    def function(self) -> ot.Function:
+        """This model as an `ot.Function` (P inputs named by path, one output)."""
+        f, _ = vectorized_function(self, self.dim, name=self.name)
+        f.setInputDescription([q.path for q in self.params])
+        return f
+
+
+def _looks_like_event(text: str) -> bool:
+    return text.strip() == "recontact" or any(c in text for c in "<>")
+
+
+def model_function(sc: Scenario, text: str, *, client=None, nthread: int = 0) -> ot.Function:
+    """The scenario's QUANTITY, or EVENT margin, as an `ot.Function` of x (P,) (`EngineModel`)."""
+    return EngineModel(sc, text, client=client, nthread=nthread).function()
