@@ -1,4 +1,5 @@
-"""`sepmj reliability`: P(EVENT) by FORM, SORM or importance sampling at the design point."""
+"""`sepmj reliability`: P(EVENT) by FORM, SORM, importance sampling at the design point,
+or, with no design point, subset simulation or NAIS through OpenTURNS."""
 
 from __future__ import annotations
 
@@ -7,23 +8,32 @@ import json
 import shutil
 from pathlib import Path
 
-from sepmj.cli.common import Staging, check_writable, common_args
+from sepmj.cli.common import Staging, check_writable, cluster_args, common_args, open_cluster
+from sepmj.core.errors import SepmjError
 from sepmj.core.files import SCENARIO_COPY
 
 DEFAULT_RELIABILITY_OUT = "sepmj-reliability"
+DEFAULT_IS_RUNS = 2000
+RARE = ("subset", "nais")
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "reliability",
-        help="probability of a failure event by FORM, SORM or importance sampling",
+        help="probability of a failure event by FORM, SORM, importance sampling, subset "
+        "simulation or NAIS",
         description="Rare-event probability of EVENT over the scenario's [[dispersions]], in "
         "standard normal space: FORM (improved HL-RF, one batch of 2P + 1 worlds per "
         "iteration) gives beta, P = Phi(-beta) and the importance factors; SORM adds the "
         "curvatures of one Hessian batch (Breitung, Hohenbichler, Tvedt); IS samples --runs "
         "worlds around FORM's design point (unbiased, 95% CI and CoV; failed worlds counted "
-        "as safe and as failures). EVENT: d_rel@T<safe (the safe distance, dispersed if it "
-        "is a dispersion), QUANTITY<THRESHOLD or QUANTITY>THRESHOLD of any quantity, recontact. "
+        "as safe and as failures). subset (subset simulation) and nais (non-parametric "
+        "adaptive importance sampling) need no design point, so they hold for non-smooth "
+        "events such as minima over time: they run on OpenTURNS through sepmj's bridge, "
+        "--runs-per-level worlds per level, and report P, its 95% CI and CoV (failed worlds "
+        "steer them as failures; P with them safe is reported too). EVENT: d_rel@T<safe "
+        "(the safe distance, dispersed if it is a dispersion), QUANTITY<THRESHOLD or "
+        "QUANTITY>THRESHOLD of any quantity, recontact. "
         "Writes DIR/reliability.json.",
     )
     common_args(p, DEFAULT_RELIABILITY_OUT)
@@ -37,20 +47,43 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "--method",
-        choices=("form", "sorm", "is"),
+        choices=("form", "sorm", "is", *RARE),
         default="is",
-        help="form, sorm, or is: FORM then importance sampling (default)",
+        help="form, sorm, is: FORM then importance sampling (default), subset: subset "
+        "simulation, nais: non-parametric adaptive importance sampling",
     )
     p.add_argument(
         "--runs",
         type=int,
-        default=2000,
+        default=None,
         metavar="N",
-        help="importance-sampling worlds (default 2000; FORM's worlds come on top)",
+        help=f"importance-sampling worlds (--method is; default {DEFAULT_IS_RUNS}; FORM's "
+        "worlds come on top)",
     )
     p.add_argument(
-        "--seed", type=int, default=0, metavar="S", help="importance-sampling seed (default 0)"
+        "--level-probability",
+        type=float,
+        default=None,
+        metavar="P0",
+        help="subset and nais: the fraction of a level's runs below its threshold, in "
+        "(0, 0.5] (subset's conditional probability, NAIS's quantile level; default 0.1)",
     )
+    p.add_argument(
+        "--runs-per-level",
+        type=int,
+        default=None,
+        metavar="N",
+        help="subset and nais: worlds per level or iteration (default 2000 for subset, "
+        "1000 for nais; at least 10 / P0, so that 10 runs fall below each threshold)",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        metavar="S",
+        help="importance-sampling seed, or the OpenTURNS seed of subset and nais (default 0)",
+    )
+    cluster_args(p)
     p.set_defaults(func=run)
 
 
@@ -58,12 +91,21 @@ def run(args: argparse.Namespace) -> int:
     from sepmj.core import scenario
     from sepmj.uq.reliability import study
 
+    opts = check_options(args)
     sc = scenario.load(args.scenario, args.set)
     out = Path(args.out)
     check_writable(out)
-    res = study.run_reliability(
-        sc, args.event, method=args.method, runs=args.runs, seed=args.seed, nthread=args.threads
-    )
+    with open_cluster(args) as client:
+        res = study.run_reliability(
+            sc,
+            args.event,
+            method=args.method,
+            runs=DEFAULT_IS_RUNS if args.runs is None else args.runs,
+            seed=args.seed,
+            nthread=args.threads,
+            rare_options=opts,
+            client=client,
+        )
     # the scenario copy lets `sepmj simulate --from DIR --design-point` replay it
     src, ov = scenario.copy_inputs(args.scenario, sc, args.set)
     res["overrides"] = list(ov)
@@ -78,11 +120,53 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def check_options(args: argparse.Namespace):
+    """The subset/NAIS options (a `rare.RareOptions`), or None for FORM, SORM and IS;
+    SepmjError for an option the method does not use, or values that estimate nothing."""
+    from sepmj.uq.reliability import rare
+
+    if args.seed < 0:
+        raise SepmjError(f"--seed must be >= 0, got {args.seed}")
+    if args.method in RARE:
+        if args.runs is not None:
+            raise SepmjError(
+                f"--runs is the importance-sampling world count of FORM + IS (a design-point "
+                f"method for smooth events); --method {args.method} takes its budget from "
+                "--runs-per-level (worlds per level) and stops when it reaches the event"
+            )
+        opts = rare.RareOptions(
+            level_probability=rare.DEFAULT_LEVEL_PROBABILITY
+            if args.level_probability is None
+            else args.level_probability,
+            runs_per_level=args.runs_per_level,
+        )
+        rare.check_options(args.method, opts)
+        return opts
+    given = [
+        f for f, v in (("--level-probability", args.level_probability),
+                       ("--runs-per-level", args.runs_per_level)) if v is not None
+    ]  # fmt: skip
+    if given:
+        raise SepmjError(
+            f"{' and '.join(given)} set the levels of --method subset or nais; --method "
+            f"{args.method} searches a design point and uses none"
+        )
+    if args.scheduler or args.workers:
+        raise SepmjError(
+            f"--method {args.method} runs its FORM batches in process; --scheduler and "
+            "--workers run the batches of --method subset or nais"
+        )
+    return None
+
+
 def print_reliability(r: dict) -> None:
     print(
         f"{r['method'].upper()} of P({r['event']}) on {r['scenario']}: {r['runs']} runs, "
         f"{r['failed']} failed, {r['wall_s']:.1f} s"
     )
+    if r["method"] in RARE:
+        print_rare(r)
+        return
     print(f"  beta = {r['beta']:.4f}, FORM P = Phi(-beta) = {r['form']['p']:.4g}")
     if "sorm" in r:
         s = r["sorm"]
@@ -99,5 +183,24 @@ def print_reliability(r: dict) -> None:
         )
     print("  design point: " + ", ".join(f"{k} = {v:.5g}" for k, v in r["design_point"].items()))
     print("  alpha^2:      " + ", ".join(f"{k} {v:.3f}" for k, v in r["importance"].items()))
+    for w in r["warnings"]:
+        print(f"  warning: {w}")
+
+
+def print_rare(r: dict) -> None:
+    """The subset or NAIS lines of `print_reliability`."""
+    d = r[r["method"]]
+    what = "levels" if r["method"] == "subset" else "iterations"
+    ci = r["ci95"]
+    cov = "inf" if r["cov"] is None else f"{r['cov']:.3f}"
+    print(f"  P = {r['p']:.4g} [{ci[0]:.4g}, {ci[1]:.4g}] (95%), CoV {cov}")
+    print(
+        f"  {d['levels']} {what} of {d['runs_per_level']} runs, level probability "
+        f"{d['level_probability']:g}; thresholds "
+        + ", ".join(f"{t:.4g}" for t in d["thresholds"])
+    )
+    if r["failed"]:
+        s = d["failed_counted_as_safe"]
+        print(f"  failed worlds counted as failures; counted as safe: P = {s['p']}")
     for w in r["warnings"]:
         print(f"  warning: {w}")
