@@ -262,7 +262,12 @@ def design_point(src: Path):
         raise SepmjError(f"cannot read {f}: {e}") from None
     dp = rel.get("design_point")
     if not dp:
-        raise SepmjError(f"{f}: no design point (the search did not converge: {rel.get('event')})")
+        why = (
+            f"--method {rel.get('method')} searches none"
+            if rel.get("method") in ("subset", "nais")
+            else "the search did not converge"
+        )
+        raise SepmjError(f"{f}: no design point ({why}: {rel.get('event')})")
     if "overrides" not in rel or not (src / SCENARIO_COPY).exists():
         raise SepmjError(f"{src} keeps no scenario copy: rerun `sepmj reliability` to replay it")
     sc = scenario.load(src / SCENARIO_COPY, rel["overrides"])

@@ -202,3 +202,44 @@ def _looks_like_event(text: str) -> bool:
 def model_function(sc: Scenario, text: str, *, client=None, nthread: int = 0) -> ot.Function:
     """The scenario's QUANTITY, or EVENT margin, as an `ot.Function` of x (P,) (`EngineModel`)."""
     return EngineModel(sc, text, client=client, nthread=nthread).function()
+
+
+# FORM's central-difference step in physical units, as ours in standard units
+# (`reliability.form.FORM_STEP_U`): a tenth of each input's sigma.
+FORM_STEP_SIGMA = 0.1
+
+
+def threshold_event(sc: Scenario, event: str, **kw) -> tuple[ot.ThresholdEvent, EngineModel]:
+    """The EVENT as an `ot.ThresholdEvent` {g(X) < 0}, X ~ `joint_distribution(sc)`.
+
+    The margin's gradient is central differences of FORM_STEP_SIGMA sigma per
+    input: one batch of 2P worlds (OpenTURNS' default step, 1e-5 in the
+    input's own unit, is below the engine's integration noise for a thrust
+    in newtons).
+
+    Args:
+        kw: `EngineModel` options (client, nthread, chunk).
+
+    Returns:
+        (the event, the model that counts its worlds).
+    """
+    model = EngineModel(sc, event, **kw)
+    if model.event is None:
+        raise SepmjError(f"{event!r} is a quantity, not an event (QUANTITY<THRESHOLD)")
+    f = model.function()
+    sig = [FORM_STEP_SIGMA * q.sigma for q in model.params]
+    f.setGradient(ot.CenteredFiniteDifferenceGradient(sig, f.getEvaluation()))
+    x = ot.RandomVector(joint_distribution(sc))
+    return ot.ThresholdEvent(ot.CompositeRandomVector(f, x), ot.Less(), 0.0), model
+
+
+def form_algorithm(event: ot.ThresholdEvent, solver: ot.OptimizationAlgorithm | None = None):
+    """`ot.FORM` of the event from the origin of standard space (the inputs' medians),
+    by `ot.AbdoRackwitz` unless another solver is given."""
+    solver = solver or ot.AbdoRackwitz()
+    dim = event.getAntecedent().getDimension()
+    solver.setStartingPoint([0.0] * dim)
+    try:  # OpenTURNS >= 1.24: the start is the solver's, in standard space
+        return ot.FORM(solver, event)
+    except TypeError:
+        return ot.FORM(solver, event, event.getAntecedent().getDistribution().getMedian())
