@@ -166,3 +166,24 @@ def test_reliability_rare_bad_input_exit_2_nothing_written(tmp_path, capsys, arg
     assert err.startswith("sepmj: error: ") and "\n" not in err.strip()
     assert pytest.importorskip("re").search(msg, err)
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_subset_inside_plain_monte_carlo_on_our_model():
+    """The reduced version of tools/bench_subset_mc.py: on the paper case cut to +0.6 s,
+    d_rel@0.6<28 (p ~ 1e-2): the subset estimate (500 runs per level) lies inside the
+    Clopper-Pearson 95% interval of 2,000 plain Monte Carlo runs."""
+    from sepmj.core import scenario
+    from sepmj.uq import otbridge, uncertainty
+
+    sc = scenario.load(None, SHORT[1::2])
+    model = otbridge.EngineModel(sc, "d_rel@0.6<28")
+    params = uncertainty.resolve(sc)
+    x = uncertainty.sample(params, uncertainty.correlation_matrix(sc), 7, np.arange(2000))
+    k = int(np.count_nonzero(model(x) < 0))
+    lo, hi = st.beta.ppf(0.025, k, 2000 - k + 1), st.beta.ppf(0.975, k + 1, 2000 - k)
+    opts = rare.RareOptions(runs_per_level=500)
+    r = rare.estimate("subset", model, otbridge.joint_distribution(sc), opts, seed=1)
+    assert 5 <= k <= 60 and r.levels >= 2
+    assert lo <= r.p <= hi, (k, r.p, (lo, hi))
+    assert model.runs == 2000 + r.runs
