@@ -128,7 +128,8 @@ class EngineModel:
 
     Each call runs the n worlds in chunks of `chunk`, one executor task each
     (`make_executor`: in process on a batch of `nthread` threads, or one
-    single-threaded batch per task on the Dask cluster of `client`). Counts
+    single-threaded batch per task on the Dask cluster of `client`, the
+    chunks then no larger than n / workers so that every worker gets one). Counts
     the worlds it ran (`runs`) and those that failed (`failed`).
 
     Args:
@@ -173,7 +174,11 @@ class EngineModel:
     def __call__(self, x: np.ndarray) -> np.ndarray:
         x = np.atleast_2d(np.asarray(x, dtype=float))
         y = np.empty(len(x))
-        spans = [(a, min(a + self.chunk, len(x))) for a in range(0, len(x), self.chunk)]
+        size = self.chunk
+        if self.client is not None:  # spread a batch over every worker of the cluster
+            workers = max(1, len(self.client.scheduler_info().get("workers", {})))
+            size = max(1, min(size, -(-len(x) // workers)))
+        spans = [(a, min(a + size, len(x))) for a in range(0, len(x), size)]
         tasks = ((s, batch_task, (self.sc, x[s[0] : s[1]], self.what, self.nthread)) for s in spans)
 
         def on_done(s, f) -> None:
