@@ -1,8 +1,10 @@
 """Figures of FOSM and Monte Carlo campaigns (consumers of results only).
 
-Analogues of the paper's figures: Fig. 2b (E and E +- 3 sigma of d_rel against
-time), Fig. 3 (running mean), Fig. 4 (distributions of d_rel), Fig. 5 (payload
-drag distribution).
+Analogues of the paper's figures: Fig. 2b (the envelope of d_rel against time:
+FOSM's normal E +- 3 sigma; for Monte Carlo the empirical 0.135-99.865 %
+percentile band with its 95 % confidence intervals, `sepmj.uq.envelope`),
+Fig. 3 (running mean), Fig. 4 (distributions of d_rel), Fig. 5 (payload drag
+distribution).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import numpy as np  # noqa: E402
 from scipy import stats as st  # noqa: E402
 
 from sepmj.uq import stats  # noqa: E402
+from sepmj.uq.envelope import Envelope, percentile_envelope  # noqa: E402
 
 
 def _save(fig, path: Path) -> Path:
@@ -42,12 +45,18 @@ def envelope(
     title: str,
     other: dict | None = None,
     other_label: str = "",
+    band_label: str = "E ± 3σ",
 ) -> Path:
-    """E and E +- 3 sigma of d_rel against time after separation."""
+    """E and E +- 3 sigma (a normal law's band, as FOSM gives it) of d_rel against time.
+
+    Args:
+        grid: {"t_s", "mean", "std"} lists on the grid, s and m.
+        band_label: the band's legend, naming the method it comes from.
+    """
     t = np.asarray(grid["t_s"])
     m, s = np.asarray(grid["mean"]), np.asarray(grid["std"])
     fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
-    ax.fill_between(t, m - 3 * s, m + 3 * s, alpha=0.25, label="E ± 3σ")
+    ax.fill_between(t, m - 3 * s, m + 3 * s, alpha=0.25, label=band_label)
     ax.plot(t, m, lw=2, label="E(d_rel)")
     ax.plot(t, m - 3 * s, lw=1, color="C0")
     if other is not None:
@@ -55,6 +64,37 @@ def envelope(
         ax.plot(to, mo, lw=1.5, ls="--", color="C3", label=f"E(d_rel) {other_label}")
         ax.plot(to, mo - 3 * so, lw=1, ls=":", color="C3", label=f"E − 3σ {other_label}")
         ax.plot(to, mo + 3 * so, lw=1, ls=":", color="C3")
+    ax.axhline(safe_m, color="r", lw=1, label=f"safe distance {safe_m:g} m")
+    ax.set_xlabel("time after separation [s]")
+    ax.set_ylabel("d_rel [m]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    return _save(fig, path)
+
+
+def percentile_band(
+    path: Path, t_s: np.ndarray, env: Envelope, safe_m: float, title: str
+) -> Path:
+    """The empirical percentile envelope of d_rel against time, with its intervals.
+
+    Args:
+        t_s: (G,) s after separation.
+        env: the envelope of d_rel on that grid, probabilities (low, median, high)
+            as `sepmj.uq.envelope.PROBABILITIES`, m.
+    """
+    t = np.asarray(t_s, dtype=float)
+    lo, med, hi = env.values
+    pct = [f"{100 * p:.6g} %" for p in env.probabilities]
+    ci = f"{100 * env.confidence:g} % CI"
+    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=120)
+    ax.fill_between(t, lo, hi, alpha=0.25, color="C0", label=f"{pct[0]} – {pct[2]} (empirical)")
+    for i, c in enumerate(("C0", "C1", "C0")):
+        label = f"{ci} of each percentile, where n allows" if i == 0 else None
+        ax.fill_between(t, env.lower[i], env.upper[i], color=c, alpha=0.35, lw=0, label=label)
+    ax.plot(t, med, lw=2, color="C1", label=f"median ({pct[1]})")
+    ax.plot(t, lo, lw=1, color="C0")
+    ax.plot(t, hi, lw=1, color="C0")
     ax.axhline(safe_m, color="r", lw=1, label=f"safe distance {safe_m:g} m")
     ax.set_xlabel("time after separation [s]")
     ax.set_ylabel("d_rel [m]")
@@ -107,12 +147,14 @@ def mc_figures(out: Path, table: dict, params, sc, st_json: dict) -> list[Path]:
     ax.grid(alpha=0.3)
     paths.append(_save(fig, out / "payload_drag_pdf.png"))
 
+    t_grid = np.asarray(st_json["grid"]["t_s"], dtype=float)
     paths.append(
-        envelope(
+        percentile_band(
             out / "envelope.png",
-            st_json["grid"],
+            t_grid,
+            percentile_envelope(table["d_rel_grid_m"][ok]),
             sc.analysis.safe_distance_m,
-            f"Monte Carlo, {int(ok.sum())} samples",
+            f"Monte Carlo, {int(ok.sum())} samples: empirical percentiles",
         )
     )
     return paths
@@ -120,7 +162,12 @@ def mc_figures(out: Path, table: dict, params, sc, st_json: dict) -> list[Path]:
 
 def fosm_figures(out: Path, st_json: dict, safe_m: float) -> list[Path]:
     """envelope.png (paper Fig. 2b) and importance.png."""
-    paths = [envelope(out / "envelope.png", st_json["grid"], safe_m, "FOSM (Eq. 7.1)")]
+    paths = [
+        envelope(
+            out / "envelope.png", st_json["grid"], safe_m, "FOSM (Eq. 7.1)",
+            band_label="FOSM E ± 3σ (normal law)",
+        )  # fmt: skip
+    ]
     times = [f"{t:g}" for t in st_json["analysis_times_s"]]
     labels = [q["label"] for q in st_json["parameters"]]
     fig, ax = plt.subplots(figsize=(7, 3.8), dpi=110)
