@@ -12,7 +12,7 @@ import rerun.blueprint as rrb
 
 from sepmj.core import scenario
 from sepmj.sim import engine
-from sepmj.views import record
+from sepmj.views import record, record_blueprint
 from tests.rrd_helpers import assert_verifies, series
 from tests.rrd_helpers import chunks as read_chunks
 
@@ -42,6 +42,13 @@ EXPECTED_ENTITIES = (
     "plots/drag/payload",
     "plots/drag/chute",
     "plots/thrust",
+    "plots/alpha/booster",
+    "plots/alpha/payload",
+    "plots/chute_cd_s",
+    "world/frames/payload",
+    "world/frames/booster",
+    "world/frames/payload/relative/booster",
+    "world/frames/booster/relative/payload",
     "events",
 )
 
@@ -142,7 +149,36 @@ def test_no_trace_rejected(run, tmp_path):
         record.write_recording(tmp_path / "x.rrd", res, eng.vehicle, sc, world=1)
 
 
+def test_stage_frames_follow_the_cgs(run, rrd):
+    _, _, res = run
+    tr = res.trace.arrays()
+    chunks = read_chunks(rrd)
+    origin = tr["booster_pos"][0, 0]
+    for stage in ("booster", "payload"):
+        _, trans = series(chunks[f"world/frames/{stage}"], "Transform3D:translation")
+        trans = np.array([v[0] for v in trans])
+        np.testing.assert_allclose(trans, tr[f"{stage}_pos"][:, 0] - origin, atol=1e-3)
+
+
+def test_recording_name(rrd):
+    names = [
+        rb.column(col).to_pylist()[0][0]
+        for ch in read_chunks(rrd).get("__properties", [])
+        for rb in [ch.to_record_batch()]
+        for col in rb.schema.names
+        if col.endswith(":name")
+    ]
+    assert "separation: paper" in [str(n) for n in names], names
+
+
 def test_default_blueprint():
     bp = record.default_blueprint()
     assert isinstance(bp, rrb.Blueprint)
-    assert isinstance(record.default_blueprint(tracking_entity=None), rrb.Blueprint)
+    eye = record_blueprint.eye_for(np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]]), 1.0)
+    assert eye.look_target == (5.0, 0.0, 0.0)
+    assert isinstance(record.default_blueprint(eyes={"payload": eye}, video=True), rrb.Blueprint)
+
+
+def test_every_series_has_a_panel():
+    shown = {p for view in record_blueprint.plot_grid().contents for p in view.contents}
+    assert set(record.SERIES) | {record_blueprint.SAFE_PATH} == shown

@@ -15,10 +15,17 @@ Layout of the recording (timeline "sim_time", a duration: s after clamp release)
 - `world/chute`: the parachute as a point, radius growing with S*C_D;
   `world/riser`: a line strip from the payload's riser attachment to the chute.
 - `world/trajectory/booster`, `world/trajectory/payload`: static CG paths.
+- `world/frames/booster`, `world/frames/payload`: a translation-only Transform3D
+  per sample that follows the stage CG (world axes): the frames of the stage
+  views of `default_blueprint` (`sepmj.views.record_blueprint`). Under each,
+  `relative/<other stage>`: the other stage's CG path relative to this one, static.
 - `plots/...`: Scalars with SeriesLines styling (see `SERIES`), plus
   `plots/d_rel/safe_distance`, the analysis safe distance as a constant line.
 - `events`: TextLog entries at clamp release, bag ejection, line stretch, disreef,
   spring stroke end and, for a failed world, the failure.
+
+The recording is named "separation: <scenario name>" (Rerun's recording name
+property), so the viewer lists it by more than its id.
 
 3D positions are written relative to `origin_m`, the booster CG at the first
 sample (logged as static AnyValues on `world`), because Rerun stores positions
@@ -30,19 +37,27 @@ float64 and carry the trace values exactly.
 from __future__ import annotations
 
 import uuid
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 
 from sepmj.core.schema import Scenario
 from sepmj.physics import parachute
 from sepmj.sim.engine import RunResult
 from sepmj.sim.model import Vehicle
+from sepmj.views.record_blueprint import (
+    FRAMES,
+    SAFE_PATH,
+    TIMELINE,
+    Eye,
+    default_blueprint,
+    eye_for,
+)
 from sepmj.views.record_geometry import STAGES, log_geometry, xyzw
 
-TIMELINE = "sim_time"
+__all__ = ["SERIES", "TIMELINE", "default_blueprint", "durations", "write_recording"]
 
 # Scalar series: entity path -> (trace key, legend name, RGB colour, scale to plot units).
 SERIES: dict[str, tuple[str, str, tuple[int, int, int], float]] = {
@@ -62,15 +77,40 @@ SERIES: dict[str, tuple[str, str, tuple[int, int, int], float]] = {
     "plots/thrust": ("thrust", "residual thrust [N]", (200, 40, 40), 1.0),
     "plots/chute_cd_s": ("chute_cd_s", "chute S*C_D [m^2]", (230, 190, 20), 1.0),
 }
-SAFE_PATH = "plots/d_rel/safe_distance"
 STAGE_RGB = {"booster": (220, 110, 40), "payload": (60, 110, 220)}
 CHUTE_RGB = (240, 200, 30)
 CHUTE_MIN_RADIUS_M = 0.12  # the stowed bag's drawn radius
+# The stage views hold at least this much around the stage CG in view (m): the
+# payload with its nose, the booster with the payload's aft end at release.
+PAYLOAD_VIEW_MIN_M = 3.0
+BOOSTER_VIEW_MIN_M = 2.5
+SPRING_WINDOW_S = 0.1  # the spring panel shows at least the first 0.1 s
 
 
 def durations(t_s: np.ndarray) -> np.ndarray:
     """Times in s as timedelta64[ns], rounded (not truncated) to the nanosecond."""
     return np.rint(np.asarray(t_s, dtype=float) * 1e9).astype(np.int64).astype("timedelta64[ns]")
+
+
+def view_eyes(tr: dict[str, np.ndarray], world: int) -> dict[str, Eye]:
+    """The fixed eye of each 3D view (see `default_blueprint`), m.
+
+    The payload view holds the payload and the parachute over the whole run; the
+    booster view the booster and, at release, the payload's aft end; the
+    inertial view both trajectories.
+
+    Args:
+        tr: the trace arrays, (T, N, 3) m positions.
+        world: which world.
+    """
+    payload = tr["payload_pos"][:, world]
+    chute = tr["chute_pos"][:, world] - payload
+    paths = np.vstack([tr[f"{s}_pos"][:, world] - tr["booster_pos"][0, world] for s in STAGES])
+    return {
+        "payload": eye_for(np.vstack([chute, np.zeros((1, 3))]), PAYLOAD_VIEW_MIN_M),
+        "booster": eye_for(np.zeros((1, 3)), BOOSTER_VIEW_MIN_M),
+        "inertial": eye_for(paths, 1.0),
+    }
 
 
 def _events(
@@ -111,68 +151,6 @@ def _events(
     return out
 
 
-def default_blueprint(
-    *, tracking_entity: str | None = "world/payload", video: bool = False
-) -> rrb.Blueprint:
-    """The viewer layout: the 3D scene beside the time-series panels.
-
-    Panels: d_rel with the safe-distance line; clearance; Mach; dynamic pressure;
-    spring force and riser tension; drag and thrust; the events log. The 3D view
-    shows `world/**`, hides the collision geoms and, if tracking_entity is given,
-    keeps its eye on that entity (Rerun's EyeControls3D tracking).
-
-    Args:
-        tracking_entity: entity path the 3D eye follows, or None for a free eye.
-        video: add a view of the rendered key frames (`video/keyframe`).
-    """
-    eye = rrb.EyeControls3D(tracking_entity=tracking_entity) if tracking_entity else None
-    hidden = {f"world/{s}/collision": rrb.EntityBehavior(visible=False) for s in STAGES}
-    scene = rrb.Spatial3DView(
-        name="stack",
-        origin="world",
-        contents="$origin/**",
-        eye_controls=eye,
-        overrides=hidden,
-    )
-
-    def plot(name: str, *paths: str) -> rrb.TimeSeriesView:
-        return rrb.TimeSeriesView(
-            name=name,
-            origin="/",
-            contents=list(paths),
-            plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
-        )
-
-    plots = rrb.Grid(
-        plot("d_rel [m]", "plots/d_rel/d_rel", SAFE_PATH),
-        plot("clearance [m]", "plots/clearance"),
-        plot("Mach", "plots/mach/booster", "plots/mach/payload"),
-        plot("q [Pa]", "plots/q/booster", "plots/q/payload"),
-        plot("spring force, riser tension [N]", "plots/spring_force", "plots/riser_tension"),
-        plot(
-            "drag, thrust [N]",
-            "plots/drag/booster",
-            "plots/drag/payload",
-            "plots/drag/chute",
-            "plots/thrust",
-        ),
-        grid_columns=2,
-    )
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Vertical(
-                scene,
-                *([rrb.Spatial2DView(name="rendered key frames", origin="video")] if video else []),
-                rrb.TextLogView(name="events", origin="events"),
-                row_shares=[4, 3, 1] if video else [4, 1],
-            ),
-            plots,
-            column_shares=[1, 1],
-        ),
-        rrb.TimePanel(timeline=TIMELINE),
-    )
-
-
 def write_recording(
     path: str | Path,
     result: RunResult,
@@ -182,6 +160,8 @@ def write_recording(
     world: int = 0,
     application_id: str = "sepmj",
     frames: list[tuple[float, np.ndarray]] | None = None,
+    recording_name: str | None = None,
+    sinks: Sequence[rr.FileSink | rr.GrpcSink | rr.GrpcServerSink] = (),
 ) -> Path:
     """Write one world of a traced run to an .rrd file.
 
@@ -194,6 +174,10 @@ def write_recording(
         application_id: the Rerun application id (the viewer keys blueprints on it).
         frames: rendered key frames, (time after release s, (H, W, 3) uint8) each,
             logged as images under `video/keyframe` (see `sepmj.views.render`).
+        recording_name: the name the viewer lists the recording by (default:
+            "separation: <scenario name>[, world k]").
+        sinks: live Rerun sinks (a viewer over gRPC, see `sepmj.views.live`) that
+            get the same stream as the file.
 
     Returns:
         The path written, once the file is complete (flushed and closed).
@@ -218,9 +202,20 @@ def write_recording(
     times = [rr.TimeColumn(TIMELINE, duration=durations(t))]
     origin = np.asarray(tr["booster_pos"][0, world], dtype=float)
 
+    blueprint = default_blueprint(
+        eyes=view_eyes(tr, world),
+        spring_window_s=(-0.01, max(SPRING_WINDOW_S, 3.0 * float(result.stroke_end_s[world]))),
+        video=bool(frames),
+    )
     rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
-    rec.save(path, default_blueprint=default_blueprint(video=bool(frames)))
+    if sinks:
+        rec.set_sinks(rr.FileSink(path), *sinks, default_blueprint=blueprint)
+    else:
+        rec.save(path, default_blueprint=blueprint)
     try:
+        if recording_name is None:
+            recording_name = f"separation: {scenario.name}" + (f", world {world}" if world else "")
+        rec.send_recording_name(recording_name)
         for t_f, img in frames or ():
             rec.set_time(TIMELINE, duration=float(t_f))
             rec.log("video/keyframe", rr.Image(img).compress(jpeg_quality=90))
@@ -232,7 +227,9 @@ def write_recording(
             pos = tr[f"{stage}_pos"][:, world] - origin
             rec.log(
                 f"world/trajectory/{stage}",
-                rr.LineStrips3D([pos], colors=[STAGE_RGB[stage]], radii=[0.01]),
+                rr.LineStrips3D(
+                    [pos], colors=[STAGE_RGB[stage]], radii=rr.components.Radius.ui_points(1.5)
+                ),
                 static=True,
             )
 
@@ -245,6 +242,20 @@ def write_recording(
                     translation=tr[f"{stage}_pos"][:, world] - origin,
                     quaternion=xyzw(tr[f"{stage}_quat"][:, world]),
                 ),
+            )
+        # Frames that follow each stage CG, world axes (translation only), for the
+        # stage views; in each, the other stage's path relative to this one.
+        for stage, other in (("payload", "booster"), ("booster", "payload")):
+            rec.send_columns(
+                f"{FRAMES}/{stage}",
+                indexes=times,
+                columns=rr.Transform3D.columns(translation=tr[f"{stage}_pos"][:, world] - origin),
+            )
+            rel = tr[f"{other}_pos"][:, world] - tr[f"{stage}_pos"][:, world]
+            rec.log(
+                f"{FRAMES}/{stage}/relative/{other}",
+                rr.LineStrips3D([rel], colors=[STAGE_RGB[other]], radii=[0.02]),
+                static=True,
             )
         chute = tr["chute_pos"][:, world] - origin
         # radius of a disc of area S*C_D: grows from the bag to the open canopy
