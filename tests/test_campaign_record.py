@@ -11,7 +11,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from sepmj.core.errors import SepmjError
-from sepmj.uq import runner, store
+from sepmj.uq import envelope, runner, store
 from sepmj.views import campaign_record
 from tests.rrd_helpers import assert_verifies, series
 from tests.rrd_helpers import chunks as read_chunks
@@ -32,6 +32,9 @@ WORST_ENTITIES = (
     "worst/world/payload/geom/payload_visual",
     "worst/world/booster/collision/booster_body",
     "worst/plots/d_rel/d_rel",
+    "worst/plots/clearance",
+    "worst/world/frames/payload",
+    "worst/world/frames/booster",
     "worst/events",
 )
 
@@ -108,8 +111,9 @@ def test_entities_present(rrd, stats):
     chunks = read_chunks(rrd)
     expected = [
         campaign_record.MEAN_PATH,
-        campaign_record.PLUS_PATH,
-        campaign_record.MINUS_PATH,
+        campaign_record.MEDIAN_PATH,
+        campaign_record.LOW_PATH,
+        campaign_record.HIGH_PATH,
         campaign_record.SAFE_PATH,
         campaign_record.TRAJECTORIES_PATH,
         campaign_record.SUMMARY_PATH,
@@ -122,21 +126,30 @@ def test_entities_present(rrd, stats):
     assert not [e for e in chunks if e.startswith("world")]
 
 
-def test_envelope_matches_stats(rrd, stats):
+def test_envelope_is_the_empirical_percentiles(rrd, stats, samples):
     chunks = read_chunks(rrd)
     grid = stats["grid"]
     t_grid = np.array(grid["t_s"])
-    mean, std = np.array(grid["mean"]), np.array(grid["std"])
+    ok = ~samples["failed"].astype(bool)
+    env = envelope.percentile_envelope(samples["d_rel_grid_m"][ok])
+    low, median, high = env.values
     for path, expected in (
-        (campaign_record.MEAN_PATH, mean),
-        (campaign_record.PLUS_PATH, mean + 3 * std),
-        (campaign_record.MINUS_PATH, mean - 3 * std),
+        (campaign_record.MEAN_PATH, np.array(grid["mean"])),
+        (campaign_record.LOW_PATH, low),
+        (campaign_record.MEDIAN_PATH, median),
+        (campaign_record.HIGH_PATH, high),
     ):
         t, vals = series(chunks[path], "Scalars:scalars")
         assert len(vals) == len(t_grid) == 13  # 0 .. 0.6 s every 50 ms
         np.testing.assert_allclose(t, t_grid, rtol=0, atol=1e-9)
-        # Scalars are float64: the stats.json values come back exactly
+        # Scalars are float64: the values come back exactly
         np.testing.assert_array_equal(np.array([v[0] for v in vals]), expected)
+    # no normal-law band in a Monte Carlo recording
+    assert not [e for e in chunks if "sigma" in e]
+    # with 12 samples the median has a 95 % interval, the 0.135 % quantile no lower bound
+    _, lo = series(chunks[f"{campaign_record.CI_ROOT}/p50/lower"], "Scalars:scalars")
+    np.testing.assert_array_equal([v[0] for v in lo], env.lower[1])
+    assert f"{campaign_record.CI_ROOT}/p0.135/lower" not in chunks
 
 
 def test_safe_distance_line(rrd, mc, stats):
@@ -205,6 +218,22 @@ def test_worst_sample(rrd, stats, samples):
     assert d[j][0] == pytest.approx(samples["d_rel_grid_m"][row, -1], rel=1e-9)
     origin = _static(chunks["worst/world"], "origin_m")
     assert len(origin) == 3
+    # its smallest clearance after the stroke, marked where it happens
+    t, c = series(chunks[campaign_record.WORST_MIN_PATH], "Scalars:scalars")
+    assert len(t) == 1 and 0 < t[0] < 0.6
+    tc, clear = series(chunks["worst/plots/clearance"], "Scalars:scalars")
+    assert c[0][0] == pytest.approx(clear[int(np.argmin(np.abs(tc - t[0])))][0], rel=1e-9)
+
+
+def test_recording_name(rrd):
+    names = [
+        rb.column(col).to_pylist()[0][0]
+        for ch in read_chunks(rrd).get("__properties", [])
+        for rb in [ch.to_record_batch()]
+        for col in rb.schema.names
+        if col.endswith(":name")
+    ]
+    assert any(str(n).startswith("campaign: ") for n in names), names
 
 
 def test_histograms(rrd, stats, samples):
@@ -224,6 +253,10 @@ def test_histograms(rrd, stats, samples):
         np.testing.assert_allclose(centres, 0.5 * (edges[:-1] + edges[1:]), rtol=0, atol=1e-12)
         np.testing.assert_allclose(widths, np.diff(edges), rtol=1e-6)
         assert values.sum() == ok.sum()
+        # the safe distance as one red bar, as tall as the highest bin
+        m = chunks[f"{campaign_record.histogram_path(t)}/safe_distance"]
+        assert _tensor(_static(m, "BarChart:values")).tolist() == [counts.max()]
+        assert _tensor(_static(m, "BarChart:abscissa")).tolist() == [15.0]
 
 
 def test_summary(rrd, stats):
@@ -253,6 +286,4 @@ def test_incomplete_campaign(tmp_path):
 def test_campaign_blueprint():
     assert isinstance(campaign_record.campaign_blueprint(), rrb.Blueprint)
     assert isinstance(campaign_record.campaign_blueprint([0.6, 3.0]), rrb.Blueprint)
-    assert isinstance(
-        campaign_record.campaign_blueprint([0.6], tracking_entity=None), rrb.Blueprint
-    )
+    assert isinstance(campaign_record.campaign_blueprint([0.6], worst_index=3), rrb.Blueprint)

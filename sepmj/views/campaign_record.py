@@ -1,18 +1,23 @@
-"""A Rerun recording of a Monte Carlo campaign: envelope, sampled runs, worst run, histograms.
+"""A Rerun recording of a Monte Carlo campaign: envelope, sampled runs, min-clearance run.
 
 `write_campaign_recording` turns a complete Monte Carlo campaign directory
 (`samples.npz`, `stats.json`, `campaign.json`, `scenario.toml`; see
 `sepmj.uq.runner`) into one `.rrd` file that the Rerun Viewer opens with
-`campaign_blueprint()`'s layout. Everything goes through an explicit
-`rr.RecordingStream`; the global recording is never touched.
+`campaign_blueprint()`'s layout (`sepmj.views.campaign_blueprint`). Everything
+goes through an explicit `rr.RecordingStream`; the global recording is never
+touched. The recording is named "campaign: <scenario> (<runs> runs)".
 
 Layout of the recording (timeline "sim_time", a duration: s after clamp
 release, as in `sepmj.views.record`):
 
-- `plots/envelope/mean`, `plots/envelope/plus3sigma`, `plots/envelope/minus3sigma`:
-  Scalars, E[d_rel] and E +- 3 sigma on the campaign's 50 ms grid (stats.json
-  `grid`, exact float64); `plots/envelope/safe_distance`: the scenario's
-  (nominal) safe distance as a constant line over the grid.
+- `plots/envelope/p0.135`, `plots/envelope/median`, `plots/envelope/p99.865`:
+  Scalars, the empirical 0.135 %, 50 % and 99.865 % quantiles of d_rel over the
+  good samples on the campaign's 50 ms grid (`samples.npz` `d_rel_grid_m`,
+  `sepmj.uq.envelope`), no normal law assumed; `plots/envelope/ci/<p>/lower`
+  and `.../upper`: each quantile's distribution-free 95 % interval, logged only
+  at the grid times where the sample is large enough for that bound to exist;
+  `plots/envelope/mean`: E[d_rel] (stats.json `grid`); `plots/envelope/safe_distance`:
+  the scenario's (nominal) safe distance as a constant line over the grid.
 - `plots/trajectories`: the d_rel(t) curves of up to `max_trajectories` good
   samples (`samples.npz` `d_rel_grid_m`), chosen reproducibly by
   `trajectory_sample`. They are logged as ONE entity holding a batch of scalars
@@ -22,19 +27,24 @@ release, as in `sepmj.views.record`):
   SeriesLines (thin grey, one legend name "sample <index>" per curve) and
   AnyValues `sample_index`, the campaign sample index of each instance, in
   instance order (ascending).
-- `worst/...`: the worst-clearance sample (stats.json `worst_clearance_sample`)
-  re-run alone with trace and written by `sepmj.views.record.write_recording`, exactly
-  the single-run recording, every entity moved under `worst/`:
-  `worst/world/booster`, `worst/world/payload` (with `geom/...`, `collision/...`),
-  `worst/world/chute`, `worst/world/riser`, `worst/world/trajectory/...`,
+- `worst/...`: the min-clearance sample (stats.json `worst_clearance_sample`:
+  the smallest clearance after the spring stroke) re-run alone with trace and
+  written by `sepmj.views.record.write_recording`, exactly the single-run
+  recording, every entity moved under `worst/`: `worst/world/booster`,
+  `worst/world/payload` (with `geom/...`, `collision/...`), `worst/world/chute`,
+  `worst/world/riser`, `worst/world/trajectory/...`, `worst/world/frames/...`,
   `worst/plots/...`, `worst/events`. `worst` itself holds static AnyValues:
   the sample index and whether the re-run reproduced the stored outputs exactly.
+  `plots/worst_clearance/minimum`: SeriesPoints, that smallest clearance after
+  the stroke at its time, m.
 - `histograms/d_rel_at_<t>s` (t as `f"{t:g}"`, e.g. `d_rel_at_0.6s`): static
   BarChart of d_rel at each analysis time over the good samples, `HIST_BINS`
   equal bins; `abscissa` is the bin centres and `widths` the bin widths, so the
   x axis is d_rel in m; static AnyValues `bin_edges_m`, `time_after_release_s`.
+  Under it, `safe_distance`: one red bar at the safe distance, as tall as the
+  highest bin.
 - `summary`: static TextDocument (markdown): runs, failures, seed, the d_rel
-  moments and P(d_rel < safe) at each analysis time, the worst sample.
+  percentiles and P(d_rel < safe) at each analysis time, the min-clearance sample.
 """
 
 from __future__ import annotations
@@ -47,35 +57,54 @@ from pathlib import Path
 
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 
 from sepmj.core.errors import SepmjError
 from sepmj.sim.engine import Engine
 from sepmj.uq import store, uncertainty
+from sepmj.views.campaign_blueprint import (
+    CI_ROOT,
+    ENVELOPE,
+    HIGH_PATH,
+    HISTOGRAM_ROOT,
+    LOW_PATH,
+    MEAN_PATH,
+    MEDIAN_PATH,
+    SAFE_PATH,
+    SUMMARY_PATH,
+    TRAJECTORIES_PATH,
+    WORST_MIN_PATH,
+    WORST_ROOT,
+    campaign_blueprint,
+    histogram_path,
+)
+from sepmj.views.campaign_series import MEAN_RGB, SAFE_RGB, log_envelope, log_histogram
 from sepmj.views.campaign_summary import summary_markdown
-from sepmj.views.record import STAGES, TIMELINE, durations, write_recording
+from sepmj.views.record import TIMELINE, durations, view_eyes, write_recording
 
-ENVELOPE = "plots/envelope"
-MEAN_PATH = f"{ENVELOPE}/mean"
-PLUS_PATH = f"{ENVELOPE}/plus3sigma"
-MINUS_PATH = f"{ENVELOPE}/minus3sigma"
-SAFE_PATH = f"{ENVELOPE}/safe_distance"
-TRAJECTORIES_PATH = "plots/trajectories"
-WORST_ROOT = "worst"
-HISTOGRAM_ROOT = "histograms"
-SUMMARY_PATH = "summary"
+__all__ = [
+    "ENVELOPE",
+    "HISTOGRAM_ROOT",
+    "HIST_BINS",
+    "MEAN_PATH",
+    "MEDIAN_PATH",
+    "LOW_PATH",
+    "HIGH_PATH",
+    "CI_ROOT",
+    "SAFE_PATH",
+    "SUMMARY_PATH",
+    "TRAJECTORIES_PATH",
+    "WORST_ROOT",
+    "WORST_MIN_PATH",
+    "campaign_blueprint",
+    "histogram_path",
+    "trajectory_sample",
+    "write_campaign_recording",
+]
+
 HIST_BINS = 60
 
-MEAN_RGB = (20, 20, 20)
-SIGMA_RGB = (230, 120, 20)
-SAFE_RGB = (200, 40, 40)
 TRAJECTORY_RGBA = (140, 140, 140, 110)
-HIST_RGB = (60, 110, 220)
-
-
-def histogram_path(t_s: float) -> str:
-    """Entity path of the d_rel histogram at t_s s after release."""
-    return f"{HISTOGRAM_ROOT}/d_rel_at_{t_s:g}s"
+WORST_MIN_RGB = (240, 60, 200)
 
 
 def trajectory_sample(
@@ -96,70 +125,6 @@ def trajectory_sample(
     return np.sort(chosen).astype(np.int64)
 
 
-def campaign_blueprint(
-    analysis_times_s: Sequence[float] = (),
-    *,
-    tracking_entity: str | None = f"{WORST_ROOT}/world/payload",
-) -> rrb.Blueprint:
-    """The viewer layout of a campaign recording.
-
-    Left: the d_rel time series (E, E +- 3 sigma, safe distance, the sampled
-    curves and the worst sample's d_rel; no legend, the 200 curves would bury
-    it: the view's name gives the colours) above one bar chart per analysis time.
-    Right: the worst sample's 3D scene (collision geoms hidden; the eye follows
-    tracking_entity unless None) above tabs with the summary text and the worst
-    sample's events.
-
-    Args:
-        analysis_times_s: the campaign's analysis times (one histogram view each).
-        tracking_entity: entity path the 3D eye follows, or None for a free eye.
-    """
-    envelope = rrb.TimeSeriesView(
-        name="d_rel [m]: E (black), E±3σ (orange), safe (red), samples (grey), worst (blue)",
-        origin="/",
-        contents=[
-            TRAJECTORIES_PATH,
-            MEAN_PATH,
-            PLUS_PATH,
-            MINUS_PATH,
-            SAFE_PATH,
-            f"{WORST_ROOT}/plots/d_rel/d_rel",
-        ],
-        plot_legend=rrb.PlotLegend(visible=False),
-    )
-    hist_views = [
-        rrb.BarChartView(name=f"d_rel at {t:g} s [m]", origin=histogram_path(t), contents="$origin")
-        for t in analysis_times_s
-    ]
-    left = (
-        rrb.Vertical(envelope, rrb.Horizontal(*hist_views), row_shares=[3, 2])
-        if hist_views
-        else envelope
-    )
-    eye = rrb.EyeControls3D(tracking_entity=tracking_entity) if tracking_entity else None
-    scene = rrb.Spatial3DView(
-        name="worst-clearance sample",
-        origin=f"{WORST_ROOT}/world",
-        contents="$origin/**",
-        eye_controls=eye,
-        overrides={
-            f"{WORST_ROOT}/world/{s}/collision": rrb.EntityBehavior(visible=False) for s in STAGES
-        },
-    )
-    texts = rrb.Tabs(
-        rrb.TextDocumentView(name="summary", origin=SUMMARY_PATH, contents="$origin"),
-        rrb.TextLogView(name="worst sample events", origin=f"{WORST_ROOT}/events"),
-    )
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            left,
-            rrb.Vertical(scene, texts, row_shares=[3, 2]),
-            column_shares=[1, 1],
-        ),
-        rrb.TimePanel(timeline=TIMELINE),
-    )
-
-
 def _read_stats(campaign_dir: Path) -> dict:
     p = campaign_dir / store.STATS
     try:
@@ -177,8 +142,14 @@ def _read_stats(campaign_dir: Path) -> dict:
     return st
 
 
-def _log_worst(rec: rr.RecordingStream, sc, params, table: dict, k: int, tmpdir: Path) -> dict:
-    """Re-run sample k alone, traced, and send its single-run recording under `worst/`."""
+def _rerun_worst(sc, params, table: dict, k: int, tmpdir: Path) -> tuple[list, dict]:
+    """Re-run sample k alone, traced: its single-run recording's chunks under `worst/`, and facts.
+
+    Returns:
+        (chunks, info): info holds "index", "reproduces", "min_clearance_m",
+        "min_clearance_t_s" (s after release, NaN if none after the stroke),
+        "inputs" and "eyes" (the stage views' eyes, `sepmj.views.record.view_eyes`).
+    """
     row = int(np.searchsorted(table["index"], k))
     if row >= len(table["index"]) or int(table["index"][row]) != k:
         raise SepmjError(f"sample {k} is not in {store.SAMPLES_NPZ}")
@@ -197,18 +168,27 @@ def _log_worst(rec: rr.RecordingStream, sc, params, table: dict, k: int, tmpdir:
         for c in rr.chunk.RrdReader(single).stream().to_chunks()
         if not c.entity_path.lstrip("/").startswith("__")  # recording properties
     ]
-    rec.send_chunks(chunks)
-    rec.log(
-        WORST_ROOT,
-        rr.AnyValues(sample_index=k, reproduces_stored_outputs_exactly=same),
-        static=True,
-    )
-    return {
+    tr = res.trace.arrays()
+    t = np.asarray(tr["t_s"], dtype=float)
+    c = np.asarray(tr["clearance"][:, 0], dtype=float)
+    after = (t >= float(res.stroke_end_s[0])) & np.isfinite(c) & (np.abs(c) < 1e30)
+    t_min = float(t[after][np.argmin(c[after])]) if after.any() else float("nan")
+    info = {
         "index": k,
         "reproduces": same,
         "min_clearance_m": float(res.min_clearance_after_stroke_m[0]),
+        "min_clearance_t_s": t_min,
         "inputs": {q.path: float(x[i]) for i, q in enumerate(params)},
+        "eyes": view_eyes(tr, 0),
     }
+    return chunks, info
+
+
+def _clearance_window(worst: dict | None) -> tuple[float, float] | None:
+    """The clearance panel's time window: up to 4 x the time of the minimum, >= 0.25 s."""
+    if worst is None or not np.isfinite(worst["min_clearance_t_s"]):
+        return None
+    return (-0.01, max(0.25, 4.0 * worst["min_clearance_t_s"]))
 
 
 def write_campaign_recording(
@@ -217,6 +197,7 @@ def write_campaign_recording(
     *,
     max_trajectories: int = 200,
     application_id: str = "sepmj-campaign",
+    sinks: Sequence[rr.FileSink | rr.GrpcSink | rr.GrpcServerSink] = (),
 ) -> Path:
     """Write a complete Monte Carlo campaign to an .rrd file (see the module docstring).
 
@@ -225,6 +206,7 @@ def write_campaign_recording(
         campaign_dir: a complete Monte Carlo campaign directory (samples.npz, stats.json).
         max_trajectories: at most this many sampled d_rel curves (0: none).
         application_id: the Rerun application id (the viewer keys blueprints on it).
+        sinks: live Rerun sinks (see `sepmj.views.live`) that get the same stream.
 
     Returns:
         The path written, once the file is complete (flushed and closed).
@@ -260,24 +242,43 @@ def write_campaign_recording(
     t_grid = np.asarray(grid["t_s"], dtype=float)
     safe = float(sc.analysis.safe_distance_m)
 
+    # The min-clearance sample first: its eyes go into the blueprint.
+    worst, worst_chunks = None, []
+    k = st.get("worst_clearance_sample")
+    if k is not None:
+        with tempfile.TemporaryDirectory(prefix="sepmj-worst-") as tmp:
+            worst_chunks, worst = _rerun_worst(sc, params, table, int(k), Path(tmp))
+    blueprint = campaign_blueprint(
+        times_s,
+        worst_index=None if worst is None else worst["index"],
+        eyes=None if worst is None else worst["eyes"],
+        clearance_window_s=_clearance_window(worst),
+    )
+
     path.parent.mkdir(parents=True, exist_ok=True)
     rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
-    rec.save(path, default_blueprint=campaign_blueprint(times_s))
+    if sinks:
+        rec.set_sinks(rr.FileSink(path), *sinks, default_blueprint=blueprint)
+    else:
+        rec.save(path, default_blueprint=blueprint)
     try:
+        rec.send_recording_name(f"campaign: {st.get('scenario', sc.name)} ({st['runs']} runs)")
         grid_times = [rr.TimeColumn(TIMELINE, duration=durations(t_grid))]
+        good_curves = table["d_rel_grid_m"][ok]
 
         # ------------------------------------------------ envelope and safe line
+        if len(t_grid) and good_curves.shape[1:] == t_grid.shape:
+            log_envelope(rec, t_grid, good_curves)
         mean = np.asarray(grid["mean"], dtype=float)
-        std = np.asarray(grid["std"], dtype=float)
-        series = []
         if len(mean) == len(t_grid) and len(t_grid):
-            series.append((MEAN_PATH, "E[d_rel] [m]", MEAN_RGB, 2.0, mean))
-        if len(std) == len(t_grid) and len(t_grid):
-            series.append((PLUS_PATH, "E+3σ [m]", SIGMA_RGB, 1.5, mean + 3 * std))
-            series.append((MINUS_PATH, "E−3σ [m]", SIGMA_RGB, 1.5, mean - 3 * std))
-        for entity, name, rgb, width, values in series:
-            rec.log(entity, rr.SeriesLines(names=name, colors=[rgb], widths=width), static=True)
-            rec.send_columns(entity, indexes=grid_times, columns=rr.Scalars.columns(scalars=values))
+            rec.log(
+                MEAN_PATH,
+                rr.SeriesLines(names="E[d_rel] [m]", colors=[MEAN_RGB], widths=1.5),
+                static=True,
+            )
+            rec.send_columns(
+                MEAN_PATH, indexes=grid_times, columns=rr.Scalars.columns(scalars=mean)
+            )
         if len(t_grid):
             rec.log(
                 SAFE_PATH,
@@ -314,29 +315,36 @@ def write_campaign_recording(
 
         # ------------------------------------------------ histograms
         for j, t in enumerate(times_s):
-            d = table["d_rel_m"][ok, j]
-            d = d[np.isfinite(d)]
-            if not len(d):
-                continue
-            counts, edges = np.histogram(d, bins=HIST_BINS)
+            log_histogram(rec, t, table["d_rel_m"][ok, j], safe, HIST_BINS)
+
+        # ------------------------------------------------ min-clearance sample
+        if worst is not None:
+            rec.send_chunks(worst_chunks)
             rec.log(
-                histogram_path(t),
-                rr.BarChart(
-                    counts.astype(np.float64),
-                    color=HIST_RGB,
-                    abscissa=0.5 * (edges[:-1] + edges[1:]),
-                    widths=np.diff(edges),
+                WORST_ROOT,
+                rr.AnyValues(
+                    sample_index=worst["index"],
+                    reproduces_stored_outputs_exactly=worst["reproduces"],
                 ),
-                rr.AnyValues(bin_edges_m=edges, time_after_release_s=t),
                 static=True,
             )
-
-        # ------------------------------------------------ worst-clearance sample
-        worst = None
-        k = st.get("worst_clearance_sample")
-        if k is not None:
-            with tempfile.TemporaryDirectory(prefix="sepmj-worst-") as tmp:
-                worst = _log_worst(rec, sc, params, table, int(k), Path(tmp))
+            if np.isfinite(worst["min_clearance_t_s"]):
+                rec.log(
+                    WORST_MIN_PATH,
+                    rr.SeriesPoints(
+                        names="smallest after the stroke [m]",
+                        colors=[WORST_MIN_RGB],
+                        marker_sizes=[4.0],
+                    ),
+                    static=True,
+                )
+                rec.send_columns(
+                    WORST_MIN_PATH,
+                    indexes=[
+                        rr.TimeColumn(TIMELINE, duration=durations([worst["min_clearance_t_s"]]))
+                    ],
+                    columns=rr.Scalars.columns(scalars=[worst["min_clearance_m"]]),
+                )
 
         # ------------------------------------------------ summary
         text = summary_markdown(st, campaign_dir, safe, params, shown, int(ok.sum()), worst)

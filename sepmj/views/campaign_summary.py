@@ -42,32 +42,40 @@ def summary_markdown(
         "",
         "## d_rel at the analysis times",
         "",
-        "| t after release [s] | n | mean [m] | std [m] | E−3σ [m] | E+3σ [m] | min [m] "
-        "| max [m] | P(d_rel < safe) | 95 % CI | count |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "Empirical percentiles (P0.135 and P99.865 bound the same probability as a normal "
+        "law's E ± 3σ, without assuming one).",
+        "",
+        "| t [s] | n | mean [m] | std [m] | P0.135 [m] | median [m] | P99.865 [m] "
+        "| P(d_rel < safe) [95 % CI] |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for t in times:
         key = f"{t:g}"
         m = st["outputs"]["d_rel_m"].get(key, {})
+        pct = m.get("percentiles", {})
         p = st.get("p_unsafe", {}).get(key, {})
         ci = p.get("ci95") or [None, None]
         lines.append(
             f"| {key} | {m.get('n', 0)} | {_fmt(m.get('mean'))} | {_fmt(m.get('std'))} "
-            f"| {_fmt(m.get('minus3sigma'))} | {_fmt(m.get('plus3sigma'))} "
-            f"| {_fmt(m.get('min'))} | {_fmt(m.get('max'))} | {_fmt(p.get('p'))} "
-            f"| [{_fmt(ci[0])}, {_fmt(ci[1])}] | {p.get('count', '–')} |"
+            f"| {_fmt(pct.get('p0.135'))} | {_fmt(pct.get('p50'))} | {_fmt(pct.get('p99.865'))} "
+            f"| {_fmt(p.get('p'))} [{_fmt(ci[0])}, {_fmt(ci[1])}] |"
         )
     pr = st.get("p_recontact")
     if pr:
         lines += ["", f"P(recontact) = {_fmt(pr.get('p'))} ({pr.get('count')} of {pr.get('n')})"]
-    lines += ["", "## Worst-clearance sample", ""]
+    lines += ["", "## Min-clearance sample (the smallest clearance after the spring stroke)", ""]
     if worst is None:
         lines.append("none: every sample failed")
     else:
         lines += [
             f"- sample {worst['index']} (`worst/...`; replay with "
             f"`sepmj simulate --from {campaign_dir} --worst`)",
-            f"- min clearance after the spring stroke: {_fmt(worst['min_clearance_m'])} m",
+            f"- smallest clearance after the spring stroke: {_fmt(worst['min_clearance_m'])} m"
+            + (
+                f" at +{worst['min_clearance_t_s']:.3g} s"
+                if np.isfinite(worst.get("min_clearance_t_s", np.nan))
+                else ""
+            ),
             "- re-run reproduces the stored outputs exactly: "
             + ("yes" if worst["reproduces"] else "NO"),
             "- inputs: " + ", ".join(f"`{k}` = {v:.6g}" for k, v in worst["inputs"].items()),
@@ -77,7 +85,8 @@ def summary_markdown(
         "## Plotted curves",
         "",
         f"{len(shown)} of {n_good} good samples (`plots/trajectories`, chosen with "
-        f"numpy default_rng({st['seed']})); E and E±3σ over all {n_good} "
+        f"numpy default_rng({st['seed']})); the empirical P0.135, median and P99.865 "
+        f"with their 95 % order-statistic intervals, and E, over all {n_good} "
         "(`plots/envelope/...`), on the 50 ms grid.",
         "",
     ]
