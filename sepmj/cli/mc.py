@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from pathlib import Path
@@ -90,8 +91,12 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--rrd",
         action="store_true",
-        help="also write DIR/campaign.rrd, the campaign's Rerun recording",
+        help="also write DIR/campaign.rrd, the campaign's Rerun recording (implied by the "
+        "live viewer options below)",
     )
+    from sepmj.views import live
+
+    live.add_live_args(p)
     p.set_defaults(func=run)
 
 
@@ -159,14 +164,25 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
-    if args.rrd:
+    from sepmj.views import live
+
+    rrd = bool(args.rrd or live.wanted(args))
+    if rrd:
         from sepmj.views.campaign_record import write_campaign_recording
 
-        write_campaign_recording(out / "campaign.rrd", out)
+        sinks = live.live_sinks(args)
+        write_campaign_recording(out / "campaign.rrd", out, sinks=sinks)
+    # --stdout carries the recording: the text goes to stderr
+    text_to = sys.stderr if getattr(args, "stdout", False) else sys.stdout
     if not args.quiet:
-        print_stats(json.loads((out / "stats.json").read_text()))
+        with contextlib.redirect_stdout(text_to):
+            print_stats(json.loads((out / "stats.json").read_text()))
         print(
             f"  wrote {out}/: samples.npz, samples.csv, stats.json, convergence.png, "
             "histograms.png, payload_drag_pdf.png, envelope.png"
+            + (", campaign.rrd (Rerun recording: rerun campaign.rrd)" if rrd else ""),
+            file=text_to,
         )
+    if rrd:
+        live.finish(args, out / "campaign.rrd", sinks)
     return 0

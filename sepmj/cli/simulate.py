@@ -42,10 +42,25 @@ def add_parser(sub) -> None:
         help="also render one key frame per event (headless GL, as `sepmj render`) into the "
         "recording, so one file shows both",
     )
+    from sepmj.views import live
+
+    live.add_live_args(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    import contextlib
+    import sys
+
+    from sepmj.views import live
+
+    # --stdout carries the recording: the text goes to stderr
+    text_to = sys.stderr if getattr(args, "stdout", False) else sys.stdout
+    with contextlib.redirect_stdout(text_to):
+        return _run(args, live)
+
+
+def _run(args: argparse.Namespace, live) -> int:
     import numpy as np
 
     from sepmj.sim import engine
@@ -54,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
     sc, ov, k, stored = run_inputs(args)
     out = Path(args.out)
     check_writable(out)
+    sinks = live.live_sinks(args)
     eng = engine.Engine(sc, 1, ov, nthread=1)
     res = eng.run(trace=True)
     s = summary.summarize(res, sc)
@@ -87,7 +103,9 @@ def run(args: argparse.Namespace) -> int:
                 frames = [(t, rr_.frame(t)) for t in render.event_times(tr, res).values()]
             finally:
                 rr_.close()
-        record.write_recording(tmp / "separation.rrd", res, eng.vehicle, sc, frames=frames)
+        record.write_recording(
+            tmp / "separation.rrd", res, eng.vehicle, sc, frames=frames, sinks=sinks
+        )
         plots.relative_distance(tr, tmp / "relative_distance.png", sc.analysis.safe_distance_m)
         plots.inertial_positions(tr, tmp / "inertial_positions.png")
     if not args.quiet:
@@ -104,4 +122,5 @@ def run(args: argparse.Namespace) -> int:
             f"  wrote {out}/: separation.rrd, summary.json, relative_distance.png, "
             "inertial_positions.png"
         )
+    live.finish(args, out / "separation.rrd", sinks)
     return 1 if res.failed[0] else 0

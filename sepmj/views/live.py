@@ -1,0 +1,104 @@
+"""Rerun's usual live options on sepmj's commands, beside the .rrd file they always write.
+
+`add_live_args` adds Rerun's script options (`rr.script_add_args`: `--connect`,
+`--url`, `--serve`, `--save`, `--stdout`, `--headless`) and `--spawn` to a
+command's parser. The recording is written to its file in every case, the
+default for headless machines; the options add where else it goes:
+
+- `--spawn`: start a Rerun Viewer and stream to it;
+- `--connect [--url URL]`: stream to a running viewer;
+- `--serve`: host the recording over gRPC with a web viewer, until Ctrl-C;
+- `--save PATH`: also copy the file to PATH;
+- `--stdout`: also write the .rrd stream to standard output (`| rerun -`);
+  the command's own text then goes to standard error;
+- `--headless`: nothing more than the file (the default; kept for Rerun's CLI).
+
+The stream goes through an explicit `rr.RecordingStream` (its sinks come from
+`live_sinks`), never Rerun's global recording, so `rr.script_setup` is not used.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import rerun as rr
+
+SPAWN_PORT = 9876  # Rerun's default viewer port
+
+
+def add_live_args(parser: argparse.ArgumentParser) -> None:
+    """Add Rerun's live-viewer options to parser, in a group of their own."""
+    g = parser.add_argument_group(
+        "live Rerun viewer",
+        "Rerun's usual script options. The .rrd file is written in any case (the "
+        "default, for headless machines); these also send the recording elsewhere.",
+    )
+    rr.script_add_args(g)
+    g.add_argument(
+        "--spawn", action="store_true", help="start a Rerun Viewer and stream the recording to it"
+    )
+
+
+def wanted(args: argparse.Namespace) -> bool:
+    """Whether any live option beyond writing the file was given."""
+    return bool(
+        getattr(args, "spawn", False)
+        or getattr(args, "connect", False)
+        or getattr(args, "serve", False)
+        or getattr(args, "save", None)
+        or getattr(args, "stdout", False)
+    )
+
+
+def live_sinks(args: argparse.Namespace) -> list[rr.GrpcSink | rr.GrpcServerSink]:
+    """The Rerun sinks that --spawn, --connect and --serve ask for (spawning the viewer).
+
+    Call it before the computation, so that a spawned viewer is up when data comes.
+    """
+    sinks: list[rr.GrpcSink | rr.GrpcServerSink] = []
+    if getattr(args, "spawn", False):
+        exe = shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
+        rr.spawn(port=SPAWN_PORT, connect=False, executable_path=exe)
+        sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{SPAWN_PORT}/proxy"))
+    if getattr(args, "connect", False):
+        url = getattr(args, "url", None)
+        sink = rr.GrpcSink(url) if url else rr.GrpcSink()
+        if not any(str(s) == str(sink) for s in sinks):
+            sinks.append(sink)
+    if getattr(args, "serve", False):
+        sinks.append(rr.GrpcServerSink())
+    return sinks
+
+
+def finish(args: argparse.Namespace, path: Path, sinks: list) -> None:
+    """After the file at path is complete: --save and --stdout copies; --serve waits.
+
+    Args:
+        args: the parsed options.
+        path: the .rrd file written.
+        sinks: what `live_sinks` returned for args.
+    """
+    save = getattr(args, "save", None)
+    if save:
+        Path(save).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(path, save)
+    if getattr(args, "stdout", False):
+        # the process's own stdout: the command's text may be redirected to stderr
+        out = sys.__stdout__
+        out.flush()
+        with path.open("rb") as f:
+            shutil.copyfileobj(f, out.buffer)
+        out.buffer.flush()
+    servers = [s for s in sinks if isinstance(s, rr.GrpcServerSink)]
+    if servers:
+        rr.serve_web_viewer(open_browser=True, connect_to=servers[0].uri)
+        print(f"sepmj: serving {path.name} at {servers[0].uri}; Ctrl-C to stop", file=sys.stderr)
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
