@@ -33,8 +33,7 @@ WORST_ENTITIES = (
     "worst/world/booster/collision/booster_body",
     "worst/plots/d_rel/d_rel",
     "worst/plots/clearance",
-    "worst/world/frames/payload",
-    "worst/world/frames/booster",
+    "worst/world/payload/relative/booster",
     "worst/events",
 )
 

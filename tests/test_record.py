@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 import rerun as rr
@@ -45,10 +46,8 @@ EXPECTED_ENTITIES = (
     "plots/alpha/booster",
     "plots/alpha/payload",
     "plots/chute_cd_s",
-    "world/frames/payload",
-    "world/frames/booster",
-    "world/frames/payload/relative/booster",
-    "world/frames/booster/relative/payload",
+    "world/payload/relative/booster",
+    "world/booster/relative/payload",
     "events",
 )
 
@@ -149,15 +148,28 @@ def test_no_trace_rejected(run, tmp_path):
         record.write_recording(tmp_path / "x.rrd", res, eng.vehicle, sc, world=1)
 
 
-def test_stage_frames_follow_the_cgs(run, rrd):
+def test_relative_paths_in_body_frames(run, rrd):
     _, _, res = run
     tr = res.trace.arrays()
-    chunks = read_chunks(rrd)
-    origin = tr["booster_pos"][0, 0]
-    for stage in ("booster", "payload"):
-        _, trans = series(chunks[f"world/frames/{stage}"], "Transform3D:translation")
-        trans = np.array([v[0] for v in trans])
-        np.testing.assert_allclose(trans, tr[f"{stage}_pos"][:, 0] - origin, atol=1e-3)
+    (strips,) = _static_rows(read_chunks(rrd)["world/payload/relative/booster"])
+    rel = np.array(strips[0])
+    # the last point: the booster CG seen from the payload's body frame
+    q = tr["payload_quat"][-1, 0]
+    d = tr["booster_pos"][-1, 0] - tr["payload_pos"][-1, 0]
+    rot = np.zeros((3, 3))
+    mujoco.mju_quat2Mat(rot.ravel(), q)
+    np.testing.assert_allclose(rel[-1], rot.T @ d, rtol=1e-5, atol=1e-3)
+    assert len(rel) == len(range(0, len(tr["t_s"]), record.RELATIVE_STRIDE)) + (
+        (len(tr["t_s"]) - 1) % record.RELATIVE_STRIDE != 0
+    )
+
+
+def _static_rows(chunk_list):
+    return [
+        rb.column("LineStrips3D:strips").to_pylist()[0]
+        for rb in (c.to_record_batch() for c in chunk_list if c.is_static)
+        if "LineStrips3D:strips" in rb.schema.names
+    ]
 
 
 def test_recording_name(rrd):

@@ -5,7 +5,7 @@ the mean, the safe distance and the sampled curves; colours named in the title,
 a legend of 200 curves would bury the plot), the min-clearance sample's
 clearance with its minimum marked, and one histogram per analysis time with the
 safe distance as a red bar. Right: the min-clearance sample in the two stage
-views of a single-run recording (frames moving with each stage CG), above the
+views of a single-run recording (each in the stage's body frame), above the
 summary and that sample's events. Side panels collapsed, the time panel to its
 one-row bar.
 """
@@ -16,8 +16,7 @@ from collections.abc import Sequence
 
 import rerun.blueprint as rrb
 
-from sepmj.views.record_blueprint import FRAMES, TIMELINE, Eye, eye_controls, time_window
-from sepmj.views.record_geometry import STAGES
+from sepmj.views.record_blueprint import TIMELINE, Eye, stage_view, time_window
 
 ENVELOPE = "plots/envelope"
 MEAN_PATH = f"{ENVELOPE}/mean"
@@ -36,18 +35,6 @@ SUMMARY_PATH = "summary"
 def histogram_path(t_s: float) -> str:
     """Entity path of the d_rel histogram at t_s s after release."""
     return f"{HISTOGRAM_ROOT}/d_rel_at_{t_s:g}s"
-
-
-def _stage_view(name: str, stage: str, eye: Eye | None) -> rrb.Spatial3DView:
-    root = f"{WORST_ROOT}/world"
-    other = "payload" if stage == "booster" else "booster"
-    return rrb.Spatial3DView(
-        name=name,
-        origin=f"{WORST_ROOT}/{FRAMES}/{stage}",
-        contents=[f"{root}/**", f"- {root}/trajectory/**", f"- {WORST_ROOT}/{FRAMES}/{other}/**"],
-        eye_controls=eye_controls(eye),
-        overrides={f"{root}/{s}/collision": rrb.EntityBehavior(visible=False) for s in STAGES},
-    )
 
 
 def campaign_blueprint(
@@ -107,8 +94,10 @@ def campaign_blueprint(
         row_shares=[4, 2, 3] if hist_views else [2, 1],
     )
     stages = rrb.Horizontal(
-        _stage_view(f"{who}: payload, riser, chute", "payload", eyes.get("payload")),
-        _stage_view(f"{who}: booster", "booster", eyes.get("booster")),
+        stage_view(
+            f"{who}: payload, riser, chute", f"{WORST_ROOT}/world", "payload", eyes.get("payload")
+        ),
+        stage_view(f"{who}: booster", f"{WORST_ROOT}/world", "booster", eyes.get("booster")),
         column_shares=[3, 2],
     )
     texts = rrb.Tabs(

@@ -179,7 +179,7 @@ def _rerun_worst(sc, params, table: dict, k: int, tmpdir: Path) -> tuple[list, d
         "min_clearance_m": float(res.min_clearance_after_stroke_m[0]),
         "min_clearance_t_s": t_min,
         "inputs": {q.path: float(x[i]) for i, q in enumerate(params)},
-        "eyes": view_eyes(tr, 0),
+        "eyes": view_eyes(tr, 0, eng.vehicle),
     }
     return chunks, info
 

@@ -15,10 +15,10 @@ Layout of the recording (timeline "sim_time", a duration: s after clamp release)
 - `world/chute`: the parachute as a point, radius growing with S*C_D;
   `world/riser`: a line strip from the payload's riser attachment to the chute.
 - `world/trajectory/booster`, `world/trajectory/payload`: static CG paths.
-- `world/frames/booster`, `world/frames/payload`: a translation-only Transform3D
-  per sample that follows the stage CG (world axes): the frames of the stage
-  views of `default_blueprint` (`sepmj.views.record_blueprint`). Under each,
-  `relative/<other stage>`: the other stage's CG path relative to this one, static.
+- `world/<stage>/relative/<other stage>`: static, the other stage's CG path in
+  this stage's body frame (every `RELATIVE_STRIDE`-th sample and the last): the
+  relative motion, drawn in the stage views of `default_blueprint`
+  (`sepmj.views.record_blueprint`), whose origin is the stage's body frame.
 - `plots/...`: Scalars with SeriesLines styling (see `SERIES`), plus
   `plots/d_rel/safe_distance`, the analysis safe distance as a constant line.
 - `events`: TextLog entries at clamp release, bag ejection, line stretch, disreef,
@@ -48,7 +48,6 @@ from sepmj.physics import parachute
 from sepmj.sim.engine import RunResult
 from sepmj.sim.model import Vehicle
 from sepmj.views.record_blueprint import (
-    FRAMES,
     SAFE_PATH,
     TIMELINE,
     Eye,
@@ -85,6 +84,31 @@ CHUTE_MIN_RADIUS_M = 0.12  # the stowed bag's drawn radius
 PAYLOAD_VIEW_MIN_M = 3.0
 BOOSTER_VIEW_MIN_M = 2.5
 SPRING_WINDOW_S = 0.1  # the spring panel shows at least the first 0.1 s
+RELATIVE_STRIDE = 4  # the relative paths keep every 4th sample: smooth, and a quarter the bytes
+
+
+def stage_box(vehicle: Vehicle, stage: str) -> np.ndarray:
+    """The stage's ends (2, 3) m on its body x axis, from its geoms' bounding spheres.
+
+    A stage is slender along body x: the spheres give its length closely (the
+    radius, in y and z, they would overstate ten times, so y = z = 0).
+    """
+    m = vehicle.model
+    g = np.flatnonzero(np.asarray(m.geom_bodyid) == vehicle.body[stage])
+    out = np.zeros((2, 3))
+    if len(g):
+        x, r = np.asarray(m.geom_pos)[g, 0], np.asarray(m.geom_rbound)[g]
+        out[:, 0] = (x - r).min(), (x + r).max()
+    return out
+
+
+def to_body(quat_wxyz: np.ndarray, v_world: np.ndarray) -> np.ndarray:
+    """World vectors (T, 3) in the body frames of the w-first unit quaternions (T, 4)."""
+    q = np.asarray(quat_wxyz, dtype=float)
+    v = np.asarray(v_world, dtype=float)
+    w, u = q[:, :1], -q[:, 1:]  # the inverse rotation: conjugate
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
 
 
 def durations(t_s: np.ndarray) -> np.ndarray:
@@ -92,23 +116,24 @@ def durations(t_s: np.ndarray) -> np.ndarray:
     return np.rint(np.asarray(t_s, dtype=float) * 1e9).astype(np.int64).astype("timedelta64[ns]")
 
 
-def view_eyes(tr: dict[str, np.ndarray], world: int) -> dict[str, Eye]:
+def view_eyes(tr: dict[str, np.ndarray], world: int, vehicle: Vehicle) -> dict[str, Eye]:
     """The fixed eye of each 3D view (see `default_blueprint`), m.
 
     The payload view holds the payload and the parachute over the whole run; the
-    booster view the booster and, at release, the payload's aft end; the
-    inertial view both trajectories.
+    booster view the booster (both in the stage's body frame); the inertial
+    view both trajectories (in `world`).
 
     Args:
         tr: the trace arrays, (T, N, 3) m positions.
         world: which world.
+        vehicle: the compiled vehicle (the stages' extents come from its geoms).
     """
     payload = tr["payload_pos"][:, world]
-    chute = tr["chute_pos"][:, world] - payload
+    chute = to_body(tr["payload_quat"][:, world], tr["chute_pos"][:, world] - payload)
     paths = np.vstack([tr[f"{s}_pos"][:, world] - tr["booster_pos"][0, world] for s in STAGES])
     return {
-        "payload": eye_for(np.vstack([chute, np.zeros((1, 3))]), PAYLOAD_VIEW_MIN_M),
-        "booster": eye_for(np.zeros((1, 3)), BOOSTER_VIEW_MIN_M),
+        "payload": eye_for(np.vstack([chute, stage_box(vehicle, "payload")]), PAYLOAD_VIEW_MIN_M),
+        "booster": eye_for(stage_box(vehicle, "booster"), BOOSTER_VIEW_MIN_M),
         "inertial": eye_for(paths, 1.0),
     }
 
@@ -203,7 +228,7 @@ def write_recording(
     origin = np.asarray(tr["booster_pos"][0, world], dtype=float)
 
     blueprint = default_blueprint(
-        eyes=view_eyes(tr, world),
+        eyes=view_eyes(tr, world, vehicle),
         spring_window_s=(-0.01, max(SPRING_WINDOW_S, 3.0 * float(result.stroke_end_s[world]))),
         video=bool(frames),
     )
@@ -243,18 +268,18 @@ def write_recording(
                     quaternion=xyzw(tr[f"{stage}_quat"][:, world]),
                 ),
             )
-        # Frames that follow each stage CG, world axes (translation only), for the
-        # stage views; in each, the other stage's path relative to this one.
+        # The relative motion, in each stage's body frame (the stage views' frame).
+        keep = np.unique(np.r_[np.arange(0, len(t), RELATIVE_STRIDE), len(t) - 1])
         for stage, other in (("payload", "booster"), ("booster", "payload")):
-            rec.send_columns(
-                f"{FRAMES}/{stage}",
-                indexes=times,
-                columns=rr.Transform3D.columns(translation=tr[f"{stage}_pos"][:, world] - origin),
+            rel = to_body(
+                tr[f"{stage}_quat"][keep, world],
+                tr[f"{other}_pos"][keep, world] - tr[f"{stage}_pos"][keep, world],
             )
-            rel = tr[f"{other}_pos"][:, world] - tr[f"{stage}_pos"][:, world]
             rec.log(
-                f"{FRAMES}/{stage}/relative/{other}",
-                rr.LineStrips3D([rel], colors=[STAGE_RGB[other]], radii=[0.02]),
+                f"world/{stage}/relative/{other}",
+                rr.LineStrips3D(
+                    [rel], colors=[STAGE_RGB[other]], radii=rr.components.Radius.ui_points(1.5)
+                ),
                 static=True,
             )
         chute = tr["chute_pos"][:, world] - origin

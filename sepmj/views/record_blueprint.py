@@ -3,11 +3,13 @@
 What a user sees on `rerun separation.rrd`, at the viewer's default window size
 and with no clicks:
 
-- left, top: two 3D views in frames that move with a stage's CG (translation
-  only, world axes), each with its eye placed from the run's extents
-  (`Eyes`), so the stage is in view at a legible size at every time:
-  "payload, riser and parachute" (`world/frames/payload`) and "booster"
-  (`world/frames/booster`). The other stage's relative path is drawn in each.
+- left, top: two 3D views in a stage's body frame (origin `world/payload`,
+  `world/booster`: a chase camera that moves and turns with the stage), each
+  with its eye placed from the run's extents (`eye_for`), so the stage is in
+  view at a legible size at every time: "payload, riser, chute" and "booster".
+  The other stage's path relative to this one is drawn in each. (A frame
+  following the CG without turning would need a transform per sample more,
+  about 10 % of the file.)
 - left, bottom: the inertial trajectories (`world/trajectory/**`) beside the
   events log, sized for every event.
 - right: a 3 x 3 grid of plots, one quantity each, the series named in the
@@ -27,11 +29,10 @@ import rerun.blueprint as rrb
 from sepmj.views.record_geometry import STAGES
 
 TIMELINE = "sim_time"
-FRAMES = "world/frames"  # world/frames/<stage>: a translation following the stage CG
 SAFE_PATH = "plots/d_rel/safe_distance"
-# The eye looks from the side (-y, crossrange), a little from above and behind.
+# The eye looks from the side (body -y), a little from above and behind.
 EYE_DIRECTION = np.array([-0.15, -1.0, 0.3]) / np.linalg.norm([-0.15, -1.0, 0.3])
-EYE_MARGIN = 1.5  # distance / extent: the perspective eye then holds the extent in view
+EYE_MARGIN = 1.3  # distance / extent: the perspective eye then holds the extent in view
 LEFT_TOP, RIGHT_TOP = rrb.Corner2D.LeftTop, rrb.Corner2D.RightTop
 
 
@@ -77,13 +78,22 @@ def eye_controls(eye: Eye | None) -> rrb.EyeControls3D | None:
 
 
 def _stage_view(name: str, stage: str, eye: Eye | None) -> rrb.Spatial3DView:
-    """A 3D view in the frame following `stage`: the vehicle, not the inertial paths."""
-    hidden = {f"world/{s}/collision": rrb.EntityBehavior(visible=False) for s in STAGES}
+    """A 3D view in the body frame of `stage`: the vehicle, not the inertial paths."""
+    return stage_view(name, "world", stage, eye)
+
+
+def stage_view(name: str, root: str, stage: str, eye: Eye | None) -> rrb.Spatial3DView:
+    """A 3D view of the scene under `root` (e.g. "world") in the body frame of `stage`.
+
+    Shows everything but the inertial trajectories, the collision geoms and the
+    other stage's relative path (drawn in its own frame, it would mislead here).
+    """
+    hidden = {f"{root}/{s}/collision": rrb.EntityBehavior(visible=False) for s in STAGES}
     other = "payload" if stage == "booster" else "booster"
     return rrb.Spatial3DView(
         name=name,
-        origin=f"{FRAMES}/{stage}",
-        contents=["world/**", "- world/trajectory/**", f"- {FRAMES}/{other}/**"],
+        origin=f"{root}/{stage}",
+        contents=[f"{root}/**", f"- {root}/trajectory/**", f"- {root}/{other}/relative/**"],
         eye_controls=eye_controls(eye),
         overrides=hidden,
         line_grid=rrb.LineGrid3D(visible=True, spacing=1.0),
@@ -159,8 +169,8 @@ def default_blueprint(
     """
     eyes = eyes or {}
     stages = rrb.Horizontal(
-        _stage_view("payload, riser, chute (moving frame)", "payload", eyes.get("payload")),
-        _stage_view("booster (moving frame)", "booster", eyes.get("booster")),
+        _stage_view("payload, riser, chute (payload frame)", "payload", eyes.get("payload")),
+        _stage_view("booster (booster frame)", "booster", eyes.get("booster")),
         column_shares=[3, 2],
     )
     inertial = rrb.Spatial3DView(
