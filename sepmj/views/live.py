@@ -7,7 +7,8 @@ default for headless machines; the options add where else it goes:
 
 - `--spawn`: start a Rerun Viewer and stream to it;
 - `--connect [--url URL]`: stream to a running viewer;
-- `--serve`: host the recording over gRPC with a web viewer, until Ctrl-C;
+- `--serve`: once the file is written, serve it to a web viewer
+  (`rerun --web-viewer FILE`) until Ctrl-C;
 - `--save PATH`: also copy the file to PATH;
 - `--stdout`: also write the .rrd stream to standard output (`| rerun -`);
   the command's own text then goes to standard error;
@@ -21,8 +22,8 @@ from __future__ import annotations
 
 import argparse
 import shutil
+import subprocess
 import sys
-import time
 from pathlib import Path
 
 import rerun as rr
@@ -54,23 +55,26 @@ def wanted(args: argparse.Namespace) -> bool:
     )
 
 
-def live_sinks(args: argparse.Namespace) -> list[rr.GrpcSink | rr.GrpcServerSink]:
-    """The Rerun sinks that --spawn, --connect and --serve ask for (spawning the viewer).
+def _rerun_exe() -> str:
+    return shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
+
+
+def live_sinks(args: argparse.Namespace) -> list[rr.GrpcSink]:
+    """The Rerun sinks that --spawn and --connect ask for (spawning the viewer).
 
     Call it before the computation, so that a spawned viewer is up when data comes.
+    (--serve is not a sink: a server sink would stop with the recording stream,
+    see `finish`.)
     """
-    sinks: list[rr.GrpcSink | rr.GrpcServerSink] = []
+    sinks: list[rr.GrpcSink] = []
     if getattr(args, "spawn", False):
-        exe = shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
-        rr.spawn(port=SPAWN_PORT, connect=False, executable_path=exe)
+        rr.spawn(port=SPAWN_PORT, connect=False, executable_path=_rerun_exe())
         sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{SPAWN_PORT}/proxy"))
     if getattr(args, "connect", False):
         url = getattr(args, "url", None)
         sink = rr.GrpcSink(url) if url else rr.GrpcSink()
         if not any(str(s) == str(sink) for s in sinks):
             sinks.append(sink)
-    if getattr(args, "serve", False):
-        sinks.append(rr.GrpcServerSink())
     return sinks
 
 
@@ -80,7 +84,7 @@ def finish(args: argparse.Namespace, path: Path, sinks: list) -> None:
     Args:
         args: the parsed options.
         path: the .rrd file written.
-        sinks: what `live_sinks` returned for args.
+        sinks: what `live_sinks` returned for args (streamed already; unused here).
     """
     save = getattr(args, "save", None)
     if save:
@@ -93,12 +97,11 @@ def finish(args: argparse.Namespace, path: Path, sinks: list) -> None:
         with path.open("rb") as f:
             shutil.copyfileobj(f, out.buffer)
         out.buffer.flush()
-    servers = [s for s in sinks if isinstance(s, rr.GrpcServerSink)]
-    if servers:
-        rr.serve_web_viewer(open_browser=True, connect_to=servers[0].uri)
-        print(f"sepmj: serving {path.name} at {servers[0].uri}; Ctrl-C to stop", file=sys.stderr)
+    if getattr(args, "serve", False):
+        print(f"sepmj: serving {path} to a web viewer; Ctrl-C to stop", file=sys.stderr)
+        proc = subprocess.Popen([_rerun_exe(), "--web-viewer", str(path)])
         try:
-            while True:
-                time.sleep(1.0)
+            proc.wait()
         except KeyboardInterrupt:
-            pass
+            proc.terminate()
+            proc.wait(10)
