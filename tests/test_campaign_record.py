@@ -224,6 +224,12 @@ def test_worst_sample(rrd, stats, samples):
     assert c[0][0] == pytest.approx(clear[int(np.argmin(np.abs(tc - t[0])))][0], rel=1e-9)
 
 
+def test_hist_bins():
+    assert campaign_record.hist_bins(0) == campaign_record.HIST_MIN_BINS
+    assert campaign_record.hist_bins(400) == 20
+    assert campaign_record.hist_bins(20_000) == campaign_record.HIST_BINS
+
+
 def test_recording_name(rrd):
     names = [
         rb.column(col).to_pylist()[0][0]
@@ -245,8 +251,10 @@ def test_histograms(rrd, stats, samples):
         widths = np.ravel(_static(c, "BarChart:widths"))
         edges = np.array(_static(c, "bin_edges_m"))
         d = samples["d_rel_m"][ok, j]
-        counts, expected_edges = np.histogram(d, bins=campaign_record.HIST_BINS)
-        assert len(values) == len(centres) == len(widths) == campaign_record.HIST_BINS
+        bins = campaign_record.hist_bins(len(d))
+        assert bins == campaign_record.HIST_MIN_BINS  # 12 samples
+        counts, expected_edges = np.histogram(d, bins=bins)
+        assert len(values) == len(centres) == len(widths) == bins
         np.testing.assert_array_equal(values, counts)
         np.testing.assert_array_equal(edges, expected_edges)
         np.testing.assert_allclose(centres, 0.5 * (edges[:-1] + edges[1:]), rtol=0, atol=1e-12)

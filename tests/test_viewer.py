@@ -56,7 +56,7 @@ def recordings(tmp_path_factory, display) -> dict[str, Path]:
     """separation.rrd and campaign.rrd written by the commands a user runs."""
     d = tmp_path_factory.mktemp("viewer")
     assert main(["simulate", "--out", str(d / "sim"), "--quiet"]) == 0
-    mc = ["mc", "--runs", "8", "--chunk-size", "8", "--out", str(d / "mc"), "--rrd"]
+    mc = ["mc", "--runs", "24", "--chunk-size", "24", "--out", str(d / "mc"), "--rrd"]
     assert main([*mc, "--quiet", "--no-progress"]) == 0
     return {"separation": d / "sim" / "separation.rrd", "campaign": d / "mc" / "campaign.rrd"}
 

@@ -38,9 +38,10 @@ release, as in `sepmj.views.record`):
   `plots/worst_clearance/minimum`: SeriesPoints, that smallest clearance after
   the stroke at its time, m.
 - `histograms/d_rel_at_<t>s` (t as `f"{t:g}"`, e.g. `d_rel_at_0.6s`): static
-  BarChart of d_rel at each analysis time over the good samples, `HIST_BINS`
-  equal bins; `abscissa` is the bin centres and `widths` the bin widths, so the
-  x axis is d_rel in m; static AnyValues `bin_edges_m`, `time_after_release_s`.
+  BarChart of d_rel at each analysis time over the good samples, `hist_bins(n)`
+  equal bins (sqrt(n), from 10 to `HIST_BINS`); `abscissa` is the bin centres
+  and `widths` the bin widths, so the x axis is d_rel in m; static AnyValues
+  `bin_edges_m`, `time_after_release_s`.
   Under it, `safe_distance`: one red bar at the safe distance, as tall as the
   highest bin.
 - `summary`: static TextDocument (markdown): runs, failures, seed, the d_rel
@@ -85,6 +86,7 @@ __all__ = [
     "ENVELOPE",
     "HISTOGRAM_ROOT",
     "HIST_BINS",
+    "hist_bins",
     "MEAN_PATH",
     "MEDIAN_PATH",
     "LOW_PATH",
@@ -101,7 +103,13 @@ __all__ = [
     "write_campaign_recording",
 ]
 
-HIST_BINS = 60
+HIST_BINS = 60  # the most bins; fewer for small campaigns (hist_bins)
+HIST_MIN_BINS = 10
+
+
+def hist_bins(n: int) -> int:
+    """Histogram bins for n finite values: sqrt(n), between HIST_MIN_BINS and HIST_BINS."""
+    return int(np.clip(np.ceil(np.sqrt(max(n, 1))), HIST_MIN_BINS, HIST_BINS))
 
 TRAJECTORY_RGBA = (140, 140, 140, 110)
 WORST_MIN_RGB = (240, 60, 200)
@@ -315,7 +323,8 @@ def write_campaign_recording(
 
         # ------------------------------------------------ histograms
         for j, t in enumerate(times_s):
-            log_histogram(rec, t, table["d_rel_m"][ok, j], safe, HIST_BINS)
+            d = table["d_rel_m"][ok, j]
+            log_histogram(rec, t, d, safe, hist_bins(int(np.isfinite(d).sum())))
 
         # ------------------------------------------------ min-clearance sample
         if worst is not None:
