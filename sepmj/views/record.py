@@ -69,7 +69,7 @@ SERIES: dict[str, tuple[str, str, tuple[int, int, int], float]] = {
     "plots/alpha/booster": ("alpha_booster", "booster alpha_t [deg]", (220, 110, 40), 180 / np.pi),
     "plots/alpha/payload": ("alpha_payload", "payload alpha_t [deg]", (60, 110, 220), 180 / np.pi),
     "plots/spring_force": ("spring_force", "spring force [N]", (40, 170, 60), 1.0),
-    "plots/riser_tension": ("riser_tension", "riser tension [N]", (200, 170, 20), 1.0),
+    "plots/riser_tension": ("riser_tension", "riser tension [N]", (190, 90, 230), 1.0),
     "plots/drag/booster": ("drag_booster", "booster axial drag [N]", (220, 110, 40), 1.0),
     "plots/drag/payload": ("drag_payload", "payload axial drag [N]", (60, 110, 220), 1.0),
     "plots/drag/chute": ("chute_drag", "chute drag [N]", (230, 190, 20), 1.0),

@@ -73,9 +73,7 @@ def envelope(
     return _save(fig, path)
 
 
-def percentile_band(
-    path: Path, t_s: np.ndarray, env: Envelope, safe_m: float, title: str
-) -> Path:
+def percentile_band(path: Path, t_s: np.ndarray, env: Envelope, safe_m: float, title: str) -> Path:
     """The empirical percentile envelope of d_rel against time, with its intervals.
 
     Args:
@@ -164,9 +162,12 @@ def fosm_figures(out: Path, st_json: dict, safe_m: float) -> list[Path]:
     """envelope.png (paper Fig. 2b) and importance.png."""
     paths = [
         envelope(
-            out / "envelope.png", st_json["grid"], safe_m, "FOSM (Eq. 7.1)",
+            out / "envelope.png",
+            st_json["grid"],
+            safe_m,
+            "FOSM (Eq. 7.1)",
             band_label="FOSM E ± 3σ (normal law)",
-        )  # fmt: skip
+        )
     ]
     times = [f"{t:g}" for t in st_json["analysis_times_s"]]
     labels = [q["label"] for q in st_json["parameters"]]
