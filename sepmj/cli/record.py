@@ -15,9 +15,11 @@ def add_parser(sub) -> None:
     p = sub.add_parser(
         "record",
         help="write the Rerun recording of a finished Monte Carlo campaign",
-        description="Write a small .rrd of a campaign: E and E +- 3 sigma of d_rel with the "
-        "safe line, a reproducible sample of d_rel trajectories, the worst-clearance sample "
-        "in 3D, histograms at the critical times and a summary.",
+        description="Write a small .rrd of a campaign: the empirical percentile envelope of "
+        "d_rel (0.135, 50 and 99.865 percent, each with its 95 percent interval) with the "
+        "safe line, a reproducible sample of d_rel trajectories, the min-clearance sample "
+        "(the smallest clearance after the spring stroke) in 3D, histograms at the critical "
+        "times and a summary.",
     )
     p.add_argument("mc_dir", metavar="MC_DIR", help="output directory of `sepmj mc`")
     p.add_argument(
