@@ -74,3 +74,12 @@ def test_bad_input():
         envelope.percentile_envelope(np.ones(5), probabilities=(0.0,))
     with pytest.raises(ValueError, match="shape"):
         envelope.percentile_envelope(np.ones((2, 2, 2)))
+
+
+def test_all_finite_fast_path_equals_the_per_column_one():
+    x = np.random.default_rng(4).exponential(size=(3000, 4))
+    fast = envelope.percentile_envelope(x)
+    # a NaN column sends the same columns through the per-column path
+    slow = envelope.percentile_envelope(np.column_stack([x, np.full(3000, np.nan)]))
+    for a, b in ((fast.values, slow.values), (fast.lower, slow.lower), (fast.upper, slow.upper)):
+        np.testing.assert_array_equal(a, b[:, :4])

@@ -3,19 +3,24 @@
 Writes `separation.rrd` of the paper case (`write_recording`, the recording of
 `sepmj simulate`) and `campaign.rrd` of a small Monte Carlo campaign
 (`write_campaign_recording`, which re-runs the worst sample) with this tree's
-code and with the code of --ref (default 9e54153, extracted with `git archive`),
-each in a fresh interpreter, alternately, --repeat times. Reports the file
-sizes, the median write times and the ratios this/ref. The simulation that
-feeds `write_recording` is outside the timed part; the campaign is run once,
-by this tree, and both versions record the same directory.
+code and with the code of --ref (default 9e54153). The reference's package is
+extracted with `git archive` and renamed `sepmj_ref`, so both versions load in
+ONE interpreter and their writes alternate, --repeat times each: on a shared
+machine whose load comes and goes, both then see the same load, which separate
+interpreters did not (their ratio swung from 0.6 to 1.5 between runs). Both
+record the same traced run and the same campaign directory (run once, by this
+tree). Reports the file sizes and, per recording, the minimum and the median
+of the wall and CPU (process, all threads) write times, with the ratios
+this/ref.
 
-Usage: python tools/bench_record.py [--ref 9e54153] [--repeat 5] [--runs 200] [--json FILE]
+Usage: python tools/bench_record.py [--ref 9e54153] [--repeat 15] [--runs 100] [--json FILE]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import statistics
 import subprocess
 import sys
@@ -25,66 +30,72 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 
-# Run in the child interpreter, with the tree to measure first on sys.path.
+# Run in the child interpreter: argv = ref_root, out, campaign, repeat.
 CHILD = r"""
 import json, sys, time
 from pathlib import Path
-out, campaign = Path(sys.argv[1]), Path(sys.argv[2])
+sys.path.insert(0, sys.argv[1])
+sys.path.insert(0, @ROOT@)
+out, campaign, repeat = Path(sys.argv[2]), Path(sys.argv[3]), int(sys.argv[4])
 from sepmj.core import scenario
 from sepmj.sim import engine
-from sepmj.views import record
-from sepmj.views.campaign_record import write_campaign_recording
+from sepmj.views import record as rec_this
+from sepmj.views import campaign_record as camp_this
+from sepmj_ref.views import record as rec_ref
+from sepmj_ref.views import campaign_record as camp_ref
 sc = scenario.load(None, [])
 eng = engine.Engine(sc, 1, nthread=1)
 res = eng.run(trace=True)
-t0 = time.perf_counter()
-record.write_recording(out / "separation.rrd", res, eng.vehicle, sc)
-t1 = time.perf_counter()
-write_campaign_recording(out / "campaign.rrd", campaign)
-t2 = time.perf_counter()
-print(json.dumps({
-    "separation_s": t1 - t0, "campaign_s": t2 - t1,
-    "separation_bytes": (out / "separation.rrd").stat().st_size,
-    "campaign_bytes": (out / "campaign.rrd").stat().st_size,
-}))
+writers = {
+    ("separation", "this"): lambda p: rec_this.write_recording(p, res, eng.vehicle, sc),
+    ("separation", "ref"): lambda p: rec_ref.write_recording(p, res, eng.vehicle, sc),
+    ("campaign", "this"): lambda p: camp_this.write_campaign_recording(p, campaign),
+    ("campaign", "ref"): lambda p: camp_ref.write_campaign_recording(p, campaign),
+}
+times = {f"{w}_{v}": {"wall": [], "cpu": []} for w, v in writers}
+sizes = {}
+for k in range(repeat + 1):  # the first round warms up and is not counted
+    for (what, who), write in writers.items():
+        p = out / f"{what}_{who}.rrd"
+        t0, c0 = time.perf_counter(), time.process_time()
+        write(p)
+        t1, c1 = time.perf_counter(), time.process_time()
+        if k:
+            times[f"{what}_{who}"]["wall"].append(t1 - t0)
+            times[f"{what}_{who}"]["cpu"].append(c1 - c0)
+        sizes[f"{what}_{who}"] = p.stat().st_size
+print(json.dumps({"times": times, "sizes": sizes}))
 """
 
 
 def _extract(ref: str, dest: Path) -> Path:
-    """The sepmj package and mjcf of commit ref, under dest."""
+    """The sepmj package of commit ref as `sepmj_ref` under dest (its imports rewritten)."""
     dest.mkdir(parents=True)
     tar = dest / "ref.tar"
     with tar.open("wb") as f:
         subprocess.run(["git", "archive", ref, "sepmj", "mjcf"], cwd=ROOT, stdout=f, check=True)
     with tarfile.open(tar) as t:
         t.extractall(dest, filter="data")
+    pkg = dest / "sepmj_ref"
+    (dest / "sepmj").rename(pkg)
+    # "sepmj." in imports and module-path strings; resources.files("sepmj") (the
+    # mjcf and scenarios) stays this tree's, the same inputs for both.
+    pattern = re.compile(r"(?<![\w/-])sepmj(?=\.\w)")
+    for py in pkg.rglob("*.py"):
+        py.write_text(pattern.sub("sepmj_ref", py.read_text()))
     return dest
-
-
-def _measure(tree: Path, campaign: Path, out: Path) -> dict:
-    out.mkdir(parents=True, exist_ok=True)
-    code = f"import sys; sys.path.insert(0, {str(tree)!r})\n" + CHILD
-    proc = subprocess.run(
-        [sys.executable, "-c", code, str(out), str(campaign)],
-        capture_output=True,
-        text=True,
-        cwd=out,
-    )
-    if proc.returncode:
-        raise SystemExit(f"measuring {tree} failed:\n{proc.stderr}")
-    return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ref", default="9e54153", help="the reference commit (default 9e54153)")
-    ap.add_argument("--repeat", type=int, default=5, help="runs of each version (default 5)")
-    ap.add_argument("--runs", type=int, default=200, help="campaign samples (default 200)")
+    ap.add_argument("--repeat", type=int, default=15, help="writes of each (default 15)")
+    ap.add_argument("--runs", type=int, default=100, help="campaign samples (default 100)")
     ap.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="sepmj-bench-record-") as tmp:
         tmp = Path(tmp)
-        ref_tree = _extract(args.ref, tmp / "ref")
+        ref_root = _extract(args.ref, tmp / "ref")
         campaign = tmp / "mc"
         mc = ["mc", "--runs", str(args.runs), "--out", str(campaign), "--quiet", "--no-progress"]
         subprocess.run(
@@ -96,24 +107,42 @@ def main() -> None:
             cwd=ROOT,
             check=True,
         )
-        rows: dict[str, list[dict]] = {"this": [], "ref": []}
-        for i in range(args.repeat):
-            rows["ref"].append(_measure(ref_tree, campaign, tmp / f"ref{i}"))
-            rows["this"].append(_measure(ROOT, campaign, tmp / f"this{i}"))
+        out = tmp / "out"
+        out.mkdir()
+        code = CHILD.replace("@ROOT@", repr(str(ROOT)))
+        argv = [str(ref_root), str(out), str(campaign), str(args.repeat)]
+        proc = subprocess.run(
+            [sys.executable, "-c", code, *argv], capture_output=True, text=True, cwd=out
+        )
+        if proc.returncode:
+            raise SystemExit(f"measuring failed:\n{proc.stderr}")
+        raw = json.loads(proc.stdout.strip().splitlines()[-1])
     fig: dict = {"ref": args.ref, "repeat": args.repeat, "campaign_runs": args.runs}
     for what in ("separation", "campaign"):
         for who in ("this", "ref"):
-            fig[f"{what}_bytes_{who}"] = rows[who][-1][f"{what}_bytes"]
-            fig[f"{what}_s_{who}"] = statistics.median(r[f"{what}_s"] for r in rows[who])
+            t = raw["times"][f"{what}_{who}"]
+            fig[f"{what}_bytes_{who}"] = raw["sizes"][f"{what}_{who}"]
+            for kind in ("wall", "cpu"):
+                fig[f"{what}_{kind}_min_s_{who}"] = min(t[kind])
+                fig[f"{what}_{kind}_median_s_{who}"] = statistics.median(t[kind])
         fig[f"{what}_size_ratio"] = fig[f"{what}_bytes_this"] / fig[f"{what}_bytes_ref"]
-        fig[f"{what}_time_ratio"] = fig[f"{what}_s_this"] / fig[f"{what}_s_ref"]
+        for kind in ("wall", "cpu"):
+            for stat in ("min", "median"):
+                k = f"{what}_{kind}_{stat}_s"
+                fig[f"{k}_ratio"] = fig[f"{k}_this"] / fig[f"{k}_ref"]
     for what in ("separation", "campaign"):
+        f = {k[len(what) + 1 :]: v for k, v in fig.items() if k.startswith(what)}
         print(
-            f"{what}.rrd: {fig[f'{what}_bytes_this'] / 1e6:.3f} MB vs "
-            f"{fig[f'{what}_bytes_ref'] / 1e6:.3f} MB (ratio {fig[f'{what}_size_ratio']:.3f}); "
-            f"write {fig[f'{what}_s_this']:.3f} s vs {fig[f'{what}_s_ref']:.3f} s "
-            f"(ratio {fig[f'{what}_time_ratio']:.3f}, median of {args.repeat})"
+            f"{what}.rrd: {f['bytes_this'] / 1e6:.3f} MB vs {f['bytes_ref'] / 1e6:.3f} MB "
+            f"(ratio {f['size_ratio']:.3f})"
         )
+        for kind in ("wall", "cpu"):
+            print(
+                f"  {kind:4s} write, min {f[f'{kind}_min_s_this']:.3f} s vs "
+                f"{f[f'{kind}_min_s_ref']:.3f} s (ratio {f[f'{kind}_min_s_ratio']:.3f}); "
+                f"median {f[f'{kind}_median_s_this']:.3f} s vs {f[f'{kind}_median_s_ref']:.3f} s "
+                f"(ratio {f[f'{kind}_median_s_ratio']:.3f}); {args.repeat} alternating writes"
+            )
     if args.json:
         Path(args.json).write_text(json.dumps(fig, indent=2) + "\n")
 

@@ -105,6 +105,18 @@ def percentile_envelope(
     upper = np.full((len(p), g), np.nan)
     counts = np.zeros(g, dtype=np.int64)
     ranks: dict[int, list[tuple[int, int]]] = {}  # n -> (l, u) per probability
+    if np.all(np.isfinite(x)) and len(x):  # the usual case, all columns at once
+        col = np.sort(x, axis=0)
+        n = len(col)
+        counts[:] = n
+        values[:] = np.quantile(col, p, axis=0)
+        for i, pi in enumerate(p):
+            lo, hi = quantile_ci_ranks(n, float(pi), confidence)
+            if lo >= 1:
+                lower[i] = col[lo - 1]
+            if hi <= n:
+                upper[i] = col[hi - 1]
+        return Envelope(p, values, lower, upper, counts, float(confidence))
     for j in range(g):
         col = np.sort(x[np.isfinite(x[:, j]), j])
         n = len(col)

@@ -111,6 +111,7 @@ def hist_bins(n: int) -> int:
     """Histogram bins for n finite values: sqrt(n), between HIST_MIN_BINS and HIST_BINS."""
     return int(np.clip(np.ceil(np.sqrt(max(n, 1))), HIST_MIN_BINS, HIST_BINS))
 
+
 TRAJECTORY_RGBA = (140, 140, 140, 110)
 WORST_MIN_RGB = (240, 60, 200)
 
@@ -170,7 +171,7 @@ def _rerun_worst(sc, params, table: dict, k: int, tmpdir: Path) -> tuple[list, d
         and np.array_equal(res.d_rel_grid_m[0], table["d_rel_grid_m"][row], equal_nan=True)
         and bool(res.failed[0]) == bool(table["failed"][row])
     )
-    single = write_recording(tmpdir / "worst.rrd", res, eng.vehicle, sc)
+    single = write_recording(tmpdir / "worst.rrd", res, eng.vehicle, sc, with_blueprint=False)
     chunks = [
         c.with_entity_path(f"/{WORST_ROOT}/{c.entity_path.lstrip('/')}")
         for c in rr.chunk.RrdReader(single).stream().to_chunks()

@@ -128,9 +128,10 @@ def view_eyes(tr: dict[str, np.ndarray], world: int, vehicle: Vehicle) -> dict[s
         world: which world.
         vehicle: the compiled vehicle (the stages' extents come from its geoms).
     """
-    payload = tr["payload_pos"][:, world]
-    chute = to_body(tr["payload_quat"][:, world], tr["chute_pos"][:, world] - payload)
-    paths = np.vstack([tr[f"{s}_pos"][:, world] - tr["booster_pos"][0, world] for s in STAGES])
+    k = slice(None, None, RELATIVE_STRIDE)  # the extents need no more than the paths drawn
+    payload = tr["payload_pos"][k, world]
+    chute = to_body(tr["payload_quat"][k, world], tr["chute_pos"][k, world] - payload)
+    paths = np.vstack([tr[f"{s}_pos"][k, world] - tr["booster_pos"][0, world] for s in STAGES])
     return {
         "payload": eye_for(np.vstack([chute, stage_box(vehicle, "payload")]), PAYLOAD_VIEW_MIN_M),
         "booster": eye_for(stage_box(vehicle, "booster"), BOOSTER_VIEW_MIN_M),
@@ -187,6 +188,7 @@ def write_recording(
     frames: list[tuple[float, np.ndarray]] | None = None,
     recording_name: str | None = None,
     sinks: Sequence[rr.FileSink | rr.GrpcSink | rr.GrpcServerSink] = (),
+    with_blueprint: bool = True,
 ) -> Path:
     """Write one world of a traced run to an .rrd file.
 
@@ -203,6 +205,8 @@ def write_recording(
             "separation: <scenario name>[, world k]").
         sinks: live Rerun sinks (a viewer over gRPC, see `sepmj.views.live`) that
             get the same stream as the file.
+        with_blueprint: store `default_blueprint()` in the file (False for a
+            recording whose chunks go into another, as the campaign's worst sample).
 
     Returns:
         The path written, once the file is complete (flushed and closed).
@@ -227,11 +231,14 @@ def write_recording(
     times = [rr.TimeColumn(TIMELINE, duration=durations(t))]
     origin = np.asarray(tr["booster_pos"][0, world], dtype=float)
 
-    blueprint = default_blueprint(
-        eyes=view_eyes(tr, world, vehicle),
-        spring_window_s=(-0.01, max(SPRING_WINDOW_S, 3.0 * float(result.stroke_end_s[world]))),
-        video=bool(frames),
-    )
+    blueprint = None
+    if with_blueprint:
+        stroke_s = float(result.stroke_end_s[world])
+        blueprint = default_blueprint(
+            eyes=view_eyes(tr, world, vehicle),
+            spring_window_s=(-0.01, max(SPRING_WINDOW_S, 3.0 * stroke_s)),
+            video=bool(frames),
+        )
     rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
     if sinks:
         rec.set_sinks(rr.FileSink(path), *sinks, default_blueprint=blueprint)

@@ -88,15 +88,17 @@ def stage_view(name: str, root: str, stage: str, eye: Eye | None) -> rrb.Spatial
     Shows everything but the inertial trajectories, the collision geoms and the
     other stage's relative path (drawn in its own frame, it would mislead here).
     """
-    hidden = {f"{root}/{s}/collision": rrb.EntityBehavior(visible=False) for s in STAGES}
     other = "payload" if stage == "booster" else "booster"
     return rrb.Spatial3DView(
         name=name,
         origin=f"{root}/{stage}",
-        contents=[f"{root}/**", f"- {root}/trajectory/**", f"- {root}/{other}/relative/**"],
+        contents=[
+            f"{root}/**",
+            f"- {root}/trajectory/**",
+            f"- {root}/{other}/relative/**",
+            *(f"- {root}/{s}/collision/**" for s in STAGES),
+        ],
         eye_controls=eye_controls(eye),
-        overrides=hidden,
-        line_grid=rrb.LineGrid3D(visible=True, spacing=1.0),
     )
 
 
