@@ -22,11 +22,15 @@ from __future__ import annotations
 
 import argparse
 import shutil
+import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import rerun as rr
+
+from sepmj.core.errors import SepmjError
 
 SPAWN_PORT = 9876  # Rerun's default viewer port
 
@@ -59,6 +63,34 @@ def _rerun_exe() -> str:
     return shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
 
 
+def _spawn_viewer(port: int, timeout_s: float = 30.0) -> None:
+    """Start a detached Rerun Viewer listening on port, unless one already does.
+
+    (`rr.spawn` would need Rerun's global recording, which sepmj never enables.)
+    """
+
+    def listening() -> bool:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+            return True
+        except OSError:
+            return False
+
+    if listening():
+        return
+    subprocess.Popen(
+        [_rerun_exe(), "--port", str(port)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,  # the viewer outlives the command
+    )
+    deadline = time.monotonic() + timeout_s
+    while not listening():
+        if time.monotonic() > deadline:
+            raise SepmjError(f"the spawned Rerun Viewer did not open port {port}")
+        time.sleep(0.2)
+
+
 def live_sinks(args: argparse.Namespace) -> list[rr.GrpcSink]:
     """The Rerun sinks that --spawn and --connect ask for (spawning the viewer).
 
@@ -68,7 +100,7 @@ def live_sinks(args: argparse.Namespace) -> list[rr.GrpcSink]:
     """
     sinks: list[rr.GrpcSink] = []
     if getattr(args, "spawn", False):
-        rr.spawn(port=SPAWN_PORT, connect=False, executable_path=_rerun_exe())
+        _spawn_viewer(SPAWN_PORT)
         sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{SPAWN_PORT}/proxy"))
     if getattr(args, "connect", False):
         url = getattr(args, "url", None)
