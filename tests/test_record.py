@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 import rerun as rr
@@ -12,7 +13,7 @@ import rerun.blueprint as rrb
 
 from sepmj.core import scenario
 from sepmj.sim import engine
-from sepmj.views import record
+from sepmj.views import record, record_blueprint
 from tests.rrd_helpers import assert_verifies, series
 from tests.rrd_helpers import chunks as read_chunks
 
@@ -42,6 +43,11 @@ EXPECTED_ENTITIES = (
     "plots/drag/payload",
     "plots/drag/chute",
     "plots/thrust",
+    "plots/alpha/booster",
+    "plots/alpha/payload",
+    "plots/chute_cd_s",
+    "world/payload/relative/booster",
+    "world/booster/relative/payload",
     "events",
 )
 
@@ -142,7 +148,49 @@ def test_no_trace_rejected(run, tmp_path):
         record.write_recording(tmp_path / "x.rrd", res, eng.vehicle, sc, world=1)
 
 
+def test_relative_paths_in_body_frames(run, rrd):
+    _, _, res = run
+    tr = res.trace.arrays()
+    (strips,) = _static_rows(read_chunks(rrd)["world/payload/relative/booster"])
+    rel = np.array(strips[0])
+    # the last point: the booster CG seen from the payload's body frame
+    q = tr["payload_quat"][-1, 0]
+    d = tr["booster_pos"][-1, 0] - tr["payload_pos"][-1, 0]
+    rot = np.zeros((3, 3))
+    mujoco.mju_quat2Mat(rot.ravel(), q)
+    np.testing.assert_allclose(rel[-1], rot.T @ d, rtol=1e-5, atol=1e-3)
+    assert len(rel) == len(range(0, len(tr["t_s"]), record.RELATIVE_STRIDE)) + (
+        (len(tr["t_s"]) - 1) % record.RELATIVE_STRIDE != 0
+    )
+
+
+def _static_rows(chunk_list):
+    return [
+        rb.column("LineStrips3D:strips").to_pylist()[0]
+        for rb in (c.to_record_batch() for c in chunk_list if c.is_static)
+        if "LineStrips3D:strips" in rb.schema.names
+    ]
+
+
+def test_recording_name(rrd):
+    names = [
+        rb.column(col).to_pylist()[0][0]
+        for ch in read_chunks(rrd).get("__properties", [])
+        for rb in [ch.to_record_batch()]
+        for col in rb.schema.names
+        if col.endswith(":name")
+    ]
+    assert "separation: paper" in [str(n) for n in names], names
+
+
 def test_default_blueprint():
     bp = record.default_blueprint()
     assert isinstance(bp, rrb.Blueprint)
-    assert isinstance(record.default_blueprint(tracking_entity=None), rrb.Blueprint)
+    eye = record_blueprint.eye_for(np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]]), 1.0)
+    assert eye.look_target == (5.0, 0.0, 0.0)
+    assert isinstance(record.default_blueprint(eyes={"payload": eye}, video=True), rrb.Blueprint)
+
+
+def test_every_series_has_a_panel():
+    shown = {p for view in record_blueprint.plot_grid().contents for p in view.contents}
+    assert set(record.SERIES) | {record_blueprint.SAFE_PATH} == shown

@@ -196,8 +196,7 @@ def print_rare(r: dict) -> None:
     print(f"  P = {r['p']:.4g} [{ci[0]:.4g}, {ci[1]:.4g}] (95%), CoV {cov}")
     print(
         f"  {d['levels']} {what} of {d['runs_per_level']} runs, level probability "
-        f"{d['level_probability']:g}; thresholds "
-        + ", ".join(f"{t:.4g}" for t in d["thresholds"])
+        f"{d['level_probability']:g}; thresholds " + ", ".join(f"{t:.4g}" for t in d["thresholds"])
     )
     if r["failed"]:
         s = d["failed_counted_as_safe"]

@@ -15,10 +15,17 @@ Layout of the recording (timeline "sim_time", a duration: s after clamp release)
 - `world/chute`: the parachute as a point, radius growing with S*C_D;
   `world/riser`: a line strip from the payload's riser attachment to the chute.
 - `world/trajectory/booster`, `world/trajectory/payload`: static CG paths.
+- `world/<stage>/relative/<other stage>`: static, the other stage's CG path in
+  this stage's body frame (every `RELATIVE_STRIDE`-th sample and the last): the
+  relative motion, drawn in the stage views of `default_blueprint`
+  (`sepmj.views.record_blueprint`), whose origin is the stage's body frame.
 - `plots/...`: Scalars with SeriesLines styling (see `SERIES`), plus
   `plots/d_rel/safe_distance`, the analysis safe distance as a constant line.
 - `events`: TextLog entries at clamp release, bag ejection, line stretch, disreef,
   spring stroke end and, for a failed world, the failure.
+
+The recording is named "separation: <scenario name>" (Rerun's recording name
+property), so the viewer lists it by more than its id.
 
 3D positions are written relative to `origin_m`, the booster CG at the first
 sample (logged as static AnyValues on `world`), because Rerun stores positions
@@ -30,19 +37,26 @@ float64 and carry the trace values exactly.
 from __future__ import annotations
 
 import uuid
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 
 from sepmj.core.schema import Scenario
 from sepmj.physics import parachute
 from sepmj.sim.engine import RunResult
 from sepmj.sim.model import Vehicle
+from sepmj.views.record_blueprint import (
+    SAFE_PATH,
+    TIMELINE,
+    Eye,
+    default_blueprint,
+    eye_for,
+)
 from sepmj.views.record_geometry import STAGES, log_geometry, xyzw
 
-TIMELINE = "sim_time"
+__all__ = ["SERIES", "TIMELINE", "default_blueprint", "durations", "write_recording"]
 
 # Scalar series: entity path -> (trace key, legend name, RGB colour, scale to plot units).
 SERIES: dict[str, tuple[str, str, tuple[int, int, int], float]] = {
@@ -55,22 +69,74 @@ SERIES: dict[str, tuple[str, str, tuple[int, int, int], float]] = {
     "plots/alpha/booster": ("alpha_booster", "booster alpha_t [deg]", (220, 110, 40), 180 / np.pi),
     "plots/alpha/payload": ("alpha_payload", "payload alpha_t [deg]", (60, 110, 220), 180 / np.pi),
     "plots/spring_force": ("spring_force", "spring force [N]", (40, 170, 60), 1.0),
-    "plots/riser_tension": ("riser_tension", "riser tension [N]", (200, 170, 20), 1.0),
+    "plots/riser_tension": ("riser_tension", "riser tension [N]", (190, 90, 230), 1.0),
     "plots/drag/booster": ("drag_booster", "booster axial drag [N]", (220, 110, 40), 1.0),
     "plots/drag/payload": ("drag_payload", "payload axial drag [N]", (60, 110, 220), 1.0),
     "plots/drag/chute": ("chute_drag", "chute drag [N]", (230, 190, 20), 1.0),
     "plots/thrust": ("thrust", "residual thrust [N]", (200, 40, 40), 1.0),
     "plots/chute_cd_s": ("chute_cd_s", "chute S*C_D [m^2]", (230, 190, 20), 1.0),
 }
-SAFE_PATH = "plots/d_rel/safe_distance"
 STAGE_RGB = {"booster": (220, 110, 40), "payload": (60, 110, 220)}
 CHUTE_RGB = (240, 200, 30)
 CHUTE_MIN_RADIUS_M = 0.12  # the stowed bag's drawn radius
+# The stage views hold at least this much around the stage CG in view (m): the
+# payload with its nose, the booster with the payload's aft end at release.
+PAYLOAD_VIEW_MIN_M = 3.0
+BOOSTER_VIEW_MIN_M = 2.5
+SPRING_WINDOW_S = 0.1  # the spring panel shows at least the first 0.1 s
+RELATIVE_STRIDE = 4  # the relative paths keep every 4th sample: smooth, and a quarter the bytes
+
+
+def stage_box(vehicle: Vehicle, stage: str) -> np.ndarray:
+    """The stage's ends (2, 3) m on its body x axis, from its geoms' bounding spheres.
+
+    A stage is slender along body x: the spheres give its length closely (the
+    radius, in y and z, they would overstate ten times, so y = z = 0).
+    """
+    m = vehicle.model
+    g = np.flatnonzero(np.asarray(m.geom_bodyid) == vehicle.body[stage])
+    out = np.zeros((2, 3))
+    if len(g):
+        x, r = np.asarray(m.geom_pos)[g, 0], np.asarray(m.geom_rbound)[g]
+        out[:, 0] = (x - r).min(), (x + r).max()
+    return out
+
+
+def to_body(quat_wxyz: np.ndarray, v_world: np.ndarray) -> np.ndarray:
+    """World vectors (T, 3) in the body frames of the w-first unit quaternions (T, 4)."""
+    q = np.asarray(quat_wxyz, dtype=float)
+    v = np.asarray(v_world, dtype=float)
+    w, u = q[:, :1], -q[:, 1:]  # the inverse rotation: conjugate
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
 
 
 def durations(t_s: np.ndarray) -> np.ndarray:
     """Times in s as timedelta64[ns], rounded (not truncated) to the nanosecond."""
     return np.rint(np.asarray(t_s, dtype=float) * 1e9).astype(np.int64).astype("timedelta64[ns]")
+
+
+def view_eyes(tr: dict[str, np.ndarray], world: int, vehicle: Vehicle) -> dict[str, Eye]:
+    """The fixed eye of each 3D view (see `default_blueprint`), m.
+
+    The payload view holds the payload and the parachute over the whole run; the
+    booster view the booster (both in the stage's body frame); the inertial
+    view both trajectories (in `world`).
+
+    Args:
+        tr: the trace arrays, (T, N, 3) m positions.
+        world: which world.
+        vehicle: the compiled vehicle (the stages' extents come from its geoms).
+    """
+    k = slice(None, None, RELATIVE_STRIDE)  # the extents need no more than the paths drawn
+    payload = tr["payload_pos"][k, world]
+    chute = to_body(tr["payload_quat"][k, world], tr["chute_pos"][k, world] - payload)
+    paths = np.vstack([tr[f"{s}_pos"][k, world] - tr["booster_pos"][0, world] for s in STAGES])
+    return {
+        "payload": eye_for(np.vstack([chute, stage_box(vehicle, "payload")]), PAYLOAD_VIEW_MIN_M),
+        "booster": eye_for(stage_box(vehicle, "booster"), BOOSTER_VIEW_MIN_M),
+        "inertial": eye_for(paths, 1.0),
+    }
 
 
 def _events(
@@ -111,68 +177,6 @@ def _events(
     return out
 
 
-def default_blueprint(
-    *, tracking_entity: str | None = "world/payload", video: bool = False
-) -> rrb.Blueprint:
-    """The viewer layout: the 3D scene beside the time-series panels.
-
-    Panels: d_rel with the safe-distance line; clearance; Mach; dynamic pressure;
-    spring force and riser tension; drag and thrust; the events log. The 3D view
-    shows `world/**`, hides the collision geoms and, if tracking_entity is given,
-    keeps its eye on that entity (Rerun's EyeControls3D tracking).
-
-    Args:
-        tracking_entity: entity path the 3D eye follows, or None for a free eye.
-        video: add a view of the rendered key frames (`video/keyframe`).
-    """
-    eye = rrb.EyeControls3D(tracking_entity=tracking_entity) if tracking_entity else None
-    hidden = {f"world/{s}/collision": rrb.EntityBehavior(visible=False) for s in STAGES}
-    scene = rrb.Spatial3DView(
-        name="stack",
-        origin="world",
-        contents="$origin/**",
-        eye_controls=eye,
-        overrides=hidden,
-    )
-
-    def plot(name: str, *paths: str) -> rrb.TimeSeriesView:
-        return rrb.TimeSeriesView(
-            name=name,
-            origin="/",
-            contents=list(paths),
-            plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
-        )
-
-    plots = rrb.Grid(
-        plot("d_rel [m]", "plots/d_rel/d_rel", SAFE_PATH),
-        plot("clearance [m]", "plots/clearance"),
-        plot("Mach", "plots/mach/booster", "plots/mach/payload"),
-        plot("q [Pa]", "plots/q/booster", "plots/q/payload"),
-        plot("spring force, riser tension [N]", "plots/spring_force", "plots/riser_tension"),
-        plot(
-            "drag, thrust [N]",
-            "plots/drag/booster",
-            "plots/drag/payload",
-            "plots/drag/chute",
-            "plots/thrust",
-        ),
-        grid_columns=2,
-    )
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Vertical(
-                scene,
-                *([rrb.Spatial2DView(name="rendered key frames", origin="video")] if video else []),
-                rrb.TextLogView(name="events", origin="events"),
-                row_shares=[4, 3, 1] if video else [4, 1],
-            ),
-            plots,
-            column_shares=[1, 1],
-        ),
-        rrb.TimePanel(timeline=TIMELINE),
-    )
-
-
 def write_recording(
     path: str | Path,
     result: RunResult,
@@ -182,6 +186,9 @@ def write_recording(
     world: int = 0,
     application_id: str = "sepmj",
     frames: list[tuple[float, np.ndarray]] | None = None,
+    recording_name: str | None = None,
+    sinks: Sequence[rr.FileSink | rr.GrpcSink | rr.GrpcServerSink] = (),
+    with_blueprint: bool = True,
 ) -> Path:
     """Write one world of a traced run to an .rrd file.
 
@@ -194,6 +201,12 @@ def write_recording(
         application_id: the Rerun application id (the viewer keys blueprints on it).
         frames: rendered key frames, (time after release s, (H, W, 3) uint8) each,
             logged as images under `video/keyframe` (see `sepmj.views.render`).
+        recording_name: the name the viewer lists the recording by (default:
+            "separation: <scenario name>[, world k]").
+        sinks: live Rerun sinks (a viewer over gRPC, see `sepmj.views.live`) that
+            get the same stream as the file.
+        with_blueprint: store `default_blueprint()` in the file (False for a
+            recording whose chunks go into another, as the campaign's worst sample).
 
     Returns:
         The path written, once the file is complete (flushed and closed).
@@ -218,9 +231,23 @@ def write_recording(
     times = [rr.TimeColumn(TIMELINE, duration=durations(t))]
     origin = np.asarray(tr["booster_pos"][0, world], dtype=float)
 
+    blueprint = None
+    if with_blueprint:
+        stroke_s = float(result.stroke_end_s[world])
+        blueprint = default_blueprint(
+            eyes=view_eyes(tr, world, vehicle),
+            spring_window_s=(-0.01, max(SPRING_WINDOW_S, 3.0 * stroke_s)),
+            video=bool(frames),
+        )
     rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
-    rec.save(path, default_blueprint=default_blueprint(video=bool(frames)))
+    if sinks:
+        rec.set_sinks(rr.FileSink(path), *sinks, default_blueprint=blueprint)
+    else:
+        rec.save(path, default_blueprint=blueprint)
     try:
+        if recording_name is None:
+            recording_name = f"separation: {scenario.name}" + (f", world {world}" if world else "")
+        rec.send_recording_name(recording_name)
         for t_f, img in frames or ():
             rec.set_time(TIMELINE, duration=float(t_f))
             rec.log("video/keyframe", rr.Image(img).compress(jpeg_quality=90))
@@ -232,7 +259,9 @@ def write_recording(
             pos = tr[f"{stage}_pos"][:, world] - origin
             rec.log(
                 f"world/trajectory/{stage}",
-                rr.LineStrips3D([pos], colors=[STAGE_RGB[stage]], radii=[0.01]),
+                rr.LineStrips3D(
+                    [pos], colors=[STAGE_RGB[stage]], radii=rr.components.Radius.ui_points(1.5)
+                ),
                 static=True,
             )
 
@@ -245,6 +274,20 @@ def write_recording(
                     translation=tr[f"{stage}_pos"][:, world] - origin,
                     quaternion=xyzw(tr[f"{stage}_quat"][:, world]),
                 ),
+            )
+        # The relative motion, in each stage's body frame (the stage views' frame).
+        keep = np.unique(np.r_[np.arange(0, len(t), RELATIVE_STRIDE), len(t) - 1])
+        for stage, other in (("payload", "booster"), ("booster", "payload")):
+            rel = to_body(
+                tr[f"{stage}_quat"][keep, world],
+                tr[f"{other}_pos"][keep, world] - tr[f"{stage}_pos"][keep, world],
+            )
+            rec.log(
+                f"world/{stage}/relative/{other}",
+                rr.LineStrips3D(
+                    [rel], colors=[STAGE_RGB[other]], radii=rr.components.Radius.ui_points(1.5)
+                ),
+                static=True,
             )
         chute = tr["chute_pos"][:, world] - origin
         # radius of a disc of area S*C_D: grows from the bag to the open canopy
