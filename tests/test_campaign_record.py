@@ -221,7 +221,12 @@ def test_worst_sample(rrd, stats, samples):
     t, c = series(chunks[campaign_record.WORST_MIN_PATH], "Scalars:scalars")
     assert len(t) == 1 and 0 < t[0] < 0.6
     tc, clear = series(chunks["worst/plots/clearance"], "Scalars:scalars")
-    assert c[0][0] == pytest.approx(clear[int(np.argmin(np.abs(tc - t[0])))][0], rel=1e-9)
+    # the stored minimum (refined between steps: README "Recontact"), at its time,
+    # and no traced clearance after it is smaller
+    assert c[0][0] == samples["min_clearance_after_stroke_m"][row]
+    assert t[0] == pytest.approx(samples["min_clearance_after_stroke_time_s"][row], abs=1e-9)
+    later = np.array([x[0] for x in clear])[np.asarray(tc) >= t[0]]
+    assert later.min() >= c[0][0] - 1e-9
 
 
 def test_hist_bins():

@@ -178,15 +178,11 @@ def _rerun_worst(sc, params, table: dict, k: int, tmpdir: Path) -> tuple[list, d
         if not c.entity_path.lstrip("/").startswith("__")  # recording properties
     ]
     tr = res.trace.arrays()
-    t = np.asarray(tr["t_s"], dtype=float)
-    c = np.asarray(tr["clearance"][:, 0], dtype=float)
-    after = (t >= float(res.stroke_end_s[0])) & np.isfinite(c) & (np.abs(c) < 1e30)
-    t_min = float(t[after][np.argmin(c[after])]) if after.any() else float("nan")
     info = {
         "index": k,
         "reproduces": same,
         "min_clearance_m": float(res.min_clearance_after_stroke_m[0]),
-        "min_clearance_t_s": t_min,
+        "min_clearance_t_s": float(res.min_clearance_after_stroke_time_s[0]),
         "inputs": {q.path: float(x[i]) for i, q in enumerate(params)},
         "eyes": view_eyes(tr, 0, eng.vehicle),
     }
