@@ -32,6 +32,17 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+def _finish_envelope(fig, ax, path: Path, safe_m: float, title: str) -> Path:
+    """The safe line, labels, grid and legend of a d_rel envelope figure; saved."""
+    ax.axhline(safe_m, color="r", lw=1, label=f"safe distance {safe_m:g} m")
+    ax.set_xlabel("time after separation [s]")
+    ax.set_ylabel("d_rel [m]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    return _save(fig, path)
+
+
 def _hist_with_normal(ax, x: np.ndarray, label=None, fit_label=None) -> None:
     """A density histogram of x (n,) with the normal law of its mean and std."""
     ax.hist(x, bins=60, density=True, alpha=0.6, label=label)
@@ -66,13 +77,7 @@ def envelope(
         ax.plot(to, mo, lw=1.5, ls="--", color="C3", label=f"E(d_rel) {other_label}")
         ax.plot(to, mo - 3 * so, lw=1, ls=":", color="C3", label=f"E − 3σ {other_label}")
         ax.plot(to, mo + 3 * so, lw=1, ls=":", color="C3")
-    ax.axhline(safe_m, color="r", lw=1, label=f"safe distance {safe_m:g} m")
-    ax.set_xlabel("time after separation [s]")
-    ax.set_ylabel("d_rel [m]")
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
-    return _save(fig, path)
+    return _finish_envelope(fig, ax, path, safe_m, title)
 
 
 def caption(title: str, sc, figure: str) -> str:
@@ -103,13 +108,7 @@ def percentile_band(path: Path, t_s: np.ndarray, env: Envelope, safe_m: float, t
     ax.plot(t, med, lw=2, color="C1", label=f"median ({pct[1]})")
     ax.plot(t, lo, lw=1, color="C0")
     ax.plot(t, hi, lw=1, color="C0")
-    ax.axhline(safe_m, color="r", lw=1, label=f"safe distance {safe_m:g} m")
-    ax.set_xlabel("time after separation [s]")
-    ax.set_ylabel("d_rel [m]")
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
-    return _save(fig, path)
+    return _finish_envelope(fig, ax, path, safe_m, title)
 
 
 def mc_figures(out: Path, table: dict, params, sc, st_json: dict) -> list[Path]:
