@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -37,6 +38,7 @@ from pathlib import Path
 sys.path.insert(0, sys.argv[1])
 sys.path.insert(0, @ROOT@)
 out, campaign, repeat = Path(sys.argv[2]), Path(sys.argv[3]), int(sys.argv[4])
+campaign_ref = Path(sys.argv[5])
 from sepmj.core import scenario
 from sepmj.sim import engine
 from sepmj.views import record as rec_this
@@ -50,7 +52,7 @@ writers = {
     ("separation", "this"): lambda p: rec_this.write_recording(p, res, eng.vehicle, sc),
     ("separation", "ref"): lambda p: rec_ref.write_recording(p, res, eng.vehicle, sc),
     ("campaign", "this"): lambda p: camp_this.write_campaign_recording(p, campaign),
-    ("campaign", "ref"): lambda p: camp_ref.write_campaign_recording(p, campaign),
+    ("campaign", "ref"): lambda p: camp_ref.write_campaign_recording(p, campaign_ref),
 }
 times = {f"{w}_{v}": {"wall": [], "cpu": []} for w, v in writers}
 sizes = {}
@@ -107,10 +109,19 @@ def main() -> None:
             cwd=ROOT,
             check=True,
         )
+        # the same campaign for the reference, with the scenario copy it can read
+        # (its packaged paper case: the same numbers, without the keys added since)
+        campaign_ref = tmp / "mc_ref"
+        shutil.copytree(campaign, campaign_ref)
+        old_paper = subprocess.run(
+            ["git", "show", f"{args.ref}:sepmj/scenarios/paper.toml"],
+            cwd=ROOT, capture_output=True, text=True, check=True,
+        ).stdout  # fmt: skip
+        (campaign_ref / "scenario.toml").write_text(old_paper)
         out = tmp / "out"
         out.mkdir()
         code = CHILD.replace("@ROOT@", repr(str(ROOT)))
-        argv = [str(ref_root), str(out), str(campaign), str(args.repeat)]
+        argv = [str(ref_root), str(out), str(campaign), str(args.repeat), str(campaign_ref)]
         proc = subprocess.run(
             [sys.executable, "-c", code, *argv], capture_output=True, text=True, cwd=out
         )

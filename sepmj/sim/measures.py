@@ -80,6 +80,12 @@ class Measures:
             [np.floor(self.win_t[:, 0] / dt + 1e-9), np.ceil(self.win_t[:, 1] / dt - 1e-9)]
         ).astype(np.int64)
         self.reach = np.ascontiguousarray(reach_m, dtype=float)
+        # the steps that bracket each analysis time, and each window's steps
+        self._at_steps = {
+            k for k0, w1 in zip(self.at_k0.tolist(), self.at_w1.tolist(), strict=True)
+            for k in ((k0, k0 + 1) if w1 >= 1e-9 else (k0,))
+        }  # fmt: skip
+        self._win_steps = [tuple(w) for w in self.win_k.tolist()]
         na, nw, nr = len(self.at_k0), len(self.win_k), self.reach.shape[1]
         self.clear_at = np.full((n, na), np.nan)
         self.angle_at = np.full((n, na), np.nan)
@@ -95,10 +101,7 @@ class Measures:
 
     def needs_sensor(self, k: int) -> bool:
         """Whether step k may need forced clearance readings (cheap, exact test)."""
-        for k0, w1 in zip(self.at_k0.tolist(), self.at_w1.tolist(), strict=True):
-            if k == k0 or (k == k0 + 1 and w1 >= 1e-9):
-                return True
-        return bool(np.any((self.win_k[:, 0] <= k) & (k <= self.win_k[:, 1])))
+        return k in self._at_steps or any(a <= k <= b for a, b in self._win_steps)
 
     def force_sensor(self, k, xpos, ib, ip, r_sum_m, failed, sensor_on, cutoff_m) -> int:
         """Force the clearance sensor on where step k needs an exact reading.
