@@ -49,3 +49,14 @@ def assert_verifies(path: Path) -> None:
         [rerun_cli(), "rrd", "verify", str(path)], capture_output=True, text=True, timeout=120
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def recording_names(path: Path) -> list[str]:
+    """The recording's name properties (the ":name" columns of `__properties`)."""
+    return [
+        str(rb.column(col).to_pylist()[0][0])
+        for ch in chunks(path).get("__properties", [])
+        for rb in [ch.to_record_batch()]
+        for col in rb.schema.names
+        if col.endswith(":name")
+    ]

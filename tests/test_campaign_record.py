@@ -13,7 +13,7 @@ import rerun.blueprint as rrb
 from sepmj.core.errors import SepmjError
 from sepmj.uq import envelope, runner, store
 from sepmj.views import campaign_record
-from tests.rrd_helpers import assert_verifies, series
+from tests.rrd_helpers import assert_verifies, recording_names, series
 from tests.rrd_helpers import chunks as read_chunks
 
 SHORT = ["analysis.end_after_release_s=0.6", "analysis.times_after_release_s=[0.3, 0.6]"]
@@ -236,14 +236,8 @@ def test_hist_bins():
 
 
 def test_recording_name(rrd):
-    names = [
-        rb.column(col).to_pylist()[0][0]
-        for ch in read_chunks(rrd).get("__properties", [])
-        for rb in [ch.to_record_batch()]
-        for col in rb.schema.names
-        if col.endswith(":name")
-    ]
-    assert any(str(n).startswith("campaign: ") for n in names), names
+    names = recording_names(rrd)
+    assert any(n.startswith("campaign: ") for n in names), names
 
 
 def test_histograms(rrd, stats, samples):

@@ -14,7 +14,7 @@ import rerun.blueprint as rrb
 from sepmj.core import scenario
 from sepmj.sim import engine
 from sepmj.views import record, record_blueprint
-from tests.rrd_helpers import assert_verifies, series
+from tests.rrd_helpers import assert_verifies, recording_names, series
 from tests.rrd_helpers import chunks as read_chunks
 
 SHORT = ["analysis.end_after_release_s=1.0", "analysis.times_after_release_s=[0.6, 1.0]"]
@@ -173,14 +173,8 @@ def _static_rows(chunk_list):
 
 
 def test_recording_name(rrd):
-    names = [
-        rb.column(col).to_pylist()[0][0]
-        for ch in read_chunks(rrd).get("__properties", [])
-        for rb in [ch.to_record_batch()]
-        for col in rb.schema.names
-        if col.endswith(":name")
-    ]
-    assert "separation: paper" in [str(n) for n in names], names
+    names = recording_names(rrd)
+    assert "separation: paper" in names, names
 
 
 def test_default_blueprint():
