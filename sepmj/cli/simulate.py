@@ -70,6 +70,10 @@ def _run(args: argparse.Namespace, live) -> int:
     sc, ov, k, stored = run_inputs(args)
     out = Path(args.out)
     check_writable(out)
+    from sepmj.core.vschema import VehicleScenario
+
+    if isinstance(sc, VehicleScenario):
+        return _run_vehicle(args, sc, out)
     sinks = live.live_sinks(args)
     eng = engine.Engine(sc, 1, ov, nthread=1)
     res = eng.run(trace=True)
@@ -128,3 +132,29 @@ def _run(args: argparse.Namespace, live) -> int:
         )
     live.finish(args, out / "separation.rrd", sinks)
     return 1 if res.failed[0] else 0
+
+
+def _run_vehicle(args: argparse.Namespace, sc, out: Path) -> int:
+    """A vehicle scenario: summary.json, trajectory.csv, vehicle.xml, the recording
+    and the figures (`sepmj.views.vsummary`, `trajectory`, `vehicle_record`,
+    `vehicle_plots`)."""
+    from sepmj.sim.nbody.engine import VehicleEngine
+    from sepmj.views import trajectory, vsummary
+
+    res = VehicleEngine(sc, 1).run(trace=True)
+    s = vsummary.summarize(res)
+    written = ["summary.json", "trajectory.csv", "vehicle.xml"]
+    with Staging(out) as tmp:
+        (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
+        trajectory.write_csv(res, tmp / "trajectory.csv")
+        (tmp / "vehicle.xml").write_text(res.compiled.text)
+        written += _vehicle_views(res, tmp)
+    if not args.quiet:
+        print(vsummary.format_text(s))
+        print(f"  wrote {out}/: {', '.join(written)}")
+    return 1 if res.failed[0] else 0
+
+
+def _vehicle_views(res, tmp: Path) -> list[str]:
+    """The recording and figures of a vehicle run; the names written."""
+    return []

@@ -224,6 +224,12 @@ def apply_override(raw: dict, item: str) -> None:
         parsed = tomllib.loads(f"v = {value}")["v"]
     except tomllib.TOMLDecodeError:
         parsed = value
+    from sepmj.core import vpaths
+
+    found = vpaths.raw_node(raw, parts)  # through a named array: bodies.core.mass_kg
+    if found is not None:
+        found[0][found[1]] = parsed
+        return
     node = raw
     for s in parts[:-1]:
         nxt = node.setdefault(s, {})
@@ -234,7 +240,15 @@ def apply_override(raw: dict, item: str) -> None:
 
 
 def from_dict(raw: dict, fname: str = "<dict>") -> Scenario:
-    """Build and validate a Scenario from a raw (TOML-shaped) dict."""
+    """Build and validate a Scenario from a raw (TOML-shaped) dict: a vehicle
+    scenario (`sepmj.core.vschema.VehicleScenario`) if it has `[[bodies]]`."""
+    if "bodies" in raw:
+        from sepmj.core.vschema import VehicleScenario
+        from sepmj.core.vvalidate import validate_vehicle
+
+        vsc = _build(VehicleScenario, raw, "", fname)
+        validate_vehicle(vsc, fname)
+        return vsc
     sc = _build(Scenario, raw, "", fname)
     validate(sc, fname)
     return sc
@@ -317,7 +331,7 @@ def _build(cls: type, raw: Any, prefix: str, fname: str) -> Any:
                 raise ScenarioError(fname, key, "expected an array of tables ([[...]])")
             item = typing.get_args(tp)[0]
             kwargs[name] = tuple(
-                _build(item, v, f"{key}[{i}].", fname) for i, v in enumerate(value)
+                _build(item, v, f"{_member_key(key, v, i)}.", fname) for i, v in enumerate(value)
             )
         elif dataclasses.is_dataclass(tp):
             kwargs[name] = _build(tp, value, key + ".", fname)
@@ -325,6 +339,18 @@ def _build(cls: type, raw: Any, prefix: str, fname: str) -> Any:
             kwargs[name] = _convert(tp, value, key, fname)
             _check(f, kwargs[name], key, fname)
     return cls(**kwargs)
+
+
+def _member_key(key: str, v: Any, i: int) -> str:
+    """The key of member i of an array of tables: by name in a vehicle's named
+    arrays (bodies.core, pairs.core-srb_1; `sepmj.core.vpaths`), else key[i]."""
+    from sepmj.core import vpaths
+
+    if key in vpaths.NAMED and isinstance(v, dict):
+        name = vpaths._raw_name(key, v)
+        if isinstance(name, str) and name and "None" not in name.split("-"):
+            return f"{key}.{name}"
+    return f"{key}[{i}]"
 
 
 def _check(f: dataclasses.Field, v: Any, key: str, fname: str) -> None:

@@ -87,8 +87,9 @@ def validate(sc: Scenario, fname: str) -> None:
         raise ScenarioError(fname, f"{wk}.speed_m_s", "wind speeds must be >= 0")
 
 
-def _validate_dispersions(sc: Scenario, fname: str) -> None:
-    known = set(scalar_paths())
+def _validate_dispersions(sc: Scenario, fname: str, known: set[str] | None = None) -> None:
+    """Dispersions and correlations; known: the numeric paths (default: today's format's)."""
+    known = set(scalar_paths()) if known is None else known
     seen: set[str] = set()
     u = sc.uncertainty
     if u.mc_runs < 1:

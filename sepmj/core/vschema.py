@@ -1,0 +1,275 @@
+"""The vehicle format: any number of named bodies and the mechanisms between them.
+
+A scenario with a `[[bodies]]` array is a vehicle scenario (`VehicleScenario`);
+one without is today's booster / payload / parachute format (`schema.Scenario`).
+Both load through `sepmj.core.scenario.load` with the same strictness.
+
+Frames and stations:
+
+* The stack frame: x forward along the stack axis, y and z across it; at the
+  start every body is laid out in it, then the whole stack is turned and moved
+  to the separation state (`Separation`) about the system CG.
+* Each body's own frame has x along its axis, nose forwards, and its origin on
+  the axis at its forward end. Stations (`x_cg_m`, site `x_m`,
+  `moment_ref_m`) are measured aft from that end, so a point at station s is at
+  body x = -s.
+* `Placement` puts a body's forward end at stack-frame (x_m, y_m, z_m), rolled
+  by roll_deg about its own axis.
+
+Mechanisms name bodies and sites: a weld holds two bodies until its release
+time; a joint (hinge or ball) pins a body to a parent at one of its sites and
+releases at a time or at an angle; a spring is a dead-band spring between two
+sites; a thruster pushes at a site along a body axis from a thrust-time table.
+Only the `pairs` listed are sensed and gated (clearance, recontact, the safe
+distance). Times are on the run's clock: t = 0 is the start of the run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from sepmj.core.reference import Reference
+from sepmj.core.schema import (
+    Analysis,
+    Correlation,
+    Dispersion,
+    Environment,
+    Integration,
+    Origin,
+    Separation,
+    Table1,
+    Table2,
+    Uncertainty,
+    _nonneg,
+    _pos,
+    _range,
+)
+
+SHAPES = ("cylinder", "shell", "sphere", "box")
+NOSES = ("flat", "ellipsoid", "cone")
+JOINT_KINDS = ("hinge", "ball")
+# A release time that never comes, s.
+NEVER_S = 1.0e9
+
+
+@dataclass(frozen=True, kw_only=True)
+class Geometry:
+    """A body's main dimensions, stated once: they generate its MuJoCo geoms and
+    default sites (`sepmj.sim.nbody.build`).
+
+    shape "cylinder": a body of revolution, length_m overall (nose included),
+    with an optional nose of nose_length_m ("ellipsoid" or "cone") and `fins`
+    fins of fin_span_m (beyond the body radius) by fin_chord_m at the aft end.
+    "shell": a part of a thin cylindrical shell of diameter_m (its outer
+    diameter), spanning arc_deg about the body's +y axis, in `segments` flat
+    panels of thickness_m: a fairing half. "sphere": diameter_m (length_m is
+    the diameter too). "box": length_m along x, diameter_m across.
+    """
+
+    shape: str = "cylinder"
+    length_m: float = _pos()
+    diameter_m: float = _pos()
+    nose: str = "flat"
+    nose_length_m: float = _nonneg(default=0.0)
+    fins: int = 0
+    fin_span_m: float = _nonneg(default=0.0)
+    fin_chord_m: float = _nonneg(default=0.0)
+    thickness_m: float = _pos(default=0.02)
+    arc_deg: float = _range(10.0, 360.0, default=180.0)
+    segments: int = 8
+    rgba: Table1 = (0.8, 0.8, 0.82, 1.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Placement:
+    """Where the body's forward end sits in the stack frame at the start, m, and
+    its roll about its own axis, deg."""
+
+    x_m: float = 0.0
+    y_m: float = 0.0
+    z_m: float = 0.0
+    roll_deg: float = _range(-360.0, 360.0, default=0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class BodyAero:
+    """A body's aerodynamics: the tables of `schema.Aero` (against Mach and total
+    incidence, body axes, axisymmetric) and/or constant coefficients.
+
+    ref_area_m2 and ref_length_m default (0) from the body's diameter (its
+    section and its diameter); moment_ref_m is a station (aft of the forward
+    end). cd is a drag coefficient along the air-relative velocity, on top of
+    the tables (a sphere needs only it). clp, cmq, cnr_const are constant damping
+    derivatives per rad of p b / 2V, q c / 2V, r b / 2V, with b = ref_span_m and
+    c = ref_chord_m (both default to ref_length_m), added to the tables' ones.
+    """
+
+    ref_area_m2: float = _nonneg(default=0.0)
+    ref_length_m: float = _nonneg(default=0.0)
+    ref_span_m: float = _nonneg(default=0.0)
+    ref_chord_m: float = _nonneg(default=0.0)
+    moment_ref_m: float = _nonneg(default=0.0)
+    mach: Table1 = ()
+    alpha_deg: Table1 = ()
+    ca: Table2 = ()
+    cn: Table2 = ()
+    cm: Table2 = ()
+    cmq: Table1 = ()
+    clp: Table1 = ()
+    cl0: Table1 = ()
+    ca_scale: float = _pos(default=1.0)
+    cd: float = _nonneg(default=0.0)
+    clp_const: float = 0.0
+    cmq_const: float = 0.0
+    cnr_const: float = 0.0
+    table_csv: str = ""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Body:
+    """One body: 6-DOF (a freejoint) or a 3-DOF point mass (three slides).
+
+    Mass properties are about the CG in body axes; the CG is at station x_cg_m
+    on the axis, offset (y_cg_m, z_cg_m) across it. A body without geometry has
+    no collision geometry (it cannot be in a pair).
+    """
+
+    name: str
+    dof: int = 6
+    mass_kg: float = _pos()
+    x_cg_m: float = _nonneg(default=0.0)
+    y_cg_m: float = 0.0
+    z_cg_m: float = 0.0
+    ixx_kg_m2: float = _nonneg(default=0.0)
+    iyy_kg_m2: float = _nonneg(default=0.0)
+    izz_kg_m2: float = _nonneg(default=0.0)
+    geometry: Geometry | None = None
+    placement: Placement = field(default_factory=Placement)
+    aero: BodyAero | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class Site:
+    """A named point of a body: station x_m aft of its forward end, (y_m, z_m)
+    across its axis, body frame, m."""
+
+    name: str
+    body: str
+    x_m: float = 0.0
+    y_m: float = 0.0
+    z_m: float = 0.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class Weld:
+    """A clamp: body_a and body_b held as built until release_time_s."""
+
+    name: str
+    body_a: str
+    body_b: str
+    release_time_s: float = _nonneg(default=0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Joint:
+    """A hinge (or a ball) pinning `body` to `parent` at `site` (a site of body).
+
+    A hinge turns about `axis` (body frame, normalised); a ball turns freely.
+    It releases at release_time_s, or once the hinge angle reaches
+    release_angle_deg (0: no angle release), whichever comes first. While
+    engaged, torque_n_m acts about the axis on body (and its reaction on the
+    parent): a hinge spring or actuator. Engaged from t = 0 (engage_time_s: a
+    weld usually holds it closed until then, and the torque waits for it).
+    """
+
+    name: str
+    kind: str = "hinge"
+    body: str
+    parent: str
+    site: str
+    axis: Table1 = ()
+    engage_time_s: float = _nonneg(default=0.0)
+    release_time_s: float = _nonneg(default=NEVER_S)
+    release_angle_deg: float = _range(0.0, 180.0, default=0.0)
+    torque_n_m: float = 0.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class Spring:
+    """A separation spring or pusher between two sites: a dead-band spring that
+    pushes while shorter than its free length (its length at the start plus
+    compression_m) and never pulls."""
+
+    name: str
+    site_a: str
+    site_b: str
+    stiffness_n_m: float = _pos()
+    compression_m: float = _pos()
+
+
+@dataclass(frozen=True, kw_only=True)
+class Thruster:
+    """A force at a site along a body-frame direction, from a thrust-time table.
+
+    thrust(t) = scale * interp(t - start_time_s, time_s, thrust_n), zero before
+    the table's first time and after its last. Retro-rockets, ullage and
+    separation motors, and a stage's residual thrust, are thrusters.
+    """
+
+    name: str
+    body: str
+    site: str
+    direction: Table1 = (1.0, 0.0, 0.0)
+    time_s: Table1 = ()
+    thrust_n: Table1 = ()
+    start_time_s: float = _nonneg(default=0.0)
+    scale: float = _nonneg(default=1.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Pair:
+    """Two bodies whose separation is sensed and gated: d_rel between their
+    CGs, the clearance between their collision geometry, recontact and the safe
+    distance (0: the analysis' safe_distance_m). Its name is "a-b"."""
+
+    a: str
+    b: str
+    safe_distance_m: float = _nonneg(default=0.0)
+
+    @property
+    def name(self) -> str:
+        return f"{self.a}-{self.b}"
+
+
+@dataclass(frozen=True, kw_only=True)
+class VehicleScenario:
+    """A vehicle of any number of bodies (module docstring). Analysis times
+    (`Analysis.times_after_release_s`, ...) are on the run's clock."""
+
+    name: str
+    description: str
+    bodies: tuple[Body, ...]
+    pairs: tuple[Pair, ...] = ()
+    sites: tuple[Site, ...] = ()
+    welds: tuple[Weld, ...] = ()
+    joints: tuple[Joint, ...] = ()
+    springs: tuple[Spring, ...] = ()
+    thrusters: tuple[Thruster, ...] = ()
+    separation: Separation
+    environment: Environment = field(default_factory=Environment)
+    integration: Integration = field(default_factory=Integration)
+    analysis: Analysis = field(default_factory=Analysis)
+    uncertainty: Uncertainty = field(default_factory=Uncertainty)
+    dispersions: tuple[Dispersion, ...] = ()
+    correlations: tuple[Correlation, ...] = ()
+    reference: Reference | None = None
+    origin: Origin = field(
+        default_factory=Origin, compare=False, repr=False, metadata={"internal": True}
+    )
+
+    def body(self, name: str) -> Body:
+        return next(b for b in self.bodies if b.name == name)
+
+    @property
+    def body_names(self) -> tuple[str, ...]:
+        return tuple(b.name for b in self.bodies)

@@ -1,0 +1,308 @@
+"""The checks of a vehicle scenario (`sepmj.core.vschema`) beyond its types.
+
+Every failure raises `ScenarioError` naming the file, the key and the reason:
+two bodies of one name, a mechanism naming an unknown body or site, a pair
+naming one body twice or a body without collision geometry, a hinge without
+an axis, a thrust table whose times do not increase, a CG or a site off its
+body, inertias no rigid body has, dispersions that cannot be sampled.
+"""
+
+from __future__ import annotations
+
+import math
+
+from sepmj.core import vpaths
+from sepmj.core.errors import ScenarioError
+from sepmj.core.schema import INTEGRATORS
+from sepmj.core.validation import _increasing, _validate_aero, _validate_dispersions
+from sepmj.core.vschema import JOINT_KINDS, NOSES, SHAPES, Body, VehicleScenario
+
+# A site or CG may sit this far outside its body's outline (a spring seat on a
+# face, a CG on a thin shell's midline): about a wall's thickness, m.
+OUTLINE_SLACK_M = 0.05
+
+
+def default_sites(b: Body) -> dict[str, tuple[float, float, float]]:
+    """The sites every body has: NAME_nose (its forward end), NAME_base (its aft
+    end) and NAME_cg, as (station, y, z), m."""
+    length = b.geometry.length_m if b.geometry is not None else 0.0
+    return {
+        f"{b.name}_nose": (0.0, 0.0, 0.0),
+        f"{b.name}_base": (length, 0.0, 0.0),
+        f"{b.name}_cg": (b.x_cg_m, b.y_cg_m, b.z_cg_m),
+    }
+
+
+def on_body(b: Body, station_m: float, y_m: float, z_m: float) -> bool:
+    """Whether a point (station aft of the forward end, y, z) lies within the
+    body's outline, OUTLINE_SLACK_M included. A body without geometry is a point."""
+    s = OUTLINE_SLACK_M
+    g = b.geometry
+    if g is None:
+        return math.hypot(station_m, math.hypot(y_m, z_m)) <= s
+    if g.shape == "sphere":
+        return (
+            math.dist((station_m, y_m, z_m), (g.diameter_m / 2, 0.0, 0.0)) <= g.diameter_m / 2 + s
+        )
+    radius = g.diameter_m / 2 + (g.fin_span_m if g.fins else 0.0)
+    return -s <= station_m <= g.length_m + s and math.hypot(y_m, z_m) <= radius + s
+
+
+def validate_vehicle(sc: VehicleScenario, fname: str) -> None:
+    """Cross-field and cross-reference checks of a vehicle scenario."""
+    if not sc.bodies:
+        raise ScenarioError(fname, "bodies", "a vehicle needs at least one body")
+    names: dict[str, int] = {}
+    for i, b in enumerate(sc.bodies):
+        if b.name in names:
+            raise ScenarioError(
+                fname,
+                f"bodies.{b.name}.name",
+                f"two bodies are named '{b.name}' (bodies {names[b.name] + 1} and {i + 1})",
+            )
+        if not b.name or not b.name.replace("_", "").isalnum():
+            raise ScenarioError(
+                fname, f"bodies[{i}].name", f"{b.name!r}: use letters, digits and _ only"
+            )
+        names[b.name] = i
+        _validate_body(b, f"bodies.{b.name}", fname)
+    sites = _sites(sc, names, fname)
+    _validate_mechanisms(sc, names, sites, fname)
+    _validate_pairs(sc, names, fname)
+    _validate_common(sc, fname)
+    _validate_dispersions(sc, fname, known=set(vpaths.scalar_paths(sc)))
+
+
+def _validate_body(b: Body, key: str, fname: str) -> None:
+    if b.dof not in (6, 3):
+        raise ScenarioError(
+            fname, f"{key}.dof", f"must be 6 (rigid body) or 3 (point mass), got {b.dof}"
+        )
+    if b.dof == 6:
+        i = (b.ixx_kg_m2, b.iyy_kg_m2, b.izz_kg_m2)
+        for v, ax in zip(i, ("ixx", "iyy", "izz"), strict=True):
+            if not v > 0:
+                raise ScenarioError(
+                    fname, f"{key}.{ax}_kg_m2", f"a 6-DOF body needs it > 0, got {v!r}"
+                )
+        for a, c, d, ax in ((0, 1, 2, "izz"), (1, 2, 0, "ixx"), (0, 2, 1, "iyy")):
+            if i[a] + i[c] < i[d]:
+                raise ScenarioError(
+                    fname,
+                    f"{key}.{ax}_kg_m2",
+                    f"principal inertias violate the triangle inequality ({i}): "
+                    "no rigid body has them",
+                )
+    g = b.geometry
+    if g is not None:
+        gk = f"{key}.geometry"
+        if g.shape not in SHAPES:
+            raise ScenarioError(fname, f"{gk}.shape", f"must be one of {', '.join(SHAPES)}")
+        if g.nose not in NOSES:
+            raise ScenarioError(fname, f"{gk}.nose", f"must be one of {', '.join(NOSES)}")
+        if g.nose != "flat" and not 0 < g.nose_length_m < g.length_m:
+            raise ScenarioError(
+                fname, f"{gk}.nose_length_m", f"a {g.nose} nose needs 0 < nose_length_m < length_m"
+            )
+        if g.fins < 0 or (g.fins and not (g.fin_span_m > 0 and g.fin_chord_m > 0)):
+            raise ScenarioError(fname, f"{gk}.fins", "fins need fin_span_m > 0 and fin_chord_m > 0")
+        if g.shape == "shell" and (g.segments < 2 or g.thickness_m >= g.diameter_m / 2):
+            raise ScenarioError(
+                fname,
+                f"{gk}.segments",
+                "a shell needs >= 2 segments and a wall thinner than its radius",
+            )
+        if len(g.rgba) != 4 or any(not 0 <= c <= 1 for c in g.rgba):
+            raise ScenarioError(fname, f"{gk}.rgba", "needs 4 values in [0, 1]")
+    if not on_body(b, b.x_cg_m, b.y_cg_m, b.z_cg_m):
+        raise ScenarioError(
+            fname,
+            f"{key}.x_cg_m",
+            f"the CG of '{b.name}' (station {b.x_cg_m} m, offset ({b.y_cg_m}, {b.z_cg_m}) m) lies "
+            "outside the body's outline",
+        )
+    if b.aero is not None:
+        a, ak = b.aero, f"{key}.aero"
+        if a.mach or a.alpha_deg or a.ca:
+            _validate_aero(a, ak, fname)
+        if (a.ref_area_m2 == 0 or a.ref_length_m == 0) and g is None:
+            raise ScenarioError(
+                fname,
+                f"{ak}.ref_area_m2",
+                "a body without geometry needs ref_area_m2 and ref_length_m",
+            )
+
+
+def _sites(sc: VehicleScenario, names: dict[str, int], fname: str) -> dict[str, str]:
+    """site name -> body name, every default and declared site."""
+    out: dict[str, str] = {}
+    for b in sc.bodies:
+        out.update({s: b.name for s in default_sites(b)})
+    for s in sc.sites:
+        key = f"sites.{s.name}"
+        if s.body not in names:
+            raise _unknown(fname, f"{key}.body", "body", s.body, names)
+        if s.name in out:
+            raise ScenarioError(fname, f"{key}.name", f"there is already a site '{s.name}'")
+        b = sc.bodies[names[s.body]]
+        if not on_body(b, s.x_m, s.y_m, s.z_m):
+            raise ScenarioError(
+                fname,
+                f"{key}.x_m",
+                f"site '{s.name}' (station {s.x_m} m, offset ({s.y_m}, {s.z_m}) m) is off body "
+                f"'{s.body}'",
+            )
+        out[s.name] = s.body
+    return out
+
+
+_PLURAL = {"body": "bodies", "site": "sites"}
+
+
+def _unknown(fname: str, key: str, what: str, name: str, known) -> ScenarioError:
+    import difflib
+
+    close = difflib.get_close_matches(name, list(known), n=1)
+    hint = f"; did you mean '{close[0]}'?" if close else ""
+    return ScenarioError(
+        fname,
+        key,
+        f"unknown {what} '{name}'{hint} (the vehicle's {_PLURAL[what]}: {', '.join(known)})",
+    )
+
+
+def _validate_mechanisms(sc, names, sites, fname) -> None:
+    mech: set[str] = set()
+
+    def named(sec: str, i: int, name: str) -> str:
+        key = f"{sec}.{name}"
+        if name in mech:
+            raise ScenarioError(fname, f"{key}.name", f"there is already a mechanism '{name}'")
+        mech.add(name)
+        return key
+
+    for i, w in enumerate(sc.welds):
+        key = named("welds", i, w.name)
+        for side in ("body_a", "body_b"):
+            if getattr(w, side) not in names:
+                raise _unknown(fname, f"{key}.{side}", "body", getattr(w, side), names)
+        if w.body_a == w.body_b:
+            raise ScenarioError(fname, f"{key}.body_b", "a weld holds two different bodies")
+    for i, j in enumerate(sc.joints):
+        key = named("joints", i, j.name)
+        for side in ("body", "parent"):
+            if getattr(j, side) not in names:
+                raise _unknown(fname, f"{key}.{side}", "body", getattr(j, side), names)
+        if j.body == j.parent:
+            raise ScenarioError(fname, f"{key}.parent", "a joint pins a body to another body")
+        if j.kind not in JOINT_KINDS:
+            raise ScenarioError(fname, f"{key}.kind", f"must be one of {', '.join(JOINT_KINDS)}")
+        if sc.bodies[names[j.body]].dof != 6:
+            raise ScenarioError(fname, f"{key}.body", "a joint turns a 6-DOF body")
+        if j.site not in sites:
+            raise _unknown(fname, f"{key}.site", "site", j.site, sites)
+        if sites[j.site] != j.body:
+            raise ScenarioError(
+                fname, f"{key}.site", f"site '{j.site}' is on '{sites[j.site]}', not on '{j.body}'"
+            )
+        if j.kind == "hinge":
+            if len(j.axis) != 3 or math.hypot(*j.axis) < 1e-9:
+                raise ScenarioError(
+                    fname, f"{key}.axis", "a hinge needs an axis: three numbers, not all zero"
+                )
+        elif j.release_angle_deg:
+            raise ScenarioError(
+                fname, f"{key}.release_angle_deg", "only a hinge releases at an angle"
+            )
+        elif j.torque_n_m:
+            raise ScenarioError(
+                fname, f"{key}.torque_n_m", "only a hinge has a torque about its axis"
+            )
+        if j.release_time_s <= j.engage_time_s:
+            raise ScenarioError(fname, f"{key}.release_time_s", "must come after engage_time_s")
+    for i, s in enumerate(sc.springs):
+        key = named("springs", i, s.name)
+        for side in ("site_a", "site_b"):
+            if getattr(s, side) not in sites:
+                raise _unknown(fname, f"{key}.{side}", "site", getattr(s, side), sites)
+        if sites[s.site_a] == sites[s.site_b]:
+            raise ScenarioError(fname, f"{key}.site_b", "a spring acts between two bodies")
+    for i, t in enumerate(sc.thrusters):
+        key = named("thrusters", i, t.name)
+        if t.body not in names:
+            raise _unknown(fname, f"{key}.body", "body", t.body, names)
+        if t.site not in sites:
+            raise _unknown(fname, f"{key}.site", "site", t.site, sites)
+        if sites[t.site] != t.body:
+            raise ScenarioError(
+                fname, f"{key}.site", f"site '{t.site}' is on '{sites[t.site]}', not on '{t.body}'"
+            )
+        if len(t.direction) != 3 or math.hypot(*t.direction) < 1e-9:
+            raise ScenarioError(fname, f"{key}.direction", "needs three numbers, not all zero")
+        if len(t.time_s) < 2 or not _increasing(t.time_s):
+            raise ScenarioError(
+                fname,
+                f"{key}.time_s",
+                "needs >= 2 strictly increasing times (s after start_time_s)",
+            )
+        if len(t.thrust_n) != len(t.time_s):
+            raise ScenarioError(
+                fname, f"{key}.thrust_n", f"needs {len(t.time_s)} values, one per time"
+            )
+        if any(not (v >= 0 and math.isfinite(v)) for v in t.thrust_n):
+            raise ScenarioError(
+                fname,
+                f"{key}.thrust_n",
+                "thrust must be >= 0: a retro-rocket points its direction aft",
+            )
+
+
+def _validate_pairs(sc, names, fname) -> None:
+    seen: set[frozenset] = set()
+    for p in sc.pairs:
+        key = f"pairs.{p.name}"
+        for side in ("a", "b"):
+            if getattr(p, side) not in names:
+                raise _unknown(fname, f"{key}.{side}", "body", getattr(p, side), names)
+        if p.a == p.b:
+            raise ScenarioError(
+                fname, f"{key}.b", f"a pair names two bodies; '{p.a}' is named twice"
+            )
+        ident = frozenset((p.a, p.b))
+        if ident in seen:
+            raise ScenarioError(fname, key, f"the pair {p.a}, {p.b} is listed twice")
+        seen.add(ident)
+        for side in ("a", "b"):
+            b = sc.bodies[names[getattr(p, side)]]
+            if b.geometry is None:
+                raise ScenarioError(
+                    fname,
+                    f"{key}.{side}",
+                    f"body '{b.name}' has no collision geometry (no [bodies.geometry]): "
+                    "its clearance cannot be measured",
+                )
+
+
+def _validate_common(sc: VehicleScenario, fname: str) -> None:
+    if sc.environment.atmosphere_model not in ("us76", "constant"):
+        raise ScenarioError(fname, "environment.atmosphere_model", 'must be "us76" or "constant"')
+    if sc.integration.integrator not in INTEGRATORS:
+        raise ScenarioError(
+            fname, "integration.integrator", f"must be one of {', '.join(INTEGRATORS)}"
+        )
+    a = sc.analysis
+    if a.times_after_release_s and (
+        not _increasing(a.times_after_release_s) or a.times_after_release_s[0] <= 0
+    ):
+        raise ScenarioError(
+            fname, "analysis.times_after_release_s", "must be positive and strictly increasing"
+        )
+    if a.times_after_release_s and a.times_after_release_s[-1] > a.end_after_release_s:
+        raise ScenarioError(
+            fname, "analysis.end_after_release_s", "must not come before the last analysis time"
+        )
+    w = sc.environment.wind_profile
+    if len(w.altitude_m) < 2 or not _increasing(w.altitude_m):
+        raise ScenarioError(
+            fname, "environment.wind_profile.altitude_m", "needs >= 2 strictly increasing values"
+        )

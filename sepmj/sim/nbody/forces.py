@@ -1,0 +1,239 @@
+"""The vehicle engine's force pass: every load on every body of N worlds.
+
+Per body, from MuJoCo's state at the start of the step, into (N, nbody, 6)
+`xfrc_applied` at the body's CoM (moments moved as `mj_applyFT` does):
+
+* gravity of the spherical Earth (`gravity.gravity_accel`) and the Earth-rotation
+  apparent accelerations (`earth.apparent_accel`) on its mass;
+* its aerodynamics: the coefficient tables (`aero.aero_loads`, at the moment
+  reference station), a constant drag coefficient along the air-relative
+  velocity, constant damping derivatives;
+* thrusters at their sites, along their body axes, from thrust-time tables;
+* hinge torques about the hinge axis while the hinge is engaged, with their
+  reaction on the parent.
+
+The same formulas serve one world or thousands; the numbers are numpy passes
+over the worlds, one body at a time (the paper case's fused kernel,
+`sepmj.sim.stepforces`, is specialised to its three bodies).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sepmj.physics import atmosphere, earth, gravity, wind
+from sepmj.physics.aero import AeroTable, aero_loads
+from sepmj.physics.gravity import R_EARTH_M
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (N, 3) arrays."""
+    return np.stack(
+        [
+            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
+        ],
+        axis=1,
+    )
+
+
+def matvec(r: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) @ (N, 3) or (3,) -> (N, 3)."""
+    return np.einsum("nij,...j->ni", r, v) if v.ndim == 1 else np.einsum("nij,nj->ni", r, v)
+
+
+@dataclass(frozen=True)
+class BodyLoads:
+    """What the force pass needs of one body.
+
+    Attributes:
+        name, id, dof, qvel_adr: its name, model body id, 6 or 3, qvel address.
+        mass_kg: (N,) per world.
+        table: its coefficient tables, or None.
+        area_m2, length_m, span_m, chord_m, moment_ref_m: (N,) reference values.
+        ca_scale, cd, clp, cmq, cnr: (N,) scale and constant coefficients.
+        has_aero: whether any aerodynamic load acts on it.
+    """
+
+    name: str
+    id: int
+    dof: int
+    qvel_adr: int
+    mass_kg: np.ndarray
+    table: AeroTable | None
+    area_m2: np.ndarray
+    length_m: np.ndarray
+    span_m: np.ndarray
+    chord_m: np.ndarray
+    moment_ref_m: np.ndarray
+    ca_scale: np.ndarray
+    cd: np.ndarray
+    clp: np.ndarray
+    cmq: np.ndarray
+    cnr: np.ndarray
+    has_aero: bool
+
+
+@dataclass(frozen=True)
+class ThrusterLoads:
+    """A thruster: its body id, site id, unit direction (3,) body frame, the
+    table (time after start s, thrust N), start (N,) s and scale (N,)."""
+
+    name: str
+    body: int
+    site: int
+    direction: np.ndarray
+    time_s: np.ndarray
+    thrust_n: np.ndarray
+    start_s: np.ndarray
+    scale: np.ndarray
+
+    def thrust_at(self, t_s: float) -> np.ndarray:
+        """(N,) N at run time t_s; zero outside the table."""
+        tau = t_s - self.start_s
+        inside = (tau >= self.time_s[0]) & (tau <= self.time_s[-1])
+        return np.where(inside, np.interp(tau, self.time_s, self.thrust_n), 0.0) * self.scale
+
+
+@dataclass(frozen=True)
+class HingeLoads:
+    """A hinge torque: body and parent ids, axis (3,) in the body frame, (N,) N m."""
+
+    name: str
+    body: int
+    parent: int
+    axis: np.ndarray
+    torque_n_m: np.ndarray
+
+
+@dataclass(frozen=True)
+class Env:
+    """The environment switches and tables of the force pass."""
+
+    atmosphere: bool
+    us76: bool
+    const_rho_kg_m3: float
+    const_t_k: float
+    wind: bool
+    wind_tab: tuple
+    azimuth_deg: float
+    gravity: bool
+    earth_rotation: bool
+    omega_rad_s: np.ndarray
+
+
+def altitude_m(pos_m: np.ndarray) -> np.ndarray:
+    """Altitude above the spherical Earth of launch-frame points (N, 3) -> (N,), m."""
+    return np.sqrt(pos_m[:, 0] ** 2 + pos_m[:, 1] ** 2 + (pos_m[:, 2] + R_EARTH_M) ** 2) - R_EARTH_M
+
+
+def air_at(env: Env, alt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(density kg/m^3, speed of sound m/s) at altitudes (N,)."""
+    if env.us76:
+        a = atmosphere.us76(alt)
+    else:
+        a = atmosphere.isa_constant(
+            alt, density_kg_m3=env.const_rho_kg_m3, temperature_k=env.const_t_k
+        )
+    return a.density_kg_m3, a.speed_of_sound_m_s
+
+
+def com_velocity(b: BodyLoads, qvel, xpos, xipos, rot) -> tuple[np.ndarray, np.ndarray]:
+    """A body's CoM velocity (N, 3) world frame, m/s, and body rates (N, 3) rad/s."""
+    d = b.qvel_adr
+    if b.dof == 3:
+        return qvel[:, d : d + 3], np.zeros((len(qvel), 3))
+    w_loc = qvel[:, d + 3 : d + 6]
+    v = qvel[:, d : d + 3] + cross(matvec(rot, w_loc), xipos[:, b.id] - xpos[:, b.id])
+    return v, w_loc
+
+
+def loads(
+    t_s: float,
+    qvel: np.ndarray,
+    xpos: np.ndarray,
+    xipos: np.ndarray,
+    xmat: np.ndarray,
+    site_xpos: np.ndarray,
+    bodies: tuple[BodyLoads, ...],
+    thrusters: tuple[ThrusterLoads, ...],
+    hinges: tuple[HingeLoads, ...],
+    hinge_on: np.ndarray,
+    env: Env,
+    xfrc: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """Write every load into xfrc (N, nbody, 6), zeroed first.
+
+    Args:
+        t_s: run time, s. qvel (N, nv); xpos, xipos (N, nbody, 3); xmat (N, nbody, 9);
+        site_xpos (N, nsite, 3): MuJoCo's state at the step's start.
+        hinge_on: (N, len(hinges)) bool, the hinges engaged.
+
+    Returns:
+        "mach" and "q_pa", each (N, len(bodies)): every body's Mach number and
+        dynamic pressure.
+    """
+    n = len(qvel)
+    xfrc[:] = 0.0
+    mach = np.zeros((n, len(bodies)))
+    qdyn = np.zeros((n, len(bodies)))
+    rots = xmat.reshape(n, -1, 3, 3)
+
+    def add(body: int, f: np.ndarray, at: np.ndarray | None, m: np.ndarray | None = None) -> None:
+        xfrc[:, body, :3] += f
+        mom = np.zeros_like(f) if m is None else m
+        if at is not None:
+            mom = mom + cross(at - xipos[:, body], f)
+        xfrc[:, body, 3:] += mom
+
+    for k, b in enumerate(bodies):
+        rot = rots[:, b.id]
+        com = xipos[:, b.id]
+        v, w_loc = com_velocity(b, qvel, xpos, xipos, rot)
+        m = b.mass_kg[:, None]
+        if env.gravity:
+            add(b.id, m * gravity.gravity_accel(com), None)
+        if env.earth_rotation:
+            add(b.id, m * earth.apparent_accel(com, v, env.omega_rad_s), None)
+        if not env.atmosphere:
+            continue
+        alt = altitude_m(com)
+        rho, sound = air_at(env, alt)
+        w = wind.wind_velocity(alt, *env.wind_tab, env.azimuth_deg) if env.wind else 0.0
+        v_air = v - w
+        speed = np.linalg.norm(v_air, axis=1)
+        mach[:, k] = speed / sound
+        qdyn[:, k] = 0.5 * rho * speed**2
+        if not b.has_aero:
+            continue
+        qs = qdyn[:, k] * b.area_m2
+        if b.table is not None:
+            a = aero_loads(
+                b.table, rot, v_air, w_loc, rho, sound, b.area_m2, b.length_m, b.ca_scale
+            )
+            ref = xpos[:, b.id] + matvec(rot, np.array([-1.0, 0.0, 0.0])) * b.moment_ref_m[:, None]
+            add(b.id, a.force_n, ref, a.moment_nm)
+        unit = np.divide(v_air, speed[:, None], out=np.zeros_like(v_air), where=speed[:, None] > 0)
+        add(b.id, -(qs * b.cd)[:, None] * unit, None)
+        if b.dof == 6:
+            half = np.divide(0.5, speed, out=np.zeros_like(speed), where=speed > 0)
+            mb = np.stack(
+                [
+                    b.span_m * b.span_m * half * b.clp * w_loc[:, 0],
+                    b.chord_m * b.chord_m * half * b.cmq * w_loc[:, 1],
+                    b.span_m * b.span_m * half * b.cnr * w_loc[:, 2],
+                ],
+                axis=1,
+            )
+            add(b.id, np.zeros((n, 3)), None, matvec(rot, mb * qs[:, None]))
+    for th in thrusters:
+        f = th.thrust_at(t_s)[:, None] * matvec(rots[:, th.body], th.direction)
+        add(th.body, f, site_xpos[:, th.site])
+    for k, h in enumerate(hinges):
+        tau = (h.torque_n_m * hinge_on[:, k])[:, None] * matvec(rots[:, h.body], h.axis)
+        add(h.body, np.zeros((n, 3)), None, tau)
+        add(h.parent, np.zeros((n, 3)), None, -tau)
+    return {"mach": mach, "q_pa": qdyn}

@@ -1,0 +1,85 @@
+"""What a vehicle run of N worlds returns: per pair, per body, and the trace."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class PairResult:
+    """One listed pair's outputs, N worlds.
+
+    Attributes:
+        name, a, b: "a-b" and its bodies.
+        safe_distance_m: the pair's safe distance, m.
+        threshold_m: its recontact threshold, m.
+        analysis_times_s: (A,) run times, s.
+        d_rel_m: (N, A) CG-to-CG distance at the analysis times, m.
+        clearance_at_m: (N, A) surface-to-surface distance there, m.
+        opened_time_s: (N,) when the clearance first exceeded the threshold, s
+            (inf: never).
+        min_clearance_m, min_clearance_time_s: (N,) the smallest clearance from
+            its first opening on, refined between steps, and when; the clearance
+            at the start and time 0 if it never opened.
+        recontact: (N,) bool, min_clearance_m at or below the threshold once
+            opened: the bodies came back together.
+        t_reach_safe_s: (N,) first time d_rel reached the safe distance, s
+            (interpolated; inf: never).
+        d_rel_end_m, clearance_end_m: (N,) at the end of the run, m.
+    """
+
+    name: str
+    a: str
+    b: str
+    safe_distance_m: float
+    threshold_m: float
+    analysis_times_s: np.ndarray
+    d_rel_m: np.ndarray
+    clearance_at_m: np.ndarray
+    opened_time_s: np.ndarray
+    min_clearance_m: np.ndarray
+    min_clearance_time_s: np.ndarray
+    recontact: np.ndarray
+    t_reach_safe_s: np.ndarray
+    d_rel_end_m: np.ndarray
+    clearance_end_m: np.ndarray
+
+
+@dataclass(frozen=True)
+class VehicleResult:
+    """A vehicle run of N worlds.
+
+    Attributes:
+        scenario, compiled: what ran (`sepmj.sim.nbody.build.Compiled`).
+        body_names: (B,) in the scenario's order.
+        pairs: one `PairResult` per listed pair, in order.
+        release_time_s: mechanism name -> (N,) s when it released (nan: never).
+        failed: (N,) bool; fail_time_s (N,) s; fail_reason: N strings ('' if good).
+        trace: None, or arrays of (T, N, ...) samples every trace interval:
+            t_s (T, N); pos_m (T, N, B, 3) CG positions, launch-site frame, m;
+            origin_m (T, N, B, 3) body frame origins; quat_wxyz (T, N, B, 4)
+            body-to-world; vel_m_s (T, N, B, 3) CG velocities, m/s; rates_rad_s
+            (T, N, B, 3) body rates in body axes; mach, q_pa (T, N, B);
+            d_rel_m, clearance_m (T, N, P).
+        events: (time s, text) of world 0's mechanism releases, in time order.
+    """
+
+    scenario: object
+    compiled: object
+    body_names: tuple[str, ...]
+    pairs: tuple[PairResult, ...]
+    release_time_s: dict
+    failed: np.ndarray
+    fail_time_s: np.ndarray
+    fail_reason: list
+    trace: dict | None
+    events: list
+
+    def pair(self, name: str) -> PairResult:
+        """The pair named "a-b" (or "b-a")."""
+        for p in self.pairs:
+            if name in (p.name, f"{p.b}-{p.a}"):
+                return p
+        raise KeyError(name)

@@ -1,0 +1,108 @@
+"""Each listed pair's measurements, step by step: d_rel, clearance and their events.
+
+Recontact, for any pair, is the paper case's definition (README "Recontact"):
+the clearance falls to the threshold after it has first opened beyond it. The
+minimum is refined between steps by the parabola through the three samples
+around a sampled local minimum, so it does not move with where steps fall.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sepmj.core.schema import Analysis
+from sepmj.sim.nbody.results import PairResult
+
+
+class PairWatch:
+    """Running measurements of P pairs in N worlds.
+
+    Args:
+        sc: the vehicle scenario (its pairs); n: worlds; a: its analysis settings.
+    """
+
+    def __init__(self, sc, n: int, a: Analysis) -> None:
+        self.pairs = sc.pairs
+        p = len(self.pairs)
+        self.safe = np.array([x.safe_distance_m or a.safe_distance_m for x in self.pairs])
+        self.thr = a.recontact_threshold_m
+        self.times = np.asarray(a.times_after_release_s, dtype=float)
+        self.n, self.p = n, p
+        self.opened_t = np.full((n, p), np.inf)
+        self.min_c = np.full((n, p), np.inf)
+        self.min_t = np.zeros((n, p))
+        self.first_c = None
+        self.reach = np.full((n, p), np.inf)
+        self.at_d = np.full((n, p, len(self.times)), np.nan)
+        self.at_c = np.full((n, p, len(self.times)), np.nan)
+        self.prev: list[tuple[float, np.ndarray, np.ndarray]] = []  # last two (t, d, c)
+        self.last = None
+
+    def update(self, t: float, d: np.ndarray, c: np.ndarray, live: np.ndarray) -> None:
+        """Take the step's readings: d, c (N, P) m at run time t; live (N,) bool."""
+        if self.p == 0:
+            return
+        d = np.where(live[:, None], d, np.nan)
+        c = np.where(live[:, None], c, np.nan)
+        if self.first_c is None:
+            self.first_c = c.copy()
+        opened = np.isfinite(self.opened_t)
+        newly = ~opened & (c > self.thr)
+        self.opened_t[newly] = t
+        # the sampled minimum, once opened (a reading that opens does not count)
+        take = (opened | newly) & (c < self.min_c)
+        self.min_c[take], self.min_t[take] = c[take], t
+        if len(self.prev) == 2:
+            (t0, _, c0), (t1, _, c1) = self.prev
+            curv = c0 - 2 * c1 + c
+            local = opened & np.isfinite(self.opened_t) & (c1 <= c0) & (c1 <= c) & (curv > 0)
+            local &= self.opened_t < t0 + 0.5 * (t1 - t0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                shift = 0.5 * (c0 - c) / curv
+                vertex = c1 - (c0 - c) ** 2 / (8 * curv)
+            better = local & (vertex < self.min_c)
+            self.min_c[better] = vertex[better]
+            self.min_t[better] = (t1 + shift * (t1 - t0))[better]
+        if self.prev:
+            tp, dp, _ = self.prev[-1]
+            cross = ~np.isfinite(self.reach) & (dp < self.safe) & (d >= self.safe)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                f = (self.safe - dp) / (d - dp)
+            self.reach[cross] = (tp + f * (t - tp))[cross]
+            for i, ta in enumerate(self.times):
+                if tp < ta <= t:
+                    w = (ta - tp) / (t - tp)
+                    self.at_d[:, :, i] = dp + w * (d - dp)
+                    self.at_c[:, :, i] = self.prev[-1][2] + w * (c - self.prev[-1][2])
+        else:
+            self.reach[d >= self.safe] = t
+        self.prev = (self.prev + [(t, d, c)])[-2:]
+        self.last = (d, c)
+
+    def results(self) -> tuple[PairResult, ...]:
+        """Each pair's outputs, once the run has ended."""
+        out = []
+        for k, p in enumerate(self.pairs):
+            never = ~np.isfinite(self.opened_t[:, k])
+            min_c = np.where(never, self.first_c[:, k], self.min_c[:, k])
+            min_c = np.where(np.isfinite(min_c), min_c, self.last[1][:, k])
+            out.append(
+                PairResult(
+                    name=p.name,
+                    a=p.a,
+                    b=p.b,
+                    safe_distance_m=float(self.safe[k]),
+                    threshold_m=float(self.thr),
+                    analysis_times_s=self.times,
+                    d_rel_m=self.at_d[:, k],
+                    clearance_at_m=self.at_c[:, k],
+                    opened_time_s=self.opened_t[:, k],
+                    min_clearance_m=min_c,
+                    min_clearance_time_s=np.where(never, 0.0, self.min_t[:, k]),
+                    recontact=~never & (min_c <= self.thr),
+                    t_reach_safe_s=self.reach[:, k],
+                    d_rel_end_m=self.last[0][:, k],
+                    clearance_end_m=self.last[1][:, k],
+                )
+            )
+        return tuple(out)

@@ -1,0 +1,109 @@
+"""A vehicle run's summary (`summary.json`) and its one-screen text.
+
+`summary.json` of a vehicle scenario holds `bodies` (one entry per body: its
+mass, degrees of freedom and final state) and `pairs` (one entry per listed
+pair: its analysis times, d_rel and clearance there, the clearance minimum
+after first opening and when, recontact, and when the safe distance was
+reached), with the mechanisms' release times and the run's status.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def _f(x) -> float | None:
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def summarize(res, world: int = 0) -> dict:
+    """The summary dict of world `world` of a `VehicleResult`."""
+    sc = res.scenario
+    w = world
+    bodies = []
+    tr = res.trace
+    for k, b in enumerate(sc.bodies):
+        e = {"name": b.name, "dof": b.dof, "mass_kg": b.mass_kg}
+        if tr is not None:
+            e["final"] = {
+                "t_s": _f(tr["t_s"][-1, w]),
+                "pos_m": [_f(x) for x in tr["pos_m"][-1, w, k]],
+                "vel_m_s": [_f(x) for x in tr["vel_m_s"][-1, w, k]],
+                "mach": _f(tr["mach"][-1, w, k]),
+            }
+        bodies.append(e)
+    pairs = []
+    for p in res.pairs:
+        pairs.append(
+            {
+                "name": p.name,
+                "a": p.a,
+                "b": p.b,
+                "analysis_times_s": [float(t) for t in p.analysis_times_s],
+                "d_rel_m": [_f(x) for x in p.d_rel_m[w]],
+                "clearance_at_m": [_f(x) for x in p.clearance_at_m[w]],
+                "opened_time_s": _f(p.opened_time_s[w]),
+                "min_clearance_m": _f(p.min_clearance_m[w]),
+                "min_clearance_time_s": _f(p.min_clearance_time_s[w]),
+                "recontact": bool(p.recontact[w]),
+                "recontact_threshold_m": p.threshold_m,
+                "safe_distance_m": p.safe_distance_m,
+                "t_reach_safe_s": _f(p.t_reach_safe_s[w]),
+                "d_rel_end_m": _f(p.d_rel_end_m[w]),
+                "clearance_end_m": _f(p.clearance_end_m[w]),
+            }
+        )
+    return {
+        "scenario": sc.name,
+        "description": sc.description,
+        "format": "vehicle",
+        "end_s": sc.analysis.end_after_release_s,
+        "failed": bool(res.failed[w]),
+        "fail_reason": res.fail_reason[w],
+        "fail_time_s": _f(res.fail_time_s[w]),
+        "releases_s": {k: _f(v[w]) for k, v in res.release_time_s.items()},
+        "bodies": bodies,
+        "pairs": pairs,
+    }
+
+
+def _n(x, fmt: str) -> str:
+    return "n/a" if x is None else format(x, fmt)
+
+
+def format_text(s: dict) -> str:
+    """The summary as a short text block."""
+    lines = [f"sepmj: {s['scenario']}: {len(s['bodies'])} bodies, {len(s['pairs'])} pairs"]
+    if s["failed"]:
+        lines.append(f"  FAILED at +{_n(s['fail_time_s'], '.3f')} s: {s['fail_reason']}")
+    for name, t in s["releases_s"].items():
+        lines.append(
+            f"  {name} released at +{_n(t, '.3f')} s"
+            if t is not None
+            else f"  {name}: never released"
+        )
+    for p in s["pairs"]:
+        at = ", ".join(
+            f"{_n(d, '.3f')} m at +{t:g} s"
+            for t, d in zip(p["analysis_times_s"], p["d_rel_m"], strict=True)
+        )
+        lines.append(f"  {p['name']}: d_rel {at}" if at else f"  {p['name']}:")
+        lines.append(
+            f"    min clearance {_n(p['min_clearance_m'], '.4f')} m"
+            f" at +{_n(p['min_clearance_time_s'], '.3f')} s"
+            f"; recontact: {'YES' if p['recontact'] else 'no'}"
+            f"; safe distance {p['safe_distance_m']:g} m reached at "
+            + (
+                f"+{p['t_reach_safe_s']:.3f} s"
+                if p["t_reach_safe_s"] is not None
+                else "n/a (not in the run)"
+            )
+        )
+    return "\n".join(lines)
+
+
+def first_world(a: np.ndarray) -> np.ndarray:
+    return a[:, 0]
