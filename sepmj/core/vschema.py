@@ -230,11 +230,15 @@ class Thruster:
 class Pair:
     """Two bodies whose separation is sensed and gated: d_rel between their
     CGs, the clearance between their collision geometry, recontact and the safe
-    distance (0: the analysis' safe_distance_m). Its name is "a-b"."""
+    distance (0: the analysis' safe_distance_m), reached when safe_measure
+    reaches it. Its name is "a-b"."""
 
     a: str
     b: str
     safe_distance_m: float = _nonneg(default=0.0)
+    # What the safe distance applies to: "d_rel" (CG to CG, the paper's) or
+    # "clearance" (surface to surface: large bodies whose CGs start metres apart).
+    safe_measure: str = "d_rel"
 
     @property
     def name(self) -> str:

@@ -268,6 +268,8 @@ def _validate_pairs(sc, names, fname) -> None:
             raise ScenarioError(
                 fname, f"{key}.b", f"a pair names two bodies; '{p.a}' is named twice"
             )
+        if p.safe_measure not in ("d_rel", "clearance"):
+            raise ScenarioError(fname, f"{key}.safe_measure", 'must be "d_rel" or "clearance"')
         ident = frozenset((p.a, p.b))
         if ident in seen:
             raise ScenarioError(fname, key, f"the pair {p.a}, {p.b} is listed twice")

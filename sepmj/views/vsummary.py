@@ -51,6 +51,7 @@ def summarize(res, world: int = 0) -> dict:
                 "recontact": bool(p.recontact[w]),
                 "recontact_threshold_m": p.threshold_m,
                 "safe_distance_m": p.safe_distance_m,
+                "safe_measure": p.safe_measure,
                 "t_reach_safe_s": _f(p.t_reach_safe_s[w]),
                 "d_rel_end_m": _f(p.d_rel_end_m[w]),
                 "clearance_end_m": _f(p.clearance_end_m[w]),
@@ -79,6 +80,13 @@ def format_text(s: dict) -> str:
     lines = [f"sepmj: {s['scenario']}: {len(s['bodies'])} bodies, {len(s['pairs'])} pairs"]
     if s["failed"]:
         lines.append(f"  FAILED at +{_n(s['fail_time_s'], '.3f')} s: {s['fail_reason']}")
+    for b in s["bodies"]:
+        f = b.get("final")
+        if f:
+            lines.append(
+                f"  {b['name']}: at +{_n(f['t_s'], '.2f')} s, z {_n(f['pos_m'][2], '.1f')} m, "
+                f"speed {_n(math.hypot(*f['vel_m_s']), '.2f')} m/s, Mach {_n(f['mach'], '.3f')}"
+            )
     for name, t in s["releases_s"].items():
         lines.append(
             f"  {name} released at +{_n(t, '.3f')} s"
@@ -95,7 +103,7 @@ def format_text(s: dict) -> str:
             f"    min clearance {_n(p['min_clearance_m'], '.4f')} m"
             f" at +{_n(p['min_clearance_time_s'], '.3f')} s"
             f"; recontact: {'YES' if p['recontact'] else 'no'}"
-            f"; safe distance {p['safe_distance_m']:g} m reached at "
+            f"; safe {p['safe_measure']} {p['safe_distance_m']:g} m reached at "
             + (
                 f"+{p['t_reach_safe_s']:.3f} s"
                 if p["t_reach_safe_s"] is not None

@@ -32,7 +32,7 @@ from sepmj.core.errors import SepmjError
 from sepmj.core.vschema import VehicleScenario
 from sepmj.physics import atmosphere, earth, wind
 from sepmj.physics.aero import AeroTable
-from sepmj.sim.nbody import forces
+from sepmj.sim.nbody import forces, kernel
 from sepmj.sim.nbody.build import Compiled, build, hinge_axis
 from sepmj.sim.nbody.results import PairResult, VehicleResult
 from sepmj.sim.nbody.watch import PairWatch
@@ -282,6 +282,11 @@ class VehicleEngine:
         self.initial_state(sim.qpos, sim.qvel, m)
         bodies, thrusters, hinges = self._bodies(), self._thrusters(), self._hinges()
         env = self._env()
+        packed = self._pack(bodies, thrusters, hinges, env)
+        h_rel0, h_axis = self._hinge_refs()
+        h_angle = np.zeros((n, len(hinges)))
+        mach_k = np.zeros((n, len(bodies)))
+        q_k = np.zeros((n, len(bodies)))
         weld_t = {w.name: self.value(f"welds.{w.name}.release_time_s") for w in sc.welds}
         j_on = {j.name: self.value(f"joints.{j.name}.engage_time_s") for j in sc.joints}
         j_off = {j.name: self.value(f"joints.{j.name}.release_time_s") for j in sc.joints}
@@ -329,16 +334,18 @@ class VehicleEngine:
             clear = sim.sensordata[:, sens_adr] if sc.pairs else np.zeros((n, 0))
             watch.update(t, d_rel, clear, live)
             # hinge angles: release at an angle
-            for j in sc.joints:
-                if j.kind == "hinge" and j.release_angle_deg > 0:
-                    ang = self._hinge_angle(sim, j)
-                    hit = (np.abs(ang) >= j.release_angle_deg) & ~angle_released[j.name]
-                    angle_released[j.name] |= hit
-            out = forces.loads(
-                t, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos,
-                bodies, thrusters, hinges,
-                engaged, env, sim.xfrc_applied,
+            if hinges:
+                kernel.hinge_angles(sim.xquat, packed["h_int"], h_rel0, h_axis, h_angle)
+                for jk, j in enumerate(sc.joints):
+                    if j.kind == "hinge" and j.release_angle_deg > 0:
+                        hit = np.abs(h_angle[:, jk]) >= j.release_angle_deg
+                        angle_released[j.name] |= hit
+            kernel.force_pass(
+                t, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *packed["bodies"],
+                *packed["thrusters"], packed["h_int"], packed["h_axis"], packed["h_torque"],
+                engaged, *packed["env"], sim.xfrc_applied, mach_k, q_k,
             )  # fmt: skip
+            out = {"mach": mach_k, "q_pa": q_k}
             if trace and k % every == 0:
                 self._record(tr, t, sim, bid, bodies, out, d_rel, clear)
             if k == steps:
@@ -367,6 +374,62 @@ class VehicleEngine:
             trace=arrays,
             events=events,
         )
+
+    def _pack(self, bodies, thrusters, hinges, env) -> dict:
+        """The force pass's arrays (`sepmj.sim.nbody.kernel.force_pass`)."""
+        n, c = self.n, self.compiled
+        tables = [b.table for b in bodies if b.table is not None]
+        bint = np.zeros((len(bodies), len(kernel.BODY_INTS)), np.int64)
+        bprm = np.zeros((n, len(bodies), len(kernel.BODY_COLUMNS)))
+        ti = 0
+        for k, b in enumerate(bodies):
+            has_t = b.table is not None
+            bint[k] = (
+                b.id, b.dof, b.qvel_adr, b.has_aero, ti if has_t else -1,
+                len(b.table.mach) if has_t else 0, len(b.table.alpha_rad) if has_t else 0,
+            )  # fmt: skip
+            ti += has_t
+            for j, col in enumerate(kernel.BODY_COLUMNS):
+                bprm[:, k, j] = getattr(b, col)
+        nt = max([len(t.time_s) for t in thrusters] + [2])
+        thr_int = np.array([(t.body, t.site, len(t.time_s)) for t in thrusters], np.int64)
+        thr_tab = np.zeros((len(thrusters), 2, nt))
+        for k, t in enumerate(thrusters):
+            thr_tab[k, 0, : len(t.time_s)], thr_tab[k, 1, : len(t.time_s)] = t.time_s, t.thrust_n
+        e = self.sc.environment
+        return {
+            "bodies": (bint, bprm, *kernel.pad_tables(tables)),
+            "thrusters": (
+                thr_int.reshape(-1, 3),
+                np.array([t.direction for t in thrusters]).reshape(-1, 3),
+                thr_tab,
+                np.stack([t.start_s for t in thrusters], 1) if thrusters else np.zeros((n, 0)),
+                np.stack([t.scale for t in thrusters], 1) if thrusters else np.zeros((n, 0)),
+            ),
+            "h_int": np.array([(h.body, h.parent) for h in hinges], np.int64).reshape(-1, 2),
+            "h_axis": np.array([h.axis for h in hinges]).reshape(-1, 3),
+            "h_torque": np.stack([h.torque_n_m for h in hinges], 1) if hinges else np.zeros((n, 0)),
+            "env": (
+                np.array(
+                    [env.atmosphere, env.us76, env.wind, env.gravity, env.earth_rotation], np.int64
+                ),
+                float(e.constant_temperature_k),
+                float(e.constant_density_kg_m3),
+                np.asarray(env.omega_rad_s, float),
+                np.ascontiguousarray(wind.wind_table(*env.wind_tab, env.azimuth_deg)),
+            ),
+        }
+
+    def _hinge_refs(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each joint's parent-to-body turn at the start (J, 4) and its axis (J, 3)."""
+        c, names = self.compiled, self.sc.body_names
+        rel0, axes = [], []
+        for j in self.sc.joints:
+            qp = Rotation.from_quat(c.body_quat0[names.index(j.parent)], scalar_first=True)
+            qb = Rotation.from_quat(c.body_quat0[names.index(j.body)], scalar_first=True)
+            rel0.append((qp.inv() * qb).as_quat(scalar_first=True))
+            axes.append(hinge_axis(j) if j.kind == "hinge" else np.zeros(3))
+        return np.array(rel0).reshape(-1, 4), np.array(axes).reshape(-1, 3)
 
     def _hinge_angle(self, sim, j) -> np.ndarray:
         """(N,) deg, the hinge's turn about its axis since the start."""

@@ -25,8 +25,9 @@ class PairResult:
             at the start and time 0 if it never opened.
         recontact: (N,) bool, min_clearance_m at or below the threshold once
             opened: the bodies came back together.
-        t_reach_safe_s: (N,) first time d_rel reached the safe distance, s
-            (interpolated; inf: never).
+        safe_measure: "d_rel" or "clearance", what the safe distance applies to.
+        t_reach_safe_s: (N,) first time that measure reached the safe distance,
+            s (interpolated; inf: never).
         d_rel_end_m, clearance_end_m: (N,) at the end of the run, m.
     """
 
@@ -34,6 +35,7 @@ class PairResult:
     a: str
     b: str
     safe_distance_m: float
+    safe_measure: str
     threshold_m: float
     analysis_times_s: np.ndarray
     d_rel_m: np.ndarray

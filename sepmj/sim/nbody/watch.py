@@ -25,6 +25,7 @@ class PairWatch:
         self.pairs = sc.pairs
         p = len(self.pairs)
         self.safe = np.array([x.safe_distance_m or a.safe_distance_m for x in self.pairs])
+        self.on_clearance = np.array([x.safe_measure == "clearance" for x in self.pairs], bool)
         self.thr = a.recontact_threshold_m
         self.times = np.asarray(a.times_after_release_s, dtype=float)
         self.n, self.p = n, p
@@ -63,19 +64,22 @@ class PairWatch:
             better = local & (vertex < self.min_c)
             self.min_c[better] = vertex[better]
             self.min_t[better] = (t1 + shift * (t1 - t0))[better]
+        s = np.where(self.on_clearance, c, d)  # what the safe distance applies to
         if self.prev:
-            tp, dp, _ = self.prev[-1]
-            cross = ~np.isfinite(self.reach) & (dp < self.safe) & (d >= self.safe)
+            tp, dp, cp = self.prev[-1]
+            dp = np.where(self.on_clearance, cp, dp)
+            cross = ~np.isfinite(self.reach) & (dp < self.safe) & (s >= self.safe)
             with np.errstate(divide="ignore", invalid="ignore"):
-                f = (self.safe - dp) / (d - dp)
+                f = (self.safe - dp) / (s - dp)
             self.reach[cross] = (tp + f * (t - tp))[cross]
+            d_prev = self.prev[-1][1]
             for i, ta in enumerate(self.times):
                 if tp < ta <= t:
                     w = (ta - tp) / (t - tp)
-                    self.at_d[:, :, i] = dp + w * (d - dp)
-                    self.at_c[:, :, i] = self.prev[-1][2] + w * (c - self.prev[-1][2])
+                    self.at_d[:, :, i] = d_prev + w * (d - d_prev)
+                    self.at_c[:, :, i] = cp + w * (c - cp)
         else:
-            self.reach[d >= self.safe] = t
+            self.reach[s >= self.safe] = t
         self.prev = (self.prev + [(t, d, c)])[-2:]
         self.last = (d, c)
 
@@ -92,6 +96,7 @@ class PairWatch:
                     a=p.a,
                     b=p.b,
                     safe_distance_m=float(self.safe[k]),
+                    safe_measure=p.safe_measure,
                     threshold_m=float(self.thr),
                     analysis_times_s=self.times,
                     d_rel_m=self.at_d[:, k],

@@ -1,0 +1,226 @@
+"""The vehicle force pass compiled: every load of every body of N worlds in one loop.
+
+The formulas are those of `sepmj.sim.nbody.forces` (its docstring), with the
+physics modules' own one-point kernels (`atmosphere.state_at`,
+`wind.velocity_at`, `gravity.accel_at`, `earth.accel_at`,
+`aero.stage_loads_at`). Per-body tables of different sizes are padded into
+one array each, with their sizes alongside. `pack` builds the arrays once per
+run from the force pass's dataclasses.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from sepmj.physics import atmosphere, earth, gravity, wind
+from sepmj.physics.aero import stage_loads_at
+from sepmj.physics.gravity import R_EARTH_M
+
+# Per-body per-world parameters, columns of bprm (N, B, len(BODY_COLUMNS)).
+BODY_COLUMNS = (
+    "mass_kg", "area_m2", "length_m", "span_m", "chord_m", "moment_ref_m",
+    "ca_scale", "cd", "clp", "cmq", "cnr",
+)  # fmt: skip
+# Per-body integers, columns of bint (B, len(BODY_INTS)).
+BODY_INTS = ("id", "dof", "qvel_adr", "has_aero", "table", "n_mach", "n_alpha")
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _add(xf, w, body, fx, fy, fz, px, py, pz, cx, cy, cz, mx, my, mz):
+    """Add force (fx, fy, fz) at point p and moment m to body's CoM c, world w."""
+    rx, ry, rz = px - cx, py - cy, pz - cz
+    xf[w, body, 0] += fx
+    xf[w, body, 1] += fy
+    xf[w, body, 2] += fz
+    xf[w, body, 3] += mx + ry * fz - rz * fy
+    xf[w, body, 4] += my + rz * fx - rx * fz
+    xf[w, body, 5] += mz + rx * fy - ry * fx
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def force_pass(
+    t_s, qvel, xpos, xipos, xmat, site_xpos, bint, bprm, t_mach, t_alpha, t_planes, t_damp,
+    thr_int, thr_dir, thr_tab, thr_start, thr_scale, h_int, h_axis, h_torque, h_on,
+    env, const_t, const_rho, omega, wind_tab, xfrc, mach_out, q_out,
+):  # fmt: skip
+    """Every load of every body of every world into xfrc (N, nbody, 6), zeroed first.
+
+    Args:
+        t_s: run time, s. qvel (N, nv); xpos, xipos (N, nbody, 3); xmat (N, nbody, 9);
+            site_xpos (N, nsite, 3): the state at the step's start.
+        bint (B, 7), bprm (N, B, 11): the bodies (BODY_INTS, BODY_COLUMNS).
+        t_mach (NT, M), t_alpha (NT, A) rad, t_planes (NT, 3, M, A), t_damp (NT, 3, M):
+            the padded aerodynamic tables.
+        thr_int (K, 3) body, site, table rows; thr_dir (K, 3); thr_tab (K, 2, L)
+            time after start s and thrust N; thr_start, thr_scale (N, K).
+        h_int (H, 2) body and parent ids; h_axis (H, 3) body frame; h_torque (N, H) N m;
+            h_on (N, H) engaged.
+        env (5,): atmosphere, us76, wind, gravity, earth rotation switches;
+            const_t, const_rho: the constant atmosphere; omega (3,) rad/s; wind_tab (3, W).
+        mach_out, q_out: (N, B) each body's Mach number and dynamic pressure, written.
+    """
+    n = qvel.shape[0]
+    nb = bint.shape[0]
+    c6 = np.empty(6)
+    fa = np.empty(3)
+    ma = np.empty(3)
+    r = np.empty((3, 3))
+    for w in range(n):
+        for b in range(xfrc.shape[1]):
+            for i in range(6):
+                xfrc[w, b, i] = 0.0
+        for k in range(nb):
+            bid, dof, d = bint[k, 0], bint[k, 1], bint[k, 2]
+            for i in range(3):
+                for j in range(3):
+                    r[i, j] = xmat[w, bid, 3 * i + j]
+            cx, cy, cz = xipos[w, bid, 0], xipos[w, bid, 1], xipos[w, bid, 2]
+            p = q = rr = 0.0
+            if dof == 3:
+                vx, vy, vz = qvel[w, d], qvel[w, d + 1], qvel[w, d + 2]
+            else:
+                p, q, rr = qvel[w, d + 3], qvel[w, d + 4], qvel[w, d + 5]
+                ow0 = r[0, 0] * p + r[0, 1] * q + r[0, 2] * rr
+                ow1 = r[1, 0] * p + r[1, 1] * q + r[1, 2] * rr
+                ow2 = r[2, 0] * p + r[2, 1] * q + r[2, 2] * rr
+                ox, oy, oz = cx - xpos[w, bid, 0], cy - xpos[w, bid, 1], cz - xpos[w, bid, 2]
+                vx = qvel[w, d] + ow1 * oz - ow2 * oy
+                vy = qvel[w, d + 1] + ow2 * ox - ow0 * oz
+                vz = qvel[w, d + 2] + ow0 * oy - ow1 * ox
+            m = bprm[w, k, 0]
+            if env[3]:
+                gx, gy, gz = gravity.accel_at(cx, cy, cz)
+                _add(xfrc, w, bid, m * gx, m * gy, m * gz, cx, cy, cz, cx, cy, cz, 0.0, 0.0, 0.0)
+            if env[4]:
+                ax, ay, az = earth.accel_at(cx, cy, cz, vx, vy, vz, omega)
+                _add(xfrc, w, bid, m * ax, m * ay, m * az, cx, cy, cz, cx, cy, cz, 0.0, 0.0, 0.0)
+            if not env[0]:
+                continue
+            alt = np.sqrt(cx * cx + cy * cy + (cz + R_EARTH_M) ** 2) - R_EARTH_M
+            if env[1]:
+                _, _, rho, sound, _ = atmosphere.state_at(alt)
+            else:
+                rho = const_rho
+                sound = np.sqrt(1.4 * 287.05287 * const_t)
+            wx = wy = 0.0
+            if env[2]:
+                wx, wy = wind.velocity_at(alt, wind_tab)
+            ux, uy, uz = vx - wx, vy - wy, vz
+            speed = np.sqrt(ux * ux + uy * uy + uz * uz)
+            qd = 0.5 * rho * speed * speed
+            mach_out[w, k] = speed / sound
+            q_out[w, k] = qd
+            if not bint[k, 3]:
+                continue
+            area, length = bprm[w, k, 1], bprm[w, k, 2]
+            qs = qd * area
+            tb = bint[k, 4]
+            if tb >= 0:
+                nm, na = bint[k, 5], bint[k, 6]
+                stage_loads_at(
+                    t_mach[tb, :nm], t_alpha[tb, :na], t_planes[tb, :, :nm, :na],
+                    t_damp[tb, :, :nm], r, ux, uy, uz, p, q, rr, rho, sound, area, length,
+                    bprm[w, k, 6], c6, fa, ma,
+                )  # fmt: skip
+                s = bprm[w, k, 5]
+                px, py, pz = (
+                    xpos[w, bid, 0] - r[0, 0] * s,
+                    xpos[w, bid, 1] - r[1, 0] * s,
+                    xpos[w, bid, 2] - r[2, 0] * s,
+                )
+                _add(xfrc, w, bid, fa[0], fa[1], fa[2], px, py, pz, cx, cy, cz, ma[0], ma[1], ma[2])
+            if speed > 0:
+                f = -qs * bprm[w, k, 7] / speed
+                _add(xfrc, w, bid, f * ux, f * uy, f * uz, cx, cy, cz, cx, cy, cz, 0.0, 0.0, 0.0)
+                if dof == 6:
+                    span, chord = bprm[w, k, 3], bprm[w, k, 4]
+                    h = qs * 0.5 / speed
+                    mb0 = h * span * span * bprm[w, k, 8] * p
+                    mb1 = h * chord * chord * bprm[w, k, 9] * q
+                    mb2 = h * span * span * bprm[w, k, 10] * rr
+                    mx = r[0, 0] * mb0 + r[0, 1] * mb1 + r[0, 2] * mb2
+                    my = r[1, 0] * mb0 + r[1, 1] * mb1 + r[1, 2] * mb2
+                    mz = r[2, 0] * mb0 + r[2, 1] * mb1 + r[2, 2] * mb2
+                    _add(xfrc, w, bid, 0.0, 0.0, 0.0, cx, cy, cz, cx, cy, cz, mx, my, mz)
+        for k in range(thr_int.shape[0]):
+            bid, site, nt = thr_int[k, 0], thr_int[k, 1], thr_int[k, 2]
+            tau = t_s - thr_start[w, k]
+            if tau < thr_tab[k, 0, 0] or tau > thr_tab[k, 0, nt - 1]:
+                continue
+            i = 0
+            while i < nt - 2 and thr_tab[k, 0, i + 1] <= tau:
+                i += 1
+            t0, t1 = thr_tab[k, 0, i], thr_tab[k, 0, i + 1]
+            f = thr_tab[k, 1, i] + (tau - t0) / (t1 - t0) * (
+                thr_tab[k, 1, i + 1] - thr_tab[k, 1, i]
+            )
+            f *= thr_scale[w, k]
+            dx, dy, dz = thr_dir[k, 0], thr_dir[k, 1], thr_dir[k, 2]
+            fx = f * (xmat[w, bid, 0] * dx + xmat[w, bid, 1] * dy + xmat[w, bid, 2] * dz)
+            fy = f * (xmat[w, bid, 3] * dx + xmat[w, bid, 4] * dy + xmat[w, bid, 5] * dz)
+            fz = f * (xmat[w, bid, 6] * dx + xmat[w, bid, 7] * dy + xmat[w, bid, 8] * dz)
+            _add(
+                xfrc, w, bid, fx, fy, fz, site_xpos[w, site, 0], site_xpos[w, site, 1],
+                site_xpos[w, site, 2], xipos[w, bid, 0], xipos[w, bid, 1], xipos[w, bid, 2],
+                0.0, 0.0, 0.0,
+            )  # fmt: skip
+        for k in range(h_int.shape[0]):
+            if not h_on[w, k]:
+                continue
+            bid, par = h_int[k, 0], h_int[k, 1]
+            tq = h_torque[w, k]
+            a0, a1, a2 = h_axis[k, 0], h_axis[k, 1], h_axis[k, 2]
+            mx = tq * (xmat[w, bid, 0] * a0 + xmat[w, bid, 1] * a1 + xmat[w, bid, 2] * a2)
+            my = tq * (xmat[w, bid, 3] * a0 + xmat[w, bid, 4] * a1 + xmat[w, bid, 5] * a2)
+            mz = tq * (xmat[w, bid, 6] * a0 + xmat[w, bid, 7] * a1 + xmat[w, bid, 8] * a2)
+            xfrc[w, bid, 3] += mx
+            xfrc[w, bid, 4] += my
+            xfrc[w, bid, 5] += mz
+            xfrc[w, par, 3] -= mx
+            xfrc[w, par, 4] -= my
+            xfrc[w, par, 5] -= mz
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def hinge_angles(xquat, h_int, h_rel0, h_axis, out):
+    """Each hinge's turn about its axis since the start, deg, into out (N, H).
+
+    The relative turn q = conj(rel0) * conj(q_parent) * q_body (rel0 the
+    parent-to-body turn at the start) is about the hinge axis (body frame);
+    its angle there is 2 atan2(v . axis, w).
+    """
+    for w in range(xquat.shape[0]):
+        for k in range(h_int.shape[0]):
+            qb = xquat[w, h_int[k, 0]]
+            qp = xquat[w, h_int[k, 1]]
+            # a = conj(qp) * qb
+            aw = qp[0] * qb[0] + qp[1] * qb[1] + qp[2] * qb[2] + qp[3] * qb[3]
+            ax = qp[0] * qb[1] - qp[1] * qb[0] - qp[2] * qb[3] + qp[3] * qb[2]
+            ay = qp[0] * qb[2] + qp[1] * qb[3] - qp[2] * qb[0] - qp[3] * qb[1]
+            az = qp[0] * qb[3] - qp[1] * qb[2] + qp[2] * qb[1] - qp[3] * qb[0]
+            r = h_rel0[k]
+            # q = conj(r) * a
+            qw = r[0] * aw + r[1] * ax + r[2] * ay + r[3] * az
+            qx = r[0] * ax - r[1] * aw - r[2] * az + r[3] * ay
+            qy = r[0] * ay + r[1] * az - r[2] * aw - r[3] * ax
+            qz = r[0] * az - r[1] * ay + r[2] * ax - r[3] * aw
+            s = qx * h_axis[k, 0] + qy * h_axis[k, 1] + qz * h_axis[k, 2]
+            if qw < 0:
+                qw, s = -qw, -s
+            out[w, k] = np.degrees(2.0 * np.arctan2(s, qw))
+
+
+def pad_tables(tables: list) -> tuple[np.ndarray, ...]:
+    """AeroTables -> padded (t_mach, t_alpha, t_planes, t_damp); one dummy if none."""
+    if not tables:
+        return np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 3, 2, 2)), np.zeros((1, 3, 2))
+    mm = max(len(t.mach) for t in tables)
+    ma = max(len(t.alpha_rad) for t in tables)
+    tm, tal = np.zeros((len(tables), mm)), np.zeros((len(tables), ma))
+    tp, td = np.zeros((len(tables), 3, mm, ma)), np.zeros((len(tables), 3, mm))
+    for i, t in enumerate(tables):
+        nm, na = len(t.mach), len(t.alpha_rad)
+        tm[i, :nm], tal[i, :na] = t.mach, t.alpha_rad
+        tp[i, :, :nm, :na], td[i, :, :nm] = t.planes, t.damping
+    return tm, tal, tp, td
