@@ -377,7 +377,7 @@ class VehicleEngine:
 
     def _pack(self, bodies, thrusters, hinges, env) -> dict:
         """The force pass's arrays (`sepmj.sim.nbody.kernel.force_pass`)."""
-        n, c = self.n, self.compiled
+        n = self.n
         tables = [b.table for b in bodies if b.table is not None]
         bint = np.zeros((len(bodies), len(kernel.BODY_INTS)), np.int64)
         bprm = np.zeros((n, len(bodies), len(kernel.BODY_COLUMNS)))
@@ -430,21 +430,6 @@ class VehicleEngine:
             rel0.append((qp.inv() * qb).as_quat(scalar_first=True))
             axes.append(hinge_axis(j) if j.kind == "hinge" else np.zeros(3))
         return np.array(rel0).reshape(-1, 4), np.array(axes).reshape(-1, 3)
-
-    def _hinge_angle(self, sim, j) -> np.ndarray:
-        """(N,) deg, the hinge's turn about its axis since the start."""
-        c = self.compiled
-        qb = sim.xquat[:, c.body[j.body]]
-        qp = sim.xquat[:, c.body[j.parent]]
-        k_b, k_p = self.sc.body_names.index(j.body), self.sc.body_names.index(j.parent)
-        rel0 = Rotation.from_quat(c.body_quat0[k_p], scalar_first=True).inv() * Rotation.from_quat(
-            c.body_quat0[k_b], scalar_first=True
-        )
-        rel = Rotation.from_quat(qp, scalar_first=True).inv() * Rotation.from_quat(
-            qb, scalar_first=True
-        )
-        turn = (rel0.inv() * rel).as_rotvec()  # the body's turn, in its own frame
-        return np.degrees(turn @ hinge_axis(j))
 
     def _record(self, tr, t, sim, bid, bodies, out, d_rel, clear) -> None:
         n = self.n
