@@ -52,7 +52,8 @@ class Compiled:
             tendons by spring name; sensors by pair name).
         qpos_adr, qvel_adr: body name -> address of its joint(s) in qpos / qvel.
         eq: mechanism name -> equality ids (a weld one, a hinge two, a ball one).
-        body_pos0: (B, 3) each body frame's position in the stack frame at qpos0, m.
+        body_pos0: (B, 3) each body frame's position (its CG) in the stack frame at
+            qpos0, m.
         body_quat0: (B, 4) its orientation there (w first).
         spring_length0_m: spring name -> its length at the start, m.
     """
@@ -166,10 +167,21 @@ def _cone_mesh(b: Body, g: Geometry) -> str:
     return f'<mesh name="{b.name}_cone" vertex="{_f(*[c for p in pts for c in p])}"/>'
 
 
+def cg_local(b: Body) -> np.ndarray:
+    """The CG in the body's geometry frame (origin at the forward end), m (3,)."""
+    return np.array([-b.x_cg_m, b.y_cg_m, b.z_cg_m])
+
+
 def _body_xml(b: Body, sites: dict[str, tuple[str, np.ndarray]]) -> list[str]:
+    """The body, its frame origin at its CG (a free body whose origin is off its
+    CG does not keep its momentum under MuJoCo's Euler step: the offset turns
+    between the step's mass matrix and the next state); its geoms and sites in
+    a <frame> at the forward end."""
     pl = b.placement
     q = roll_quat(pl.roll_deg)
-    lines = [f'<body name="{b.name}" pos="{_f(pl.x_m, pl.y_m, pl.z_m)}" quat="{_f(*q)}">']
+    o = cg_local(b)
+    at = np.array([pl.x_m, pl.y_m, pl.z_m]) + _roll_matrix(pl.roll_deg) @ o
+    lines = [f'<body name="{b.name}" pos="{_f(*at)}" quat="{_f(*q)}">']
     if b.dof == 6:
         lines.append(f'  <freejoint name="{b.name}"/>')
         inertia = _f(b.ixx_kg_m2, b.iyy_kg_m2, b.izz_kg_m2)
@@ -177,18 +189,16 @@ def _body_xml(b: Body, sites: dict[str, tuple[str, np.ndarray]]) -> list[str]:
         for ax, v in zip("xyz", ("1 0 0", "0 1 0", "0 0 1"), strict=True):
             lines.append(f'  <joint name="{b.name}_{ax}" type="slide" axis="{v}"/>')
         inertia = _f(*([1e-6 * b.mass_kg] * 3))
-    lines.append(
-        f'  <inertial pos="{_f(-b.x_cg_m, b.y_cg_m, b.z_cg_m)}" mass="{b.mass_kg:.12g}" '
-        f'diaginertia="{inertia}"/>'
-    )
+    lines.append(f'  <inertial pos="0 0 0" mass="{b.mass_kg:.12g}" diaginertia="{inertia}"/>')
+    lines.append(f'  <frame pos="{_f(*(-o))}">')
     if b.geometry is not None:
-        lines += ["  " + g for g in _geoms(b, b.geometry)]
+        lines += ["    " + g for g in _geoms(b, b.geometry)]
     for name, (owner, p) in sites.items():
         if owner == b.name:
             lines.append(
-                f'  <site name={quoteattr(name)} pos="{_f(*p)}" size="0.02" group="{SITE_GROUP}"/>'
+                f'    <site name={quoteattr(name)} pos="{_f(*p)}" size="0.02" group="{SITE_GROUP}"/>'
             )
-    lines.append("</body>")
+    lines += ["  </frame>", "</body>"]
     return lines
 
 
@@ -283,7 +293,7 @@ def hinge_axis(j) -> np.ndarray:
 
 def _pins(sc: VehicleScenario, j, sites) -> list[np.ndarray]:
     """A joint's pin points in its body's frame: two on a hinge's axis, one for a ball."""
-    p = sites[j.site][1]
+    p = sites[j.site][1] - cg_local(sc.body(j.body))  # in the body frame (origin at the CG)
     if j.kind == "ball":
         return [p]
     g = sc.body(j.body).geometry

@@ -165,6 +165,9 @@ class VehicleEngine:
                         val("ref_chord_m", None) > 0, val("ref_chord_m", None), length
                     ),
                     moment_ref_m=val("moment_ref_m", None),
+                    cg_x_m=np.full(self.n, b.x_cg_m),
+                    cg_y_m=np.full(self.n, b.y_cg_m),
+                    cg_z_m=np.full(self.n, b.z_cg_m),
                     ca_scale=val("ca_scale", None) if a is not None else np.ones(self.n),
                     cd=val("cd", None),
                     clp=val("clp_const", None),

@@ -54,6 +54,8 @@ class BodyLoads:
         mass_kg: (N,) per world.
         table: its coefficient tables, or None.
         area_m2, length_m, span_m, chord_m, moment_ref_m: (N,) reference values.
+        cg_x_m, cg_y_m, cg_z_m: (N,) the CG station and offsets (the body
+            frame's origin is the CG, so the forward end is at (x_cg, -y_cg, -z_cg)).
         ca_scale, cd, clp, cmq, cnr: (N,) scale and constant coefficients.
         has_aero: whether any aerodynamic load acts on it.
     """
@@ -69,6 +71,9 @@ class BodyLoads:
     span_m: np.ndarray
     chord_m: np.ndarray
     moment_ref_m: np.ndarray
+    cg_x_m: np.ndarray
+    cg_y_m: np.ndarray
+    cg_z_m: np.ndarray
     ca_scale: np.ndarray
     cd: np.ndarray
     clp: np.ndarray
@@ -214,7 +219,8 @@ def loads(
             a = aero_loads(
                 b.table, rot, v_air, w_loc, rho, sound, b.area_m2, b.length_m, b.ca_scale
             )
-            ref = xpos[:, b.id] + matvec(rot, np.array([-1.0, 0.0, 0.0])) * b.moment_ref_m[:, None]
+            local = np.stack([b.cg_x_m - b.moment_ref_m, -b.cg_y_m, -b.cg_z_m], axis=1)
+            ref = xpos[:, b.id] + matvec(rot, local)
             add(b.id, a.force_n, ref, a.moment_nm)
         unit = np.divide(v_air, speed[:, None], out=np.zeros_like(v_air), where=speed[:, None] > 0)
         add(b.id, -(qs * b.cd)[:, None] * unit, None)

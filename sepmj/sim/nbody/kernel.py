@@ -20,7 +20,7 @@ from sepmj.physics.gravity import R_EARTH_M
 # Per-body per-world parameters, columns of bprm (N, B, len(BODY_COLUMNS)).
 BODY_COLUMNS = (
     "mass_kg", "area_m2", "length_m", "span_m", "chord_m", "moment_ref_m",
-    "ca_scale", "cd", "clp", "cmq", "cnr",
+    "ca_scale", "cd", "clp", "cmq", "cnr", "cg_x_m", "cg_y_m", "cg_z_m",
 )  # fmt: skip
 # Per-body integers, columns of bint (B, len(BODY_INTS)).
 BODY_INTS = ("id", "dof", "qvel_adr", "has_aero", "table", "n_mach", "n_alpha")
@@ -49,7 +49,7 @@ def force_pass(
     Args:
         t_s: run time, s. qvel (N, nv); xpos, xipos (N, nbody, 3); xmat (N, nbody, 9);
             site_xpos (N, nsite, 3): the state at the step's start.
-        bint (B, 7), bprm (N, B, 11): the bodies (BODY_INTS, BODY_COLUMNS).
+        bint (B, 7), bprm (N, B, 14): the bodies (BODY_INTS, BODY_COLUMNS).
         t_mach (NT, M), t_alpha (NT, A) rad, t_planes (NT, 3, M, A), t_damp (NT, 3, M):
             the padded aerodynamic tables.
         thr_int (K, 3) body, site, table rows; thr_dir (K, 3); thr_tab (K, 2, L)
@@ -123,12 +123,13 @@ def force_pass(
                     t_damp[tb, :, :nm], r, ux, uy, uz, p, q, rr, rho, sound, area, length,
                     bprm[w, k, 6], c6, fa, ma,
                 )  # fmt: skip
-                s = bprm[w, k, 5]
-                px, py, pz = (
-                    xpos[w, bid, 0] - r[0, 0] * s,
-                    xpos[w, bid, 1] - r[1, 0] * s,
-                    xpos[w, bid, 2] - r[2, 0] * s,
-                )
+                # the moment reference, station s on the axis: body-frame point
+                # (x_cg - s, -y_cg, -z_cg) (the body frame's origin is the CG)
+                lx = bprm[w, k, 11] - bprm[w, k, 5]
+                ly, lz = -bprm[w, k, 12], -bprm[w, k, 13]
+                px = xpos[w, bid, 0] + r[0, 0] * lx + r[0, 1] * ly + r[0, 2] * lz
+                py = xpos[w, bid, 1] + r[1, 0] * lx + r[1, 1] * ly + r[1, 2] * lz
+                pz = xpos[w, bid, 2] + r[2, 0] * lx + r[2, 1] * ly + r[2, 2] * lz
                 _add(xfrc, w, bid, fa[0], fa[1], fa[2], px, py, pz, cx, cy, cz, ma[0], ma[1], ma[2])
             if speed > 0:
                 f = -qs * bprm[w, k, 7] / speed
