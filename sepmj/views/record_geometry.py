@@ -27,7 +27,7 @@ def _rgba8(rgba: np.ndarray, alpha: float | None = None) -> np.ndarray:
     return np.rint(c * 255).astype(np.uint8)
 
 
-def _geom_archetype(
+def geom_archetype(
     m: mujoco.MjModel, g: int, color: np.ndarray, fill: rr.components.FillMode
 ) -> rr.AsComponents | None:
     """One MjModel geom as a Rerun primitive in its body's frame, or None if unsupported.
@@ -89,6 +89,52 @@ def _same_shape(m: mujoco.MjModel, a: int, b: int) -> bool:
     )
 
 
+def body_geoms(m: mujoco.MjModel, body_id: int) -> list[tuple[int, str, np.ndarray, object]]:
+    """What `log_body_geometry` draws of one body: (geom id, "geom" or "collision",
+    uint8 RGBA, fill mode) each.
+
+    Visual geoms (groups 0..2) are "geom", solid; so are collision geoms (group 3)
+    that no visual geom duplicates (e.g. fins), opaque. Every collision geom is
+    also "collision", as a wireframe.
+    """
+    solid, wire = rr.components.FillMode.Solid, rr.components.FillMode.DenseWireframe
+    geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body_id]
+    visual = [g for g in geoms if m.geom_group[g] <= VISUAL_GROUP_MAX]
+    collision = [g for g in geoms if m.geom_group[g] == COLLISION_GROUP]
+    drawn = [(g, "geom", _rgba8(m.geom_rgba[g]), solid) for g in visual]
+    drawn += [
+        (g, "geom", _rgba8(m.geom_rgba[g], alpha=1.0), solid)
+        for g in collision
+        if not any(_same_shape(m, g, v) for v in visual)
+    ]
+    drawn += [(g, "collision", _rgba8(m.geom_rgba[g]), wire) for g in collision]
+    return drawn
+
+
+def log_body_geometry(
+    rec: rr.RecordingStream, m: mujoco.MjModel, body_id: int, entity: str
+) -> list[str]:
+    """Log one body's geoms, static, in the body's frame under `entity`.
+
+    Visual geoms (and collision-only ones) go to `<entity>/geom/<name>`, every
+    collision geom to `<entity>/collision/<name>` (see `body_geoms`); geom types
+    Rerun has no primitive for are skipped.
+
+    Returns:
+        The entity paths logged.
+    """
+    paths = []
+    for g, kind, color, fill in body_geoms(m, body_id):
+        arch = geom_archetype(m, g, color, fill)
+        if arch is None:
+            continue
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom_{g}"
+        path = f"{entity}/{kind}/{rr.escape_entity_path_part(name)}"
+        rec.log(path, arch, static=True)
+        paths.append(path)
+    return paths
+
+
 def log_geometry(rec: rr.RecordingStream, vehicle: Vehicle) -> list[str]:
     """Log each stage's geoms, static, in the stage's frame.
 
@@ -100,27 +146,7 @@ def log_geometry(rec: rr.RecordingStream, vehicle: Vehicle) -> list[str]:
     Returns:
         The entity paths logged.
     """
-    m = vehicle.model
-    solid, wire = rr.components.FillMode.Solid, rr.components.FillMode.DenseWireframe
     paths = []
     for stage in STAGES:
-        bid = vehicle.body[stage]
-        geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == bid]
-        visual = [g for g in geoms if m.geom_group[g] <= VISUAL_GROUP_MAX]
-        collision = [g for g in geoms if m.geom_group[g] == COLLISION_GROUP]
-        drawn = [(g, "geom", _rgba8(m.geom_rgba[g]), solid) for g in visual]
-        drawn += [
-            (g, "geom", _rgba8(m.geom_rgba[g], alpha=1.0), solid)
-            for g in collision
-            if not any(_same_shape(m, g, v) for v in visual)
-        ]
-        drawn += [(g, "collision", _rgba8(m.geom_rgba[g]), wire) for g in collision]
-        for g, kind, color, fill in drawn:
-            arch = _geom_archetype(m, g, color, fill)
-            if arch is None:
-                continue
-            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom_{g}"
-            path = f"world/{stage}/{kind}/{name}"
-            rec.log(path, arch, static=True)
-            paths.append(path)
+        paths += log_body_geometry(rec, vehicle.model, vehicle.body[stage], f"world/{stage}")
     return paths
