@@ -1,0 +1,119 @@
+"""PNG figures of a separation of any number of bodies, each named by its own name.
+
+- `pair_distances_figure`: d_rel and clearance of every pair against time,
+  with the safe distance;
+- `trajectories_figure`: every body's CG, downrange against altitude and from
+  above (downrange against cross-range).
+
+`write_vehicle_plots` writes both. The data are those of `sepmj.views.vehicle`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from sepmj.views.vehicle import Pair, check_trace, finite, rgb  # noqa: E402
+
+__all__ = ["pair_distances_figure", "trajectories_figure", "write_vehicle_plots"]
+
+FILES = ("pair_distances.png", "trajectories.png")
+
+
+def _colour(i: int) -> tuple[float, float, float]:
+    return tuple(c / 255 for c in rgb(i))
+
+
+def pair_distances_figure(
+    bodies: Sequence[str],
+    pairs: Sequence[Pair],
+    trace: dict,
+    *,
+    safe_distance_m: float,
+    title: str = "",
+) -> Figure:
+    """d_rel (top) and surface clearance (bottom) of each pair against time, the
+    safe distance on d_rel; a legend entry per pair on each axis."""
+    tr = check_trace(bodies, pairs, trace)
+    t = tr["t_s"]
+    fig, (ax_d, ax_c) = plt.subplots(2, 1, figsize=(7, 6.4), dpi=120, sharex=True)
+    for j, (name, _, _) in enumerate(pairs):
+        ax_d.plot(t, finite(tr["d_rel_m"][:, j]), lw=2, color=_colour(j), label=name)
+        ax_c.plot(t, finite(tr["clearance_m"][:, j]), lw=1.5, color=_colour(j), label=name)
+    ax_d.axhline(safe_distance_m, color="r", lw=1, ls="--", label=f"safe {safe_distance_m:g} m")
+    ax_d.set_ylabel("d_rel, CG to CG [m]")
+    ax_c.set_ylabel("clearance, surface to surface [m]")
+    ax_c.set_xlabel("time after release [s]")
+    ax_d.set_title(title or "Distance between the bodies of each pair")
+    for ax in (ax_d, ax_c):
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def trajectories_figure(bodies: Sequence[str], trace: dict, *, title: str = "") -> Figure:
+    """Each body's CG: downrange against altitude (left) and against cross-range
+    (right, from above), a start marker each; a legend entry per body."""
+    tr = check_trace(bodies, None, trace)
+    pos = finite(tr["pos_m"])
+    fig, (ax_side, ax_top) = plt.subplots(1, 2, figsize=(10, 4.4), dpi=120)
+    for i, body in enumerate(bodies):
+        p = pos[:, i]
+        for ax, k, s in ((ax_side, 2, "altitude z"), (ax_top, 1, "cross-range y")):
+            ax.plot(p[:, 0], p[:, k], lw=1.8, color=_colour(i), label=body)
+            ax.plot(p[:1, 0], p[:1, k], "o", ms=4, color=_colour(i))
+            ax.set_ylabel(f"{s} [m]")
+    ax_side.set_title("side: downrange vs altitude")
+    ax_top.set_title("top: downrange vs cross-range")
+    for ax in (ax_side, ax_top):
+        ax.set_xlabel("downrange x [m]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def write_vehicle_plots(
+    folder: str | Path,
+    bodies: Sequence[str],
+    pairs: Sequence[Pair],
+    trace: dict,
+    *,
+    safe_distance_m: float,
+    title: str = "",
+) -> list[Path]:
+    """Write `pair_distances.png` and `trajectories.png` into folder (created).
+
+    Returns:
+        The paths written, in that order.
+
+    Raises:
+        ValueError: the trace disagrees with the bodies and pairs.
+    """
+    check_trace(bodies, pairs, trace)
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    out = []
+    for name, fig in zip(
+        FILES,
+        (
+            pair_distances_figure(
+                bodies, pairs, trace, safe_distance_m=safe_distance_m, title=title
+            ),
+            trajectories_figure(bodies, trace, title=title),
+        ),
+        strict=True,
+    ):
+        fig.savefig(folder / name)
+        plt.close(fig)
+        out.append(folder / name)
+    return out
