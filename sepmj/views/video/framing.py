@@ -64,6 +64,9 @@ def wide_views(
     fovy_deg: float,
     free: tuple[float, float, float, float],
     dt_s: float,
+    *,
+    margin_m: float = BODY_MARGIN_M,
+    min_span_m: float = WIDE_MIN_SPAN_M,
 ) -> list[View]:
     """The wide view at every trace sample, zoom smoothed over WIDE_SMOOTH_S.
 
@@ -74,6 +77,8 @@ def wide_views(
         free: (left, top, right, bottom) fractions of the view the points must stay
             within (the HUD and the insets cover the rest).
         dt_s: trace interval, s.
+        margin_m: room kept beyond each point (half a body), m.
+        min_span_m: the view is never narrower than this, m.
 
     Returns:
         T views.
@@ -82,15 +87,15 @@ def wide_views(
     lo, hi = points_m.min(axis=1), points_m.max(axis=1)
     centre = 0.5 * (lo + hi)  # (T, 3)
     rel = points_m - centre[:, None, :]
-    half_r = np.abs(rel @ right).max(axis=1) + BODY_MARGIN_M
-    half_u = np.abs(rel @ up).max(axis=1) + BODY_MARGIN_M
+    half_r = np.abs(rel @ right).max(axis=1) + margin_m
+    half_u = np.abs(rel @ up).max(axis=1) + margin_m
     left, top, rgt, bottom = free
     tan_y = np.tan(np.radians(fovy_deg) / 2)
     tan_x = aspect * tan_y
     need = np.maximum(
         half_r / (0.9 * (rgt - left) * tan_x), half_u / (0.9 * (bottom - top) * tan_y)
     )
-    need = np.maximum(need, distance_for_field(WIDE_MIN_SPAN_M, aspect, fovy_deg))
+    need = np.maximum(need, distance_for_field(min_span_m, aspect, fovy_deg))
     w = max(1, int(round(WIDE_SMOOTH_S / dt_s)))
     padded = np.pad(need, (w, w), mode="edge")
     dist = np.array([padded[k : k + 2 * w + 1].max() for k in range(len(need))])
@@ -138,3 +143,23 @@ def project(glcam, p_m: np.ndarray, width: int, height: int) -> tuple[float, flo
         u = np.where(z > 0, (x + half_w) / (2 * half_w) * width, np.nan)
         v = np.where(z > 0, (top - y) / (top - bottom) * height, np.nan)
     return u, v, z
+
+
+def project_view(
+    view: View, p_m: np.ndarray, width: int, height: int, fovy_deg: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pixel (u, v) from the top left of world points (P, 3) seen by a free camera
+    `view` (no GL needed: as `project` with the camera MuJoCo makes of the view).
+
+    Returns:
+        u, v (P,) floats, nan behind the camera.
+    """
+    fwd, right, up = basis(view.azimuth_deg, view.elevation_deg)
+    eye = np.asarray(view.lookat_m, dtype=float) - view.distance_m * fwd
+    rel = np.atleast_2d(np.asarray(p_m, dtype=float)) - eye
+    z = rel @ fwd
+    f = height / (2 * np.tan(np.radians(fovy_deg) / 2))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.where(z > 0, width / 2 + f * (rel @ right) / z, np.nan)
+        v = np.where(z > 0, height / 2 - f * (rel @ up) / z, np.nan)
+    return u, v
