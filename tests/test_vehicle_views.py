@@ -46,7 +46,7 @@ def mjcf(n_rigid: int, point_mass: bool = True) -> str:
     if point_mass:
         bodies.append(
             """
-            <body name="chute" pos="-1 0 0">
+            <body name="chute" pos="-1.6 0 0">
               <joint name="chute_x" type="slide" axis="1 0 0"/>
               <joint name="chute_y" type="slide" axis="0 1 0"/>
               <joint name="chute_z" type="slide" axis="0 0 1"/>
@@ -72,7 +72,7 @@ def vehicle_case(n_rigid: int, point_mass: bool = True, n_t: int = N_T):
     bodies = tuple(f"stage_{i}" for i in range(n_rigid)) + (("chute",) if point_mass else ())
     n_b = len(bodies)
     t = np.linspace(0.0, T_END_S, n_t)
-    start = np.array([[2.0 * i, 0.0, 0.0] for i in range(n_rigid)] + [[-1.0, 0, 0]] * point_mass)
+    start = np.array([[2.0 * i, 0.0, 0.0] for i in range(n_rigid)] + [[-1.6, 0, 0]] * point_mass)
     base = np.array([1000.0, 50.0, 20000.0])  # far from the launch site: float32 matters
     drift = np.array([[0.0, 1.5 * i, 1.0 * i] for i in range(n_b)])
     drift[:, 0] = 2.0 * np.arange(n_b)  # and downrange apart
@@ -220,3 +220,76 @@ def test_figures_name_every_pair_and_body(case, tmp_path):
     for ax in fig.axes:
         assert _legend(ax) == list(bodies)
     plt.close(fig)
+
+
+# ------------------------------------------------------------------ video
+VIDEO = {"fps": 10, "width": 320, "height": 180, "duration_s": 0.5}
+# sum over RGB of |pixel - background|, the most of the 3 x 3 pixels about a CG (the
+# names are drawn 8 px or more away from it)
+BODY_CONTRAST = 80
+
+
+def _frames(path: Path) -> list[np.ndarray]:
+    import imageio_ffmpeg
+
+    gen = imageio_ffmpeg.read_frames(str(path))
+    w, h = next(gen)["size"]
+    return [np.frombuffer(f, np.uint8).reshape(h, w, 3) for f in gen]
+
+
+@pytest.mark.slow
+def test_video_frames_show_every_body(case, tmp_path):
+    from sepmj.views import vehicle_video
+
+    model, bodies, pairs, trace, events = case
+    path = vehicle_video.render_vehicle_video(
+        tmp_path / "v.mp4", model, bodies, pairs, trace, events, **VIDEO
+    )
+    frames = _frames(path)
+    n = int(np.floor(VIDEO["duration_s"] * VIDEO["fps"] + 1e-9)) + 1
+    assert len(frames) == n
+    w, h = VIDEO["width"], VIDEO["height"]
+    views = vehicle_video.camera_views(model, bodies, pairs, trace, w, h)
+    times, ks = vehicle_video.frame_samples(trace["t_s"], _spec())
+    assert len(times) == n
+    bg = np.array(vehicle_video.BG_RGB, dtype=int)
+    fovy = float(model.vis.global_.fovy)
+    for f in (0, n - 1):
+        img, k = frames[f].astype(int), int(ks[f])
+        u, v = framing_project(views[k], trace["pos_m"][k], w, h, fovy)
+        for i, body in enumerate(bodies):
+            assert 0 <= u[i] < w and 0 <= v[i] < h, (body, f)
+            px = img[int(v[i]) - 1 : int(v[i]) + 2, int(u[i]) - 1 : int(u[i]) + 2]
+            contrast = np.abs(px - bg).sum(axis=-1).max()
+            assert contrast > BODY_CONTRAST, (body, f, contrast)
+        # and the corner right of the scale bar, far from the bodies, is background
+        assert np.abs(img[h - 6, w - 6] - bg).sum() < 30
+    assert not np.array_equal(frames[0], frames[-1])
+
+
+def _spec():
+    from sepmj.views.video.timeline import RenderSpec
+
+    return RenderSpec(
+        width=VIDEO["width"], height=VIDEO["height"], fps=VIDEO["fps"], end_s=VIDEO["duration_s"]
+    )
+
+
+def framing_project(view, p, w, h, fovy):
+    from sepmj.views.video import framing
+
+    return framing.project_view(view, p, w, h, fovy)
+
+
+def test_video_without_gl_says_what_to_install(case, tmp_path, monkeypatch):
+    from sepmj.core.errors import SepmjError
+    from sepmj.views import vehicle_video
+
+    model, bodies, pairs, trace, events = case
+    monkeypatch.setattr(vehicle_video, "_bound_backend", lambda: "")
+    monkeypatch.setenv("MUJOCO_GL", "nogl")  # the worker tries only the one asked for
+    with pytest.raises(SepmjError, match="no headless OpenGL backend works"):
+        vehicle_video.render_vehicle_video(
+            tmp_path / "v.mp4", model, bodies, pairs, trace, events, **VIDEO
+        )
+    assert not (tmp_path / "v.mp4").exists()
