@@ -21,6 +21,7 @@ from tests.rrd_helpers import chunks as read_chunks
 SAFE_M = 3.0
 T_END_S = 1.0
 N_T = 51
+NOSE_VERTICES = "0 -0.3 -0.3  0 0.3 -0.3  0 0 0.35  0.6 0 0"  # a tetrahedron, mesh frame
 
 
 def mjcf(n_rigid: int, point_mass: bool = True) -> str:
@@ -37,6 +38,10 @@ def mjcf(n_rigid: int, point_mass: bool = True) -> str:
                     group="2" rgba="{rgba}" contype="0" conaffinity="0"/>
               <geom name="stage_{i}_box" type="box" size="0.2 0.5 0.5" pos="-0.6 0 0"
                     group="2" rgba="{rgba}" contype="0" conaffinity="0"/>
+              <geom name="stage_{i}_nose" type="mesh" mesh="nose" pos="0.8 0 0"
+                    group="2" rgba="{rgba}" contype="0" conaffinity="0"/>
+              <geom name="stage_{i}_strut" type="capsule" size="0.05 0.3" pos="0 0.45 0"
+                    euler="0 90 0" group="2" contype="0" conaffinity="0"/>
               <geom name="stage_{i}_hull" type="cylinder" size="0.4 0.8" euler="0 90 0"
                     group="3" contype="1" conaffinity="1"/>
               <geom name="stage_{i}_fin" type="box" size="0.3 0.6 0.02" pos="-0.6 0 0"
@@ -57,7 +62,10 @@ def mjcf(n_rigid: int, point_mass: bool = True) -> str:
                     conaffinity="1"/>
             </body>"""
         )
-    return f"<mujoco><worldbody>{''.join(bodies)}</worldbody></mujoco>"
+    return (
+        f'<mujoco><asset><mesh name="nose" vertex="{NOSE_VERTICES}"/></asset>'
+        f"<worldbody>{''.join(bodies)}</worldbody></mujoco>"
+    )
 
 
 def yaw_quat(angle: np.ndarray) -> np.ndarray:
@@ -158,6 +166,42 @@ def test_rrd_body_transforms(case, rrd):
         assert geoms and collision, body
         assert all(c.is_static for e in geoms for c in chunks[e])
         assert f"world/trajectory/{body}" in chunks
+
+
+def _static_column(chunk_list, column: str):
+    (value,) = [
+        rb.column(column).to_pylist()[0]
+        for rb in (c.to_record_batch() for c in chunk_list if c.is_static)
+        if column in rb.schema.names
+    ]
+    return np.array(value)
+
+
+def test_rrd_draws_meshes_and_capsules_in_the_body_frame(rrd):
+    chunks = read_chunks(rrd)
+    entity = vehicle_record.body_entity("stage_0")
+    vert = _static_column(chunks[f"{entity}/geom/stage_0_nose"], "Mesh3D:vertex_positions")
+    # MuJoCo recentres a mesh on compiling; placed by its geom, it is where the MJCF put it
+    expected = np.array(NOSE_VERTICES.split(), dtype=float).reshape(-1, 3) + [0.8, 0, 0]
+    np.testing.assert_allclose(np.unique(vert.round(5), axis=0), np.unique(expected, axis=0))
+    cap = chunks[f"{entity}/geom/stage_0_strut"]
+    base = _static_column(cap, "Capsules3D:translations")
+    # the capsule's axis is body x: it starts a half-length aft of its centre
+    np.testing.assert_allclose(base, [[-0.3, 0.45, 0.0]], atol=1e-6)
+    np.testing.assert_allclose(_static_column(cap, "Capsules3D:lengths"), [0.6], atol=1e-6)
+
+
+def test_place_poses_every_body(case):
+    model, bodies, _, trace, _ = case
+    data = mujoco.MjData(model)
+    ids = vehicle.body_ids(model, bodies)
+    k = len(trace["t_s"]) - 1
+    vehicle.place(model, data, ids, trace["pos_m"][k], trace["quat_wxyz"][k])
+    np.testing.assert_allclose(data.xpos[ids], trace["pos_m"][k], atol=1e-9)
+    rigid = [i for i, b in enumerate(bodies) if b != "chute"]
+    np.testing.assert_allclose(
+        data.xquat[[ids[i] for i in rigid]], trace["quat_wxyz"][k][rigid], atol=1e-12
+    )
 
 
 def test_rrd_pair_series(case, rrd):

@@ -32,6 +32,10 @@ def geom_archetype(
 ) -> rr.AsComponents | None:
     """One MjModel geom as a Rerun primitive in its body's frame, or None if unsupported.
 
+    Cylinders, capsules, spheres, ellipsoids and boxes become Rerun's primitives,
+    meshes a Mesh3D (whose faces are always solid); planes, height fields and
+    the rest are not drawn.
+
     Args:
         m: the model.
         g: geom id.
@@ -76,7 +80,37 @@ def geom_archetype(
             colors=[color],
             fill_mode=fill,
         )
+    if gtype == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        # MuJoCo: (radius, half-length) about the centre; Rerun: from the origin along +z.
+        rot = _rotation(m.geom_quat[g])
+        return rr.Capsules3D(
+            lengths=[2.0 * size[1]],
+            radii=[size[0]],
+            translations=center - (rot @ [0.0, 0.0, size[1]])[None],
+            quaternions=quat,
+            colors=[color],
+            fill_mode=fill,
+        )
+    if gtype == mujoco.mjtGeom.mjGEOM_MESH and m.geom_dataid[g] >= 0:
+        k = int(m.geom_dataid[g])
+        v0, nv = int(m.mesh_vertadr[k]), int(m.mesh_vertnum[k])
+        f0, nf = int(m.mesh_faceadr[k]), int(m.mesh_facenum[k])
+        vert = np.asarray(m.mesh_vert[v0 : v0 + nv], dtype=float)
+        # the compiled vertices are in the mesh frame, which the geom's pose places
+        vert = vert @ _rotation(m.geom_quat[g]).T + center
+        return rr.Mesh3D(
+            vertex_positions=vert,
+            triangle_indices=np.asarray(m.mesh_face[f0 : f0 + nf], dtype=np.uint32),
+            albedo_factor=color,
+        )
     return None
+
+
+def _rotation(quat_wxyz: np.ndarray) -> np.ndarray:
+    """The (3, 3) rotation matrix of a w-first unit quaternion."""
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, np.asarray(quat_wxyz, dtype=float))
+    return rot.reshape(3, 3)
 
 
 def _same_shape(m: mujoco.MjModel, a: int, b: int) -> bool:
