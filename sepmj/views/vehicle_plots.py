@@ -3,7 +3,8 @@
 - `pair_distances_figure`: d_rel and clearance of every pair against time,
   with the safe distance;
 - `trajectories_figure`: every body's CG, downrange against altitude and from
-  above (downrange against cross-range).
+  above (downrange against cross-range), in the launch-site frame and relative
+  to the first body.
 
 `write_vehicle_plots` writes both. The data are those of `sepmj.views.vehicle`.
 """
@@ -53,29 +54,38 @@ def pair_distances_figure(
     ax_d.set_title(title or "Distance between the bodies of each pair")
     for ax in (ax_d, ax_c):
         ax.grid(alpha=0.3)
-        ax.legend(loc="upper left", fontsize=8)
+        ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     return fig
 
 
 def trajectories_figure(bodies: Sequence[str], trace: dict, *, title: str = "") -> Figure:
-    """Each body's CG: downrange against altitude (left) and against cross-range
-    (right, from above), a start marker each; a legend entry per body."""
+    """Each body's CG from the side (downrange against altitude, left) and from
+    above (downrange against cross-range, right), a start marker each; top row
+    in the launch-site frame, bottom row relative to the first body (metres
+    apart, where the top row's paths lie on one another). A legend entry per
+    body on each axis."""
     tr = check_trace(bodies, None, trace)
     pos = finite(tr["pos_m"])
-    fig, (ax_side, ax_top) = plt.subplots(1, 2, figsize=(10, 4.4), dpi=120)
-    for i, body in enumerate(bodies):
-        p = pos[:, i]
-        for ax, k, s in ((ax_side, 2, "altitude z"), (ax_top, 1, "cross-range y")):
-            ax.plot(p[:, 0], p[:, k], lw=1.8, color=_colour(i), label=body)
-            ax.plot(p[:1, 0], p[:1, k], "o", ms=4, color=_colour(i))
-            ax.set_ylabel(f"{s} [m]")
-    ax_side.set_title("side: downrange vs altitude")
-    ax_top.set_title("top: downrange vs cross-range")
-    for ax in (ax_side, ax_top):
-        ax.set_xlabel("downrange x [m]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+    ref = bodies[0]
+    rel = pos - pos[:, :1]
+    fig, axes = plt.subplots(2, 2, figsize=(10, 8), dpi=120)
+    for row, p, what in ((0, pos, ""), (1, rel, f" relative to {ref}")):
+        ax_side, ax_top = axes[row]
+        for i, body in enumerate(bodies):
+            for ax, k in ((ax_side, 2), (ax_top, 1)):
+                ax.plot(p[:, i, 0], p[:, i, k], lw=1.8, color=_colour(i), label=body)
+                ax.plot(p[:1, i, 0], p[:1, i, k], "o", ms=4, color=_colour(i))
+        d = "Δ" if row else ""
+        ax_side.set_ylabel(f"{d}altitude z [m]")
+        ax_top.set_ylabel(f"{d}cross-range y [m]")
+        ax_side.set_title(f"side: downrange vs altitude{what}", fontsize=10)
+        ax_top.set_title(f"top: downrange vs cross-range{what}", fontsize=10)
+        for ax in (ax_side, ax_top):
+            ax.set_xlabel(f"{d}downrange x [m]")
+            ax.ticklabel_format(useOffset=False)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8, loc="best")
     if title:
         fig.suptitle(title)
     fig.tight_layout()
