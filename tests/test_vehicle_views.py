@@ -221,6 +221,35 @@ def test_rrd_pair_series(case, rrd):
     np.testing.assert_allclose(t, [0.0, 0.12])
 
 
+def _views(container) -> list:
+    out = []
+    for c in container.contents:
+        out += _views(c) if hasattr(c, "active_tab") else [c]
+    return out
+
+
+def test_blueprint_shows_every_pair_and_chases_the_reference_body(case):
+    _, bodies, pairs, trace, _ = case
+    bp = vehicle_record.vehicle_blueprint(bodies, pairs, mach=True)
+    views = {v.name: v for v in _views(bp.root_container)}
+    ref = vehicle_record.reference_body(bodies, pairs)
+    assert ref == pairs[0][1]
+    chase = views[f"bodies ({ref} frame)"]
+    assert str(chase.origin) == vehicle_record.body_entity(ref)
+    for kind in ("d_rel", "clearance"):
+        shown = {str(p) for p in views[f"{kind} [m]"].contents}
+        assert {vehicle_record.series_entity(kind, p[0]) for p in pairs} <= shown
+    assert vehicle_record.SAFE_PATH in {str(p) for p in views["d_rel [m]"].contents}
+    assert {vehicle_record.series_entity("mach", b) for b in bodies} == {
+        str(p) for p in views["Mach"].contents
+    }
+    # the chase eye holds every body over the run, in the reference body's frame
+    rel = trace["pos_m"] - trace["pos_m"][:1, :1]
+    eyes = vehicle_record.view_eyes(bodies, pairs, rel, trace["quat_wxyz"], 1.0)
+    target = np.array(eyes["chase"].look_target)
+    assert np.linalg.norm(target) < np.abs(rel[-1] - rel[-1, 0]).max()
+
+
 def test_rrd_rejects_a_bad_trace(case, tmp_path):
     model, bodies, pairs, trace, events = case
     bad = dict(trace, d_rel_m=trace["d_rel_m"][:, :1])

@@ -18,6 +18,11 @@ Layout (timeline "sim_time", a duration: s after release):
   `plots/mach/<body>` when the trace has "mach".
 - `events`: TextLog entries.
 
+The blueprint (`vehicle_blueprint`) shows the bodies from the first pair's first
+body (a chase camera, as `sepmj.views.record`'s stage views) and, in a tab, the
+inertial trajectories; beside them the d_rel and clearance panels, a series per
+pair, and the events.
+
 Names are escaped as entity path parts, so a body may be called anything.
 """
 
@@ -32,7 +37,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from sepmj.views.record import durations
+from sepmj.views.record import RELATIVE_STRIDE, durations, to_body
 from sepmj.views.record_blueprint import TIMELINE, eye_controls, eye_for
 from sepmj.views.record_geometry import log_body_geometry, xyzw
 from sepmj.views.vehicle import SAFE_RGB, Pair, body_ids, body_radius_m, check_trace, finite, rgb
@@ -40,10 +45,18 @@ from sepmj.views.vehicle import SAFE_RGB, Pair, body_ids, body_radius_m, check_t
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["SAFE_PATH", "body_entity", "vehicle_blueprint", "write_vehicle_recording"]
+__all__ = [
+    "SAFE_PATH",
+    "body_entity",
+    "reference_body",
+    "series_entity",
+    "vehicle_blueprint",
+    "view_eyes",
+    "write_vehicle_recording",
+]
 
 SAFE_PATH = "plots/d_rel/safe_distance"
-MIN_VIEW_M = 2.0  # the 3D view holds at least this much about the bodies
+MIN_VIEW_M = 2.0  # the 3D views hold at least this much about the bodies
 
 
 def _part(name: str) -> str:
@@ -69,26 +82,65 @@ def _series_view(name: str, paths: list[str]) -> rrb.TimeSeriesView:
     )
 
 
+def reference_body(bodies: Sequence[str], pairs: Sequence[Pair]) -> str:
+    """The body whose frame the chase view uses: the first pair's first body."""
+    return pairs[0][1] if pairs else bodies[0]
+
+
+def view_eyes(bodies: Sequence[str], pairs: Sequence[Pair], pos_m, quat_wxyz, reach_m) -> dict:
+    """The fixed eye of each 3D view: "chase" in the reference body's frame, holding
+    every body's CG over the run; "inertial" in `world`, holding the paths.
+
+    Args:
+        pos_m: (T, B, 3) CGs relative to the recording's origin, m.
+        quat_wxyz: (T, B, 4) attitudes.
+        reach_m: the largest body's radius, m: the least extent held in view.
+    """
+    k = slice(None, None, RELATIVE_STRIDE)
+    r = list(bodies).index(reference_body(bodies, pairs))
+    q = np.asarray(quat_wxyz)[k, r]
+    rel = [to_body(q, pos_m[k, i] - pos_m[k, r]) for i in range(len(bodies))]
+    return {
+        "chase": eye_for(np.vstack(rel), reach_m),
+        "inertial": eye_for(np.reshape(pos_m[k], (-1, 3)), reach_m),
+    }
+
+
 def vehicle_blueprint(
     bodies: Sequence[str],
     pairs: Sequence[Pair],
     *,
-    eye=None,
+    eyes: dict | None = None,
     mach: bool = False,
 ) -> rrb.Blueprint:
-    """The viewer layout: left, the 3D scene (collision geoms hidden) over the
-    events; right, d_rel with the safe distance, clearance, and Mach if recorded.
+    """The viewer layout: left, the 3D scene over the events; right, d_rel with the
+    safe distance, clearance, and Mach if recorded.
+
+    The 3D scene has two tabs: the bodies seen from the reference body's frame
+    (`reference_body`: a chase camera that moves and turns with it, so that the
+    separation stays in view however fast the vehicle flies), and the inertial
+    trajectories. Collision geoms are hidden in both.
 
     Args:
         bodies, pairs: the names (see `sepmj.views.vehicle`).
-        eye: a `record_blueprint.Eye` in `world` for the 3D view, or None.
+        eyes: "chase", "inertial" -> a `record_blueprint.Eye` for that view (see
+            `view_eyes`); None or a missing key: Rerun's default eye.
         mach: add the Mach panel.
     """
-    scene = rrb.Spatial3DView(
-        name="bodies",
+    eyes = eyes or {}
+    ref = reference_body(bodies, pairs)
+    hidden = [f"- {body_entity(b)}/collision/**" for b in bodies]
+    chase = rrb.Spatial3DView(
+        name=f"bodies ({ref} frame)",
+        origin=body_entity(ref),
+        contents=["world/**", "- world/trajectory/**", *hidden],
+        eye_controls=eye_controls(eyes.get("chase")),
+    )
+    inertial = rrb.Spatial3DView(
+        name="inertial trajectories",
         origin="world",
-        contents=["world/**", *(f"- {body_entity(b)}/collision/**" for b in bodies)],
-        eye_controls=eye_controls(eye),
+        contents=["world/**", *hidden],
+        eye_controls=eye_controls(eyes.get("inertial")),
     )
     events = rrb.TextLogView(
         name="events",
@@ -103,7 +155,7 @@ def vehicle_blueprint(
         plots.append(_series_view("Mach", [series_entity("mach", b) for b in bodies]))
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Vertical(scene, events, row_shares=[3, 1]),
+            rrb.Vertical(rrb.Tabs(chase, inertial), events, row_shares=[3, 1]),
             rrb.Vertical(*plots),
             column_shares=[3, 2],
         ),
@@ -156,8 +208,8 @@ def write_vehicle_recording(
     origin = pos[0, 0].copy()
     rel = pos - origin
     reach = max([body_radius_m(model, b) for b in ids] + [MIN_VIEW_M])
-    eye = eye_for(rel.reshape(-1, 3), reach)
-    blueprint = vehicle_blueprint(bodies, pairs, eye=eye, mach="mach" in tr)
+    eyes = view_eyes(bodies, pairs, rel, tr["quat_wxyz"], reach)
+    blueprint = vehicle_blueprint(bodies, pairs, eyes=eyes, mach="mach" in tr)
 
     rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
     rec.save(path, default_blueprint=blueprint)
