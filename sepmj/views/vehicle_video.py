@@ -5,7 +5,8 @@ the collision geoms, group 3, are hidden) with `mujoco.Renderer`, posed at each
 frame's trace sample (`sepmj.views.vehicle.place`), from a camera that frames
 every body of the listed pairs (`framing.wide_views`: the look-at follows their
 centre, the distance follows their spread, smoothed), with a 2-D overlay: the
-time, the latest event, each pair's d_rel and clearance, and each body's name.
+time, the latest event, each pair's d_rel and clearance, each body's name (and
+a ring about a body too small to see), and a scale bar.
 
 MuJoCo binds its GL backend when it is imported. When this process has bound a
 headless one (MUJOCO_GL=egl or osmesa before `import mujoco`), the frames are
@@ -43,6 +44,8 @@ __all__ = ["BG_RGB", "camera_views", "frame_samples", "render_vehicle_video"]
 BG_RGB = (34, 40, 52)  # the background, where no geom is drawn (GL clears to black)
 HEADLESS = ("egl", "osmesa")
 MIN_SPAN_RADII = 4.0  # the view is never narrower than 4 body radii
+MARKER_BELOW_PX = 6.0  # a body drawn smaller than this radius gets a ring about its CG
+MARKER_RADIUS_PX = 11
 
 
 def font_px(height: int) -> int:
@@ -84,7 +87,7 @@ def camera_views(
         tr["pos_m"][:, keep],
         width / height,
         float(model.vis.global_.fovy),
-        (0.02, top, 0.98, 0.96),
+        (0.04, top, 0.92, 0.88),  # room for the names, right and below
         _dt(tr["t_s"]),
         margin_m=radius,
         min_span_m=MIN_SPAN_RADII * radius,
@@ -116,6 +119,7 @@ class VehicleRenderer:
         m.vis.global_.offheight = max(int(m.vis.global_.offheight), spec.height)
         self.m, self.d = m, mujoco.MjData(m)
         self.ids = body_ids(m, bodies)
+        self.radius_m = [body_radius_m(m, b) for b in self.ids]
         self.fovy = float(m.vis.global_.fovy)
         self.views = camera_views(m, bodies, pairs, trace, spec.width, spec.height)
         self.opt = mujoco.MjvOption()
@@ -159,11 +163,13 @@ class VehicleRenderer:
             cv.text((8, 6 + int(i * px * 1.3)), s, colour, px)
         u, v = framing.project_view(view, self.tr["pos_m"][k], w, h, self.fovy)
         small = max(10, px - 3)
+        ppm = framing.px_per_m(view.distance_m, h, self.fovy)
         for i, body in enumerate(self.bodies):
             if np.isfinite(u[i]) and 0 <= u[i] < w and 0 <= v[i] < h:
+                if self.radius_m[i] * ppm < MARKER_BELOW_PX:  # too small to see: a ring
+                    cv.marker((float(u[i]), float(v[i])), rgb(i), MARKER_RADIUS_PX)
                 dv = 8 if i % 2 == 0 else -8 - small  # below, above: neighbours' names apart
                 cv.text((float(u[i]) + 12, float(v[i]) + dv), body, hud.TEXT_RGB, small, True)
-        ppm = framing.px_per_m(view.distance_m, h, self.fovy)
         hud.scale_bar(cv.dr, (10, h - 10), ppm, w // 4, small)
         out, _ = cv.result()
         return out
