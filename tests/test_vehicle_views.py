@@ -98,11 +98,11 @@ def vehicle_case(n_rigid: int, point_mass: bool = True, n_t: int = N_T):
         (f"{bodies[0]}-{b}", bodies[0], b) for b in bodies[1:]
     )  # the first body against every other
     idx = {b: i for i, b in enumerate(bodies)}
-    d_rel = np.stack(
-        [np.linalg.norm(pos[:, idx[a]] - pos[:, idx[b]], axis=1) for _, a, b in pairs], axis=1
-    )
+    d_rel = np.zeros((n_t, len(pairs)))
+    for j, (_, a, b) in enumerate(pairs):
+        d_rel[:, j] = np.linalg.norm(pos[:, idx[a]] - pos[:, idx[b]], axis=1)
     clearance = d_rel - 1.6
-    clearance[-1, 0] = np.inf  # far apart: the clearance may be infinite
+    clearance[-1, :1] = np.inf  # far apart: the clearance may be infinite
     trace = {
         "t_s": t,
         "pos_m": pos,
@@ -366,3 +366,20 @@ def test_video_without_gl_says_what_to_install(case, tmp_path, monkeypatch):
             tmp_path / "v.mp4", model, bodies, pairs, trace, events, **VIDEO
         )
     assert not (tmp_path / "v.mp4").exists()
+
+
+def test_a_single_body_without_pairs(tmp_path):
+    """The `single` scenario's vehicle: one body, no pairs, nothing to separate from."""
+    model, bodies, pairs, trace, events = vehicle_case(1, point_mass=False)
+    assert bodies == ("stage_0",) and pairs == ()
+    path = vehicle_record.write_vehicle_recording(
+        tmp_path / "one.rrd", model, bodies, pairs, trace, events, title="one", safe_distance_m=1
+    )
+    chunks = read_chunks(path)
+    _, trans = series(chunks[vehicle_record.body_entity("stage_0")], "Transform3D:translation")
+    assert len(trans) == len(trace["t_s"])
+    assert not [e for e in chunks if e.startswith(("plots/d_rel/stage", "plots/clearance/"))]
+    written = vehicle_plots.write_vehicle_plots(
+        tmp_path / "fig", bodies, pairs, trace, safe_distance_m=1
+    )
+    assert all(p.is_file() for p in written)

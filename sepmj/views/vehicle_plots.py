@@ -54,7 +54,10 @@ def pair_distances_figure(
     ax_d.set_title(title or "Distance between the bodies of each pair")
     for ax in (ax_d, ax_c):
         ax.grid(alpha=0.3)
-        ax.legend(loc="best", fontsize=8)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="best", fontsize=8)
+    if not pairs:  # a single body: nothing to separate from
+        ax_c.text(0.5, 0.5, "no body pairs listed", transform=ax_c.transAxes, ha="center")
     fig.tight_layout()
     return fig
 
