@@ -33,6 +33,7 @@ from sepmj.core.errors import SepmjError
 from sepmj.views.vehicle import Pair, body_ids, body_radius_m, check_trace, place, rgb
 from sepmj.views.video import framing, hud
 from sepmj.views.video.encode import write_video
+from sepmj.views.video.gl import GL_PACKAGES
 from sepmj.views.video.overlay import Canvas
 from sepmj.views.video.timeline import RenderSpec, frame_times
 
@@ -128,9 +129,10 @@ class VehicleRenderer:
         try:
             self.r = mujoco.Renderer(m, spec.height, spec.width)
         except Exception as e:  # noqa: BLE001 - any GL failure is the user's environment
+            gl = os.environ.get("MUJOCO_GL", "")
+            hint = GL_PACKAGES.get(gl, "; ".join(GL_PACKAGES.values()))
             raise SepmjError(
-                f"cannot create an OpenGL renderer (MUJOCO_GL={os.environ.get('MUJOCO_GL', '')}):"
-                f" {e}"
+                f"cannot create an OpenGL renderer (MUJOCO_GL={gl}): {e}. It needs {hint}"
             ) from None
 
     def frame(self, k: int) -> np.ndarray:
