@@ -229,6 +229,8 @@ def render_vehicle_video(
         ValueError: the trace disagrees with the bodies and pairs.
     """
     path = Path(path)
+    if path.suffix.lower() not in (".mp4", ".gif"):
+        raise SepmjError(f"{path}: the video must be .mp4 or .gif")
     tr = check_trace(bodies, pairs, trace)
     body_ids(model, bodies)
     t0 = float(tr["t_s"][0])
