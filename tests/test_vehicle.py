@@ -65,8 +65,8 @@ def test_momentum_conserved_with_only_mechanisms_acting(name):
     thrusters = [t.name for t in _load(name).thrusters]
     # an internal torque at every hinge, so the mechanisms work against each other
     torques = [f"joints.{j.name}.torque_n_m=20000" for j in _load(name).joints if j.kind == "hinge"]
-    sc = _load(name, *VACUUM, *[f"thrusters.{t}.scale=0" for t in thrusters], *torques,
-               "analysis.end_after_release_s=1.0", "analysis.times_after_release_s=[1.0]")  # fmt: skip
+    ends = ["analysis.end_after_release_s=1.0", "analysis.times_after_release_s=[1.0]"]
+    sc = _load(name, *VACUUM, *[f"thrusters.{t}.scale=0" for t in thrusters], *torques, *ends)
     res = VehicleEngine(sc, 1).run()
     p, h = _momenta(res, sc)
     assert np.max(np.linalg.norm(p - p[0], axis=1)) <= LINEAR_MOMENTUM_RTOL * np.linalg.norm(p[0])
@@ -343,8 +343,9 @@ thrust_n = [0.0, 1000.0, 1000.0, 0.0]
 start_time_s = 0.1
 """.replace("release_time_s = 0.0", "release_time_s = 0.0")
     )
-    sc = scenario.load(f, ["springs.s1.stiffness_n_m=1e-6", "analysis.end_after_release_s=0.7",
-                           "analysis.times_after_release_s=[0.7]", "integration.timestep_s=0.001"])  # fmt: skip
+    sets = ["springs.s1.stiffness_n_m=1e-6", "analysis.end_after_release_s=0.7",
+            "analysis.times_after_release_s=[0.7]", "integration.timestep_s=0.001"]  # fmt: skip
+    sc = scenario.load(f, sets)
     res = VehicleEngine(sc, 1).run()
     v = res.trace["vel_m_s"][-1, 0, 0, 0]
     impulse = 1000.0 * (0.45 - 0.05) + 2 * 0.5 * 1000.0 * 0.05  # the table's integral, N s
@@ -360,8 +361,9 @@ MIRROR_ABS_M = 1e-9
 
 @pytest.mark.slow
 def test_strapons_of_a_symmetric_release_fly_mirror_symmetric():
-    sc = _load("strapon", "separation.flight_path_angle_deg=90", "environment.earth_rotation=false",
-               "analysis.end_after_release_s=1.5", "analysis.times_after_release_s=[1.5]")  # fmt: skip
+    sets = ["separation.flight_path_angle_deg=90", "environment.earth_rotation=false",
+            "analysis.end_after_release_s=1.5", "analysis.times_after_release_s=[1.5]"]  # fmt: skip
+    sc = _load("strapon", *sets)
     res = VehicleEngine(sc, 1).run()
     pos = res.trace["pos_m"][:, 0]
     core = pos[:, 0]

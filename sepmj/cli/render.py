@@ -118,6 +118,10 @@ def run(args: argparse.Namespace) -> int:
     spec = render.RenderSpec(args.width, args.height, args.fps, args.start, args.end)
     sc, ov, k = _inputs(args, spec)
     out = Path(args.out)
+    from sepmj.core.vschema import VehicleScenario
+
+    if isinstance(sc, VehicleScenario):
+        return _render_vehicle(args, sc, out)
     safe = sc.analysis.safe_distance_m
     vehicle, tr = _traced(sc, ov)
     if args.compare_nominal:
@@ -178,4 +182,26 @@ def run(args: argparse.Namespace) -> int:
             + f", MUJOCO_GL={os.environ.get('MUJOCO_GL')}: "
             + ", ".join(map(str, written))
         )
+    return 0
+
+
+def _render_vehicle(args: argparse.Namespace, sc, out: Path) -> int:
+    """A vehicle scenario: every body drawn from its MJCF geometry, framed on
+    the listed pairs (`sepmj.views.vehicle_video`)."""
+    from sepmj.sim.nbody.engine import VehicleEngine
+    from sepmj.views import vehicle, vehicle_video
+
+    if args.from_dir or args.keyframes or args.compare_nominal or args.start is not None:
+        raise SepmjError(
+            "a vehicle scenario's render takes --out, --set, --width, --height, --fps and "
+            "--end: --from, --keyframes, --compare-nominal and --start are the paper format's"
+        )
+    res = VehicleEngine(sc, 1).run(trace=True)
+    model, bodies, pairs, trace, events = vehicle.from_result(res)
+    vehicle_video.render_vehicle_video(
+        out, model, bodies, pairs, trace, events, fps=args.fps, width=args.width,
+        height=args.height, duration_s=args.end,
+    )  # fmt: skip
+    if not args.quiet:
+        print(f"rendered scenario '{sc.name}' ({len(bodies)} bodies): {out}")
     return 0

@@ -157,4 +157,15 @@ def _run_vehicle(args: argparse.Namespace, sc, out: Path) -> int:
 
 def _vehicle_views(res, tmp: Path) -> list[str]:
     """The recording and figures of a vehicle run; the names written."""
-    return []
+    from sepmj.views import vehicle, vehicle_plots, vehicle_record
+
+    model, bodies, pairs, trace, events = vehicle.from_result(res)
+    safe = res.scenario.analysis.safe_distance_m
+    vehicle_record.write_vehicle_recording(
+        tmp / "separation.rrd", model, bodies, pairs, trace, events,
+        title=res.scenario.name, safe_distance_m=safe,
+    )  # fmt: skip
+    figs = vehicle_plots.write_vehicle_plots(
+        tmp, bodies, pairs, trace, safe_distance_m=safe, title=res.scenario.name
+    )
+    return ["separation.rrd"] + [f.name for f in figs]

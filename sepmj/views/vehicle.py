@@ -172,3 +172,19 @@ def place(
                 f"body {name!r} must have one freejoint or three slide joints, has {nj} joints"
             )
     mujoco.mj_kinematics(model, data)
+
+
+def from_result(res, world: int = 0) -> tuple:
+    """(model, bodies, pairs, trace, events) of a vehicle run's world, as the
+    views take them (`sepmj.views.vehicle`)."""
+    tr = res.trace
+    trace = {
+        "t_s": tr["t_s"][:, world],
+        "pos_m": tr["pos_m"][:, world],
+        "quat_wxyz": tr["quat_wxyz"][:, world],
+        "d_rel_m": tr["d_rel_m"][:, world],
+        "clearance_m": tr["clearance_m"][:, world],
+        "mach": tr["mach"][:, world],
+    }
+    pairs = tuple((p.name, p.a, p.b) for p in res.pairs)
+    return res.compiled.model, res.body_names, pairs, trace, list(res.events)

@@ -196,7 +196,8 @@ def _body_xml(b: Body, sites: dict[str, tuple[str, np.ndarray]]) -> list[str]:
     for name, (owner, p) in sites.items():
         if owner == b.name:
             lines.append(
-                f'    <site name={quoteattr(name)} pos="{_f(*p)}" size="0.02" group="{SITE_GROUP}"/>'
+                f'    <site name={quoteattr(name)} pos="{_f(*p)}" size="0.02" '
+                f'group="{SITE_GROUP}"/>'
             )
     lines += ["  </frame>", "</body>"]
     return lines
