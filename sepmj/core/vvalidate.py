@@ -35,11 +35,12 @@ def default_sites(b: Body) -> dict[str, tuple[float, float, float]]:
 
 def on_body(b: Body, station_m: float, y_m: float, z_m: float) -> bool:
     """Whether a point (station aft of the forward end, y, z) lies within the
-    body's outline, OUTLINE_SLACK_M included. A body without geometry is a point."""
+    body's outline, OUTLINE_SLACK_M included. A body without geometry has no
+    outline: any point is on it."""
     s = OUTLINE_SLACK_M
     g = b.geometry
-    if g is None:
-        return math.hypot(station_m, math.hypot(y_m, z_m)) <= s
+    if g is None:  # no outline to check against (a point mass, a body drawn elsewhere)
+        return True
     if g.shape == "sphere":
         return (
             math.dist((station_m, y_m, z_m), (g.diameter_m / 2, 0.0, 0.0)) <= g.diameter_m / 2 + s
