@@ -68,11 +68,16 @@ class BatchSim:
         model: the compiled model.
         n: number of worlds.
         nthread: threads (0: all CPUs); results do not depend on it.
+        persistent: a persistent batch: a step with stage=VEL leaves the new
+            state's position and velocity stages computed, and the next step
+            continues from them (the vehicle engine; `step`).
     """
 
-    def __init__(self, model: mujoco.MjModel, n: int, nthread: int = 0) -> None:
+    def __init__(
+        self, model: mujoco.MjModel, n: int, nthread: int = 0, persistent: bool = False
+    ) -> None:
         self.model, self.n = model, n
-        self.b = mjbatch.Batch(model, n, nthread=nthread, persistent=False)
+        self.b = mjbatch.Batch(model, n, nthread=nthread, persistent=persistent)
         self.b.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
         for name in INPUTS + DERIVED:
             setattr(self, name, self.b.bind(name))
@@ -124,14 +129,18 @@ class BatchSim:
         self.b.forward(ids=ids, stage=mujoco.mjtStage.mjSTAGE_POS)
         self.set_sensors(np.zeros(self.n, bool))
 
-    def step(self, ids: np.ndarray | None) -> dict[int, str]:
+    def step(
+        self, ids: np.ndarray | None, stage: int = mujoco.mjtStage.mjSTAGE_NONE
+    ) -> dict[int, str]:
         """One mj_step of the worlds `ids` (None: all); errors by world.
 
-        Derived fields are NOT recomputed at the new state (sepmj.sim.kinematics
-        gives what the engine needs, `sense` the sensors).
+        With stage NONE, derived fields are NOT recomputed at the new state
+        (sepmj.sim.kinematics gives what the engine needs, `sense` the sensors);
+        with stage VEL they are, sensors included, as mj_step1 does (and a
+        persistent batch's next step starts from them).
         """
         try:
-            self.b.step(ids=ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
+            self.b.step(ids=ids, stage=stage)
         except mjbatch.SimulationError as e:
             return {int(i): self.b.error(int(i)) for i in np.asarray(e.ids)}
         return {}
@@ -140,8 +149,10 @@ class BatchSim:
 class LoopSim:
     """The plain reference: a Python loop over one MjData per world."""
 
-    def __init__(self, model: mujoco.MjModel, n: int, nthread: int = 0) -> None:
-        del nthread
+    def __init__(
+        self, model: mujoco.MjModel, n: int, nthread: int = 0, persistent: bool = False
+    ) -> None:
+        del nthread, persistent
         self.model, self.n = model, n
         self.models = [copy.deepcopy(model) for _ in range(n)]
         self.datas = [mujoco.MjData(m) for m in self.models]
@@ -235,13 +246,20 @@ class LoopSim:
         self._dflags |= SENSOR_OFF
         self._pull()
 
-    def step(self, ids: np.ndarray | None) -> dict[int, str]:
+    def step(
+        self, ids: np.ndarray | None, stage: int = mujoco.mjtStage.mjSTAGE_NONE
+    ) -> dict[int, str]:
         self._push()
         errors = {}
         for i in range(self.n) if ids is None else ids:
             m, d = self.models[i], self.datas[i]
             try:
                 mujoco.mj_step(m, d)
+                if int(stage) >= int(mujoco.mjtStage.mjSTAGE_VEL):
+                    mujoco.mj_fwdPosition(m, d)
+                    mujoco.mj_sensorPos(m, d)
+                    mujoco.mj_fwdVelocity(m, d)
+                    mujoco.mj_sensorVel(m, d)
             except mujoco.FatalError as e:
                 errors[int(i)] = str(e)
         self._pull()

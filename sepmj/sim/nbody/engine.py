@@ -87,7 +87,7 @@ class VehicleEngine:
 
     def _sim(self):
         c = self.compiled
-        sim = (LoopSim if self.loop else BatchSim)(c.model, self.n, self.nthread)
+        sim = (LoopSim if self.loop else BatchSim)(c.model, self.n, self.nthread, persistent=True)
         mass_ov = [
             p for p in self.overrides if p.startswith("bodies.") and p.split(".")[2] in _MASS_FIELDS
         ]
@@ -309,6 +309,7 @@ class VehicleEngine:
         for k in range(steps + 1):
             t = k * dt
             # events: welds and joints
+            eq_before = np.array(sim.eq_active, copy=True)
             for name, tr_s in weld_t.items():
                 on = t < tr_s
                 newly = ~on & np.isnan(released_at[name])
@@ -322,7 +323,13 @@ class VehicleEngine:
                 for e in c.eq[j.name]:
                     sim.eq_active[:, e] = on
                 engaged[:, jk] = on
-            sim.forward()
+            # the last step left the state's position and velocity stages computed
+            # (a persistent batch); worlds whose constraints changed redo them
+            changed = np.any(sim.eq_active != eq_before, axis=1)
+            if k == 0:
+                sim.forward()
+            elif changed.any():
+                sim.forward(ids=np.nonzero(changed)[0])
             live = ~failed
             d_rel = (
                 np.linalg.norm(
@@ -353,7 +360,9 @@ class VehicleEngine:
                 self._record(tr, t, sim, bid, bodies, out, d_rel, clear)
             if k == steps:
                 break
-            errors = sim.step(np.nonzero(~failed)[0] if failed.any() else None)
+            errors = sim.step(
+                np.nonzero(~failed)[0] if failed.any() else None, stage=mujoco.mjtStage.mjSTAGE_VEL
+            )
             bad = ~np.all(np.isfinite(sim.qpos), axis=1) | ~np.all(np.isfinite(sim.qvel), axis=1)
             for w in np.nonzero((bad | np.isin(np.arange(n), list(errors))) & ~failed)[0]:
                 failed[w] = True
