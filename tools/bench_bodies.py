@@ -7,7 +7,8 @@ worlds, and MuJoCo's own floor on the same compiled model in the same run:
 `mujoco.batch.Batch.step` of the N worlds from the same start state, welds
 released, with no force pass, no events and no measurements (the same
 persistent batch, each step leaving the next state's position and velocity
-stages computed, as the engine's does). It reports microseconds per world-step of each, and their ratio
+    python tools/bench_bodies.py [--worlds 256] [--seconds 0.5] [--repeat 3] \
+        [--json FILE]
 (floor / engine: 1 is as fast as MuJoCo alone).
 
     python tools/bench_bodies.py [--worlds 256] [--seconds 0.5] [--repeat 3] [--json FILE]
