@@ -103,6 +103,13 @@ def run(args: argparse.Namespace) -> int:
         method = args.method or "fosm"
         if method == "fosm" and any(v is not None for v in (args.runs, args.seed, args.chunk_size)):
             raise SepmjError("--runs, --seed and --chunk-size apply to --method mc only")
+        from sepmj.core.vschema import VehicleScenario
+
+        if isinstance(scenario.load(args.scenario, args.set), VehicleScenario):
+            raise SepmjError(
+                f"{args.scenario}: sepmj sweep runs scenarios of the booster/payload format only "
+                "for now; for a vehicle scenario, run sepmj mc or fosm at each design with --set"
+            )
         axes = sweep.parse_grid(args.grid)
         out = Path(args.out)
         check_writable(out)
