@@ -63,15 +63,23 @@ def stack_toml(n_bodies: int, seconds: float) -> str:
     return "\n".join(out) + "\n"
 
 
-def _floor(model, n: int, steps: int, qpos: np.ndarray, qvel: np.ndarray) -> float:
-    """MuJoCo alone from the engine's start state, welds released (as the
-    engine's run releases them at t = 0), no applied forces."""
+def _floor(model, n: int, qpos: np.ndarray, qvel: np.ndarray, inputs: list) -> float:
+    """MuJoCo alone on the engine's own trajectory: from its start state, given
+    each step the constraints and applied forces the engine gave it (so the
+    contacts, constraints and sensors it meets are the same), with no force
+    pass, no events and no measurements in between."""
     sim = BatchSim(model, n, nthread=1, persistent=True)
     sim.qpos[:], sim.qvel[:] = qpos, qvel
-    sim.eq_active[:] = 0
+    sim.eq_active[:] = inputs[0][0]
     sim.forward()
     t0 = time.perf_counter()
-    for _ in range(steps):
+    prev = inputs[0][0]
+    for eq, xfrc in inputs:
+        sim.xfrc_applied[:] = xfrc
+        if eq is not prev and not np.array_equal(eq, prev):
+            sim.eq_active[:] = eq
+            sim.forward()
+        prev = eq
         sim.step(None, stage=mujoco.mjtStage.mjSTAGE_VEL)
     return time.perf_counter() - t0
 
@@ -82,7 +90,8 @@ def measure(n_bodies: int, worlds: int, seconds: float, repeat: int, tmp: Path) 
     sc = scenario.load(f)
     eng = VehicleEngine(sc, worlds)
     steps = int(round(seconds / sc.integration.timestep_s))
-    eng.run(trace=False)  # compile and warm
+    inputs: list = []
+    eng.run(trace=False, inputs=inputs)  # compile, warm, and what MuJoCo is given
     start = BatchSim(eng.compiled.model, worlds)
     eng.initial_state(start.qpos, start.qvel, eng.compiled.model)
     t_eng, t_floor = [], []
@@ -90,7 +99,7 @@ def measure(n_bodies: int, worlds: int, seconds: float, repeat: int, tmp: Path) 
         t0 = time.perf_counter()
         eng.run(trace=False)
         t_eng.append(time.perf_counter() - t0)
-        t_floor.append(_floor(eng.compiled.model, worlds, steps, start.qpos, start.qvel))
+        t_floor.append(_floor(eng.compiled.model, worlds, start.qpos, start.qvel, inputs))
     ws = worlds * steps
     e, fl = float(np.median(t_eng)) / ws * 1e6, float(np.median(t_floor)) / ws * 1e6
     return {"bodies": n_bodies, "worlds": worlds, "steps": steps, "engine_us_per_world_step": e,

@@ -276,8 +276,15 @@ class VehicleEngine:
 
     # ------------------------------------------------------------------ run
 
-    def run(self, trace: bool = True) -> VehicleResult:
-        """Fly every world from t = 0 to analysis.end_after_release_s."""
+    def run(self, trace: bool = True, inputs: list | None = None) -> VehicleResult:
+        """Fly every world from t = 0 to analysis.end_after_release_s.
+
+        Args:
+            trace: record the time series.
+            inputs: a list to append each step's (eq_active, xfrc_applied) to,
+                copies: what MuJoCo was given (a benchmark replays them to time
+                MuJoCo alone on the same trajectory, `tools/bench_bodies.py`).
+        """
         sc, c, n = self.sc, self.compiled, self.n
         m = c.model
         dt = m.opt.timestep
@@ -360,6 +367,10 @@ class VehicleEngine:
                 self._record(tr, t, sim, bid, bodies, out, d_rel, clear)
             if k == steps:
                 break
+            if inputs is not None:
+                inputs.append(
+                    (np.array(sim.eq_active, copy=True), np.array(sim.xfrc_applied, copy=True))
+                )
             errors = sim.step(
                 np.nonzero(~failed)[0] if failed.any() else None, stage=mujoco.mjtStage.mjSTAGE_VEL
             )
