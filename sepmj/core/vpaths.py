@@ -7,7 +7,7 @@ so a path keeps meaning the same thing when a body is added or reordered:
 * `bodies.NAME.FIELD`, `bodies.NAME.aero.FIELD`, `bodies.NAME.geometry.FIELD`,
   `bodies.NAME.placement.FIELD`;
 * `welds.NAME.FIELD`, `joints.NAME.FIELD`, `springs.NAME.FIELD`,
-  `thrusters.NAME.FIELD`, `sites.NAME.FIELD`;
+  `thrusters.NAME.FIELD`, `parachutes.NAME.FIELD`, `sites.NAME.FIELD`;
 * `pairs.A-B.FIELD`;
 * the single sections as in today's format: `separation.mach`,
   `environment.latitude_deg`, `analysis.safe_distance_m`, ...
@@ -21,7 +21,7 @@ from typing import Any
 
 from sepmj.core.schema import scalar_paths as _scalar_paths
 
-NAMED = ("bodies", "sites", "welds", "joints", "springs", "thrusters", "pairs")
+NAMED = ("bodies", "sites", "welds", "joints", "springs", "thrusters", "parachutes", "pairs")
 SINGLE = ("separation", "environment", "integration", "analysis")
 
 

@@ -78,6 +78,8 @@ class Geometry:
     arc_deg: float = _range(10.0, 360.0, default=180.0)
     segments: int = 8
     rgba: Table1 = (0.8, 0.8, 0.82, 1.0)
+    # false: drawn only (a parachute's canopy), no contact and no clearance
+    collision: bool = True
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -227,6 +229,43 @@ class Thruster:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Parachute:
+    """The paper case's parachute on any body: bag, mortar, reefing, elastic riser.
+
+    `body` is the bag and canopy, a 3-DOF body; stowed, it rides at
+    stowage_site of its carrier (held there by a pin, so its mass moves with
+    the carrier), wherever its placement says. At eject_time_s the pin lets go
+    and the mortar throws it along mortar_direction (carrier frame) at
+    mortar_speed_m_s relative to the carrier, the carrier taking the recoil.
+    The riser, from attach_site to the canopy, pulls only beyond
+    riser_length_m (stiffness, and damping at riser_damping_ratio of critical);
+    the drag area follows `sepmj.physics.parachute.drag_area_at`: the bag until
+    line stretch (the riser first taut), then reefed, then full from
+    disreef_time_s, each filling as (t / t_fill)^fill_exponent.
+    """
+
+    name: str
+    body: str
+    carrier: str
+    stowage_site: str
+    attach_site: str
+    eject_time_s: float = _nonneg()
+    mortar_speed_m_s: float = _nonneg()
+    mortar_direction: Table1 = (-1.0, 0.0, 0.0)
+    bag_cd_s_m2: float = _nonneg(default=0.0)
+    reefed_cd_s_m2: float = _pos()
+    full_cd_s_m2: float = _pos()
+    disreef_time_s: float = _nonneg()
+    reefed_fill_time_s: float = _pos(default=0.05)
+    full_fill_time_s: float = _pos(default=0.25)
+    fill_exponent: float = _range(0.5, 6.0, default=2.0)
+    cd_s_scale: float = _pos(default=1.0)
+    riser_length_m: float = _pos()
+    riser_stiffness_n_m: float = _pos()
+    riser_damping_ratio: float = _range(0.0, 2.0, default=0.1)
+
+
+@dataclass(frozen=True, kw_only=True)
 class Pair:
     """Two bodies whose separation is sensed and gated: d_rel between their
     CGs, the clearance between their collision geometry, recontact and the safe
@@ -259,6 +298,7 @@ class VehicleScenario:
     joints: tuple[Joint, ...] = ()
     springs: tuple[Spring, ...] = ()
     thrusters: tuple[Thruster, ...] = ()
+    parachutes: tuple[Parachute, ...] = ()
     separation: Separation
     environment: Environment = field(default_factory=Environment)
     integration: Integration = field(default_factory=Integration)

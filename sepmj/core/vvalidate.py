@@ -69,6 +69,7 @@ def validate_vehicle(sc: VehicleScenario, fname: str) -> None:
         _validate_body(b, f"bodies.{b.name}", fname)
     sites = _sites(sc, names, fname)
     _validate_mechanisms(sc, names, sites, fname)
+    _validate_parachutes(sc, names, sites, fname)
     _validate_pairs(sc, names, fname)
     _validate_common(sc, fname)
     _validate_dispersions(sc, fname, known=set(vpaths.scalar_paths(sc)))
@@ -258,6 +259,51 @@ def _validate_mechanisms(sc, names, sites, fname) -> None:
             )
 
 
+def _validate_parachutes(sc, names, sites, fname) -> None:
+    canopies: set[str] = set()
+    mech = {m.name for sec in (sc.welds, sc.joints, sc.springs, sc.thrusters) for m in sec}
+    for p in sc.parachutes:
+        key = f"parachutes.{p.name}"
+        if p.name in mech:
+            raise ScenarioError(fname, f"{key}.name", f"there is already a mechanism '{p.name}'")
+        mech.add(p.name)
+        for side in ("body", "carrier"):
+            if getattr(p, side) not in names:
+                raise _unknown(fname, f"{key}.{side}", "body", getattr(p, side), names)
+        b = sc.bodies[names[p.body]]
+        if b.dof != 3:
+            raise ScenarioError(
+                fname, f"{key}.body", f"'{p.body}' must be a 3-DOF body (dof = 3): a canopy"
+            )
+        if p.body == p.carrier or p.body in canopies:
+            raise ScenarioError(
+                fname, f"{key}.body", f"'{p.body}' is already a canopy or the carrier"
+            )
+        canopies.add(p.body)
+        if b.geometry is not None and b.geometry.collision:
+            raise ScenarioError(
+                fname, f"{key}.body",
+                f"'{p.body}' rides stowed inside '{p.carrier}': "
+                "give its geometry collision = false",
+            )  # fmt: skip
+        for side in ("stowage_site", "attach_site"):
+            s = getattr(p, side)
+            if s not in sites:
+                raise _unknown(fname, f"{key}.{side}", "site", s, sites)
+            if sites[s] != p.carrier:
+                raise ScenarioError(
+                    fname, f"{key}.{side}", f"site '{s}' is on '{sites[s]}', not on '{p.carrier}'"
+                )
+        if len(p.mortar_direction) != 3 or math.hypot(*p.mortar_direction) < 1e-9:
+            raise ScenarioError(
+                fname, f"{key}.mortar_direction", "needs three numbers, not all zero"
+            )
+        if not p.disreef_time_s > p.eject_time_s:
+            raise ScenarioError(fname, f"{key}.disreef_time_s", "must come after eject_time_s")
+        if p.full_cd_s_m2 < p.reefed_cd_s_m2:
+            raise ScenarioError(fname, f"{key}.full_cd_s_m2", "must be >= reefed_cd_s_m2")
+
+
 def _validate_pairs(sc, names, fname) -> None:
     seen: set[frozenset] = set()
     for p in sc.pairs:
@@ -277,7 +323,7 @@ def _validate_pairs(sc, names, fname) -> None:
         seen.add(ident)
         for side in ("a", "b"):
             b = sc.bodies[names[getattr(p, side)]]
-            if b.geometry is None:
+            if b.geometry is None or not b.geometry.collision:
                 raise ScenarioError(
                     fname,
                     f"{key}.{side}",

@@ -49,9 +49,10 @@ class Compiled:
     Attributes:
         model: the compiled model; text: its MJCF.
         body, site, tendon, sensor: name -> id (bodies by the scenario's names;
-            tendons by spring name; sensors by pair name).
+            tendons by spring name and PARACHUTE_riser; sensors by pair name).
         qpos_adr, qvel_adr: body name -> address of its joint(s) in qpos / qvel.
-        eq: mechanism name -> equality ids (a weld one, a hinge two, a ball one).
+        eq: mechanism name -> equality ids (a weld one, a hinge two, a ball one,
+            a parachute its stowage pin).
         body_pos0: (B, 3) each body frame's position (its CG) in the stack frame at
             qpos0, m.
         body_quat0: (B, 4) its orientation there (w first).
@@ -107,7 +108,8 @@ def stack_point(sc: VehicleScenario, body: str, local: np.ndarray) -> np.ndarray
 def _geoms(b: Body, g: Geometry) -> list[str]:
     """The body's geoms (collision and visual at once)."""
     rgba = _f(*g.rgba)
-    common = f'contype="1" conaffinity="1" condim="3" group="{GEOM_GROUP}" rgba="{rgba}"'
+    hit = 1 if g.collision else 0
+    common = f'contype="{hit}" conaffinity="{hit}" condim="3" group="{GEOM_GROUP}" rgba="{rgba}"'
     r, length, out = g.diameter_m / 2, g.length_m, []
     n = b.name
     if g.shape == "sphere":
@@ -172,7 +174,9 @@ def cg_local(b: Body) -> np.ndarray:
     return np.array([-b.x_cg_m, b.y_cg_m, b.z_cg_m])
 
 
-def _body_xml(b: Body, sites: dict[str, tuple[str, np.ndarray]]) -> list[str]:
+def _body_xml(
+    b: Body, sites: dict[str, tuple[str, np.ndarray]], at: np.ndarray | None = None
+) -> list[str]:
     """The body, its frame origin at its CG (a free body whose origin is off its
     CG does not keep its momentum under MuJoCo's Euler step: the offset turns
     between the step's mass matrix and the next state); its geoms and sites in
@@ -180,7 +184,8 @@ def _body_xml(b: Body, sites: dict[str, tuple[str, np.ndarray]]) -> list[str]:
     pl = b.placement
     q = roll_quat(pl.roll_deg)
     o = cg_local(b)
-    at = np.array([pl.x_m, pl.y_m, pl.z_m]) + _roll_matrix(pl.roll_deg) @ o
+    if at is None:  # else: where it rides (a stowed canopy, at its stowage site)
+        at = np.array([pl.x_m, pl.y_m, pl.z_m]) + _roll_matrix(pl.roll_deg) @ o
     lines = [f'<body name="{b.name}" pos="{_f(*at)}" quat="{_f(*q)}">']
     if b.dof == 6:
         lines.append(f'  <freejoint name="{b.name}"/>')
@@ -240,11 +245,12 @@ def mjcf_text(sc: VehicleScenario) -> str:
         "  <worldbody>",
         '    <light name="sun" directional="true" pos="0 0 1" dir="0.3 0.3 -1"/>',
     ]
+    stowed = {p.body: stack_point(sc, p.carrier, sites[p.stowage_site][1]) for p in sc.parachutes}
     for b in sc.bodies:
-        out += ["    " + x for x in _body_xml(b, sites)]
+        out += ["    " + x for x in _body_xml(b, sites, stowed.get(b.name))]
     out.append("  </worldbody>")
     lengths = spring_lengths(sc)
-    if sc.springs:
+    if sc.springs or sc.parachutes:
         out.append("  <tendon>")
         for s in sc.springs:
             free = lengths[s.name] + s.compression_m
@@ -253,6 +259,14 @@ def mjcf_text(sc: VehicleScenario) -> str:
                 f'springlength="{_f(free, 1.0e6)}" width="0.01" rgba="0.2 0.9 0.2 1">',
                 f"      <site site={quoteattr(s.site_a)}/>",
                 f"      <site site={quoteattr(s.site_b)}/>",
+                "    </spatial>",
+            ]
+        for p in sc.parachutes:  # the riser pulls only beyond its length
+            out += [
+                f'    <spatial name="{p.name}_riser" stiffness="{p.riser_stiffness_n_m:.12g}" '
+                f'springlength="{_f(0.0, p.riser_length_m)}" width="0.008" rgba="0.9 0.8 0.3 1">',
+                f"      <site site={quoteattr(p.attach_site)}/>",
+                f'      <site site="{p.body}_cg"/>',
                 "    </spatial>",
             ]
         out.append("  </tendon>")
@@ -266,6 +280,11 @@ def mjcf_text(sc: VehicleScenario) -> str:
                 f'<connect name="{j.name}_pin{k}" body1="{j.body}" body2="{j.parent}" '
                 f'anchor="{_f(*anchor)}" {sr}/>'
             )
+    for p in sc.parachutes:  # stowed: pinned at its stowage site until ejection
+        eqs.append(
+            f'<connect name="{p.name}_stow" body1="{p.body}" body2="{p.carrier}" '
+            f'anchor="0 0 0" {sr}/>'
+        )
     if eqs:
         out += ["  <equality>"] + ["    " + e for e in eqs] + ["  </equality>"]
     if sc.pairs:
@@ -332,12 +351,17 @@ def build(sc: VehicleScenario) -> Compiled:
             mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"{j.name}_pin{k}")
             for k in range(n_pins)
         )
+    for p in sc.parachutes:
+        eq[p.name] = (mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"{p.name}_stow"),)
     return Compiled(
         model=m,
         text=text,
         body=body,
         site=ids(mujoco.mjtObj.mjOBJ_SITE, site_points(sc)),
-        tendon=ids(mujoco.mjtObj.mjOBJ_TENDON, [s.name for s in sc.springs]),
+        tendon=ids(
+            mujoco.mjtObj.mjOBJ_TENDON,
+            [s.name for s in sc.springs] + [f"{p.name}_riser" for p in sc.parachutes],
+        ),
         sensor=ids(mujoco.mjtObj.mjOBJ_SENSOR, [p.name for p in sc.pairs]),
         qpos_adr=qpos_adr,
         qvel_adr=qvel_adr,

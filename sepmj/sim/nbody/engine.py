@@ -298,6 +298,15 @@ class VehicleEngine:
         mach_k = np.zeros((n, len(bodies)))
         q_k = np.zeros((n, len(bodies)))
         weld_t = {w.name: self.value(f"welds.{w.name}.release_time_s") for w in sc.welds}
+        # a parachute's stowage pin releases at ejection, as a weld does
+        weld_t.update(
+            {p.name: self.value(f"parachutes.{p.name}.eject_time_s") for p in sc.parachutes}
+        )
+        chutes = self._chutes()
+        ejected = np.zeros((n, len(sc.parachutes)), bool)
+        t_ls = np.full((n, len(sc.parachutes)), np.inf)
+        cds = np.zeros((n, len(sc.parachutes)))
+        riser_prev = np.zeros((n, len(sc.parachutes)))
         j_on = {j.name: self.value(f"joints.{j.name}.engage_time_s") for j in sc.joints}
         j_off = {j.name: self.value(f"joints.{j.name}.release_time_s") for j in sc.joints}
         released_at = {name: np.full(n, np.nan) for name in list(weld_t) + list(j_off)}
@@ -330,6 +339,11 @@ class VehicleEngine:
                 for e in c.eq[j.name]:
                     sim.eq_active[:, e] = on
                 engaged[:, jk] = on
+            for pk, p in enumerate(sc.parachutes):  # the mortar
+                newly = released_at[p.name] == t
+                if newly.any():
+                    self._mortar(sim, p, np.nonzero(newly)[0])
+                ejected[:, pk] = np.isfinite(released_at[p.name])
             # the last step left the state's position and velocity stages computed
             # (a persistent batch); worlds whose constraints changed redo them
             changed = np.any(sim.eq_active != eq_before, axis=1)
@@ -338,6 +352,15 @@ class VehicleEngine:
             elif changed.any():
                 sim.forward(ids=np.nonzero(changed)[0])
             live = ~failed
+            for pk in range(len(sc.parachutes)):  # line stretch: the riser first taut
+                length = sim.ten_length[:, chutes["c_int"][pk, 4]]
+                riser = chutes["riser_m"][:, pk]
+                taut = ejected[:, pk] & np.isinf(t_ls[:, pk]) & (length >= riser)
+                if taut.any():  # the crossing, within the step (the filling clock's start)
+                    grow = length - riser_prev[:, pk]
+                    f = np.clip((riser - riser_prev[:, pk]) / np.where(grow > 0, grow, 1.0), 0, 1)
+                    t_ls[taut, pk] = (t - dt + f * dt)[taut]
+                riser_prev[:, pk] = length
             d_rel = (
                 np.linalg.norm(
                     np.stack(
@@ -362,6 +385,12 @@ class VehicleEngine:
                 *packed["thrusters"], packed["h_int"], packed["h_axis"], packed["h_torque"],
                 engaged, *packed["env"], sim.xfrc_applied, mach_k, q_k,
             )  # fmt: skip
+            if sc.parachutes:
+                kernel.parachute_pass(
+                    t, sim.qvel, sim.xipos, sim.site_xpos, sim.ten_length, sim.ten_velocity,
+                    chutes["c_int"], chutes["c_prm"], ejected, t_ls, *packed["env"][:3],
+                    packed["env"][4], sim.xfrc_applied, cds,
+                )  # fmt: skip
             out = {"mach": mach_k, "q_pa": q_k}
             if trace and k % every == 0:
                 self._record(tr, t, sim, bid, bodies, out, d_rel, clear)
@@ -379,9 +408,14 @@ class VehicleEngine:
                 failed[w] = True
                 fail_t[w] = t + dt
                 fail_reason[w] = errors.get(int(w), "state not finite (diverged)")
+        chute_names = {p.name for p in sc.parachutes}
         for name, ts in released_at.items():
             if np.isfinite(ts[0]):
-                events.append((float(ts[0]), f"{name} released"))
+                what = "ejected" if name in chute_names else "released"
+                events.append((float(ts[0]), f"{name} {what}"))
+        for pk, p in enumerate(sc.parachutes):
+            if np.isfinite(t_ls[0, pk]):
+                events.append((float(t_ls[0, pk]), f"{p.name} line stretch"))
         events.sort()
         pairs = watch.results()
         arrays = {key: np.stack(v) for key, v in tr.items()} if trace else None
@@ -396,7 +430,59 @@ class VehicleEngine:
             fail_reason=fail_reason,
             trace=arrays,
             events=events,
+            line_stretch_s={p.name: t_ls[:, pk].copy() for pk, p in enumerate(sc.parachutes)},
         )
+
+    def _chutes(self) -> dict:
+        """The parachute pass's arrays (`kernel.parachute_pass`)."""
+        c, n, sc = self.compiled, self.n, self.sc
+        c_int = np.zeros((len(sc.parachutes), len(kernel.CHUTE_INTS)), np.int64)
+        c_prm = np.zeros((n, len(sc.parachutes), len(kernel.CHUTE_COLUMNS)))
+        for k, p in enumerate(sc.parachutes):
+            c_int[k] = (
+                c.body[p.body], c.qvel_adr[p.body], c.body[p.carrier], c.site[p.attach_site],
+                c.tendon[f"{p.name}_riser"],
+            )  # fmt: skip
+            v = {col: self.value(f"parachutes.{p.name}.{col}") for col in kernel.CHUTE_COLUMNS[:-1]}
+            k_r = self.value(f"parachutes.{p.name}.riser_stiffness_n_m")
+            m_c = self.value(f"bodies.{p.body}.mass_kg")
+            zeta = self.value(f"parachutes.{p.name}.riser_damping_ratio")
+            v["riser_damping_n_s_m"] = 2.0 * zeta * np.sqrt(k_r * m_c)
+            for j, col in enumerate(kernel.CHUTE_COLUMNS):
+                c_prm[:, k, j] = v[col]
+        riser = np.stack(
+            [self.value(f"parachutes.{p.name}.riser_length_m") for p in sc.parachutes], 1
+        ) if sc.parachutes else np.zeros((n, 0))  # fmt: skip
+        return {"c_int": c_int, "c_prm": c_prm, "riser_m": riser}
+
+    def _mortar(self, sim, p, ids: np.ndarray) -> None:
+        """Parachute p's mortar in worlds ids, as the paper case's (`sim.events`):
+        the canopy leaves its stowage point at the mortar speed along the mortar
+        direction, relative to the carrier as it was; the carrier recoils by
+        m_canopy / m_carrier of it (momentum kept; about the carrier's CG too)."""
+        c = self.compiled
+        ic, ib = c.body[p.body], c.body[p.carrier]
+        rot = sim.xmat[ids, ib].reshape(-1, 3, 3)
+        d = np.asarray(p.mortar_direction, float)
+        e = np.einsum("nij,j->ni", rot, d / np.linalg.norm(d))
+        m_c = self.value(f"bodies.{p.body}.mass_kg")[ids]
+        m_b = self.value(f"bodies.{p.carrier}.mass_kg")[ids]
+        dv = self.value(f"parachutes.{p.name}.mortar_speed_m_s")[ids][:, None] * e
+        a, b = c.qvel_adr[p.body], c.qvel_adr[p.carrier]
+        r = sim.xipos[ids, ic] - sim.xipos[ids, ib]  # the stowage point from the carrier's CG
+        body = self.sc.body(p.carrier)
+        v_stow = sim.qvel[ids, b : b + 3].copy()
+        if body.dof == 6:
+            v_stow += forces.cross(np.einsum("nij,nj->ni", rot, sim.qvel[ids, b + 3 : b + 6]), r)
+        sim.qvel[ids, a : a + 3] = v_stow + dv
+        j = m_c[:, None] * dv  # the mortar's impulse on the canopy, N s
+        sim.qvel[ids, b : b + 3] -= j / m_b[:, None]
+        if body.dof == 6:
+            inertia = np.stack(
+                [self.value(f"bodies.{p.carrier}.{x}_kg_m2")[ids] for x in ("ixx", "iyy", "izz")], 1
+            )
+            torque_w = forces.cross(r, -j)
+            sim.qvel[ids, b + 3 : b + 6] += np.einsum("nji,nj->ni", rot, torque_w) / inertia
 
     def _pack(self, bodies, thrusters, hinges, env) -> dict:
         """The force pass's arrays (`sepmj.sim.nbody.kernel.force_pass`)."""

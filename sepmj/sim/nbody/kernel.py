@@ -16,6 +16,7 @@ import numpy as np
 from sepmj.physics import atmosphere, earth, gravity, wind
 from sepmj.physics.aero import stage_loads_at
 from sepmj.physics.gravity import R_EARTH_M
+from sepmj.physics.parachute import drag_area_at
 
 # Per-body per-world parameters, columns of bprm (N, B, len(BODY_COLUMNS)).
 BODY_COLUMNS = (
@@ -225,3 +226,72 @@ def pad_tables(tables: list) -> tuple[np.ndarray, ...]:
         tm[i, :nm], tal[i, :na] = t.mach, t.alpha_rad
         tp[i, :, :nm, :na], td[i, :, :nm] = t.planes, t.damping
     return tm, tal, tp, td
+
+
+# Per-parachute per-world parameters, columns of c_prm (N, C, len(CHUTE_COLUMNS)).
+CHUTE_COLUMNS = (
+    "bag_cd_s_m2", "reefed_cd_s_m2", "full_cd_s_m2", "reefed_fill_time_s", "full_fill_time_s",
+    "fill_exponent", "cd_s_scale", "disreef_time_s", "riser_length_m", "riser_damping_n_s_m",
+)  # fmt: skip
+# Per-parachute integers, columns of c_int (C, len(CHUTE_INTS)).
+CHUTE_INTS = ("body", "qvel_adr", "carrier", "attach_site", "riser_tendon")
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def parachute_pass(
+    t_s, qvel, xipos, site_xpos, ten_length, ten_velocity, c_int, c_prm, ejected, t_ls,
+    env, const_t, const_rho, wind_tab, xfrc, cds_out,
+):  # fmt: skip
+    """Each ejected parachute's drag and its riser's damping, added to xfrc.
+
+    Drag -q S C_D(t) along the canopy's air-relative velocity, with S C_D from
+    `parachute.drag_area_at` (bag before line stretch, reefed, then full from
+    disreef); the riser's damping c dL/dt along the riser while it is taut
+    (dead-banded like the riser spring), on the canopy and, at the attachment,
+    on the carrier. Args as `force_pass`, plus c_int (C, 5) and c_prm (N, C, 10)
+    (CHUTE_INTS, CHUTE_COLUMNS), ejected (N, C) bool, t_ls (N, C) line-stretch
+    times (inf before), and cds_out (N, C) m^2, written.
+    """
+    for w in range(qvel.shape[0]):
+        for k in range(c_int.shape[0]):
+            cds_out[w, k] = 0.0
+            if not ejected[w, k]:
+                continue
+            bid, d, car, site, ten = c_int[k, 0], c_int[k, 1], c_int[k, 2], c_int[k, 3], c_int[k, 4]
+            p = c_prm[w, k]
+            cds, _ = drag_area_at(
+                t_s, True, t_ls[w, k], p[7], p[0], p[1], p[2], p[3], p[4], p[5], p[6]
+            )
+            cds_out[w, k] = cds
+            cx, cy, cz = xipos[w, bid, 0], xipos[w, bid, 1], xipos[w, bid, 2]
+            if env[0]:
+                alt = np.sqrt(cx * cx + cy * cy + (cz + R_EARTH_M) ** 2) - R_EARTH_M
+                if env[1]:
+                    _, _, rho, _, _ = atmosphere.state_at(alt)
+                else:
+                    rho = const_rho
+                wx = wy = 0.0
+                if env[2]:
+                    wx, wy = wind.velocity_at(alt, wind_tab)
+                ux, uy, uz = qvel[w, d] - wx, qvel[w, d + 1] - wy, qvel[w, d + 2]
+                speed = np.sqrt(ux * ux + uy * uy + uz * uz)
+                f = -0.5 * rho * speed * cds
+                xfrc[w, bid, 0] += f * ux
+                xfrc[w, bid, 1] += f * uy
+                xfrc[w, bid, 2] += f * uz
+            length = ten_length[w, ten]
+            if length > p[8]:
+                ex = site_xpos[w, site, 0] - cx
+                ey = site_xpos[w, site, 1] - cy
+                ez = site_xpos[w, site, 2] - cz
+                n = np.sqrt(ex * ex + ey * ey + ez * ez)
+                if n > 0:
+                    g = p[9] * ten_velocity[w, ten] / n  # pulls the ends together as it stretches
+                    _add(
+                        xfrc, w, bid, g * ex, g * ey, g * ez, cx, cy, cz, cx, cy, cz, 0.0, 0.0, 0.0
+                    )
+                    _add(
+                        xfrc, w, car, -g * ex, -g * ey, -g * ez, site_xpos[w, site, 0],
+                        site_xpos[w, site, 1], site_xpos[w, site, 2], xipos[w, car, 0],
+                        xipos[w, car, 1], xipos[w, car, 2], 0.0, 0.0, 0.0,
+                    )  # fmt: skip

@@ -66,6 +66,8 @@ class VehicleResult:
             (T, N, B, 3) body rates in body axes; mach, q_pa (T, N, B);
             d_rel_m, clearance_m (T, N, P).
         events: (time s, text) of world 0's mechanism releases, in time order.
+        line_stretch_s: parachute name -> (N,) s, its riser first taut (inf: never);
+            its ejection is its release time.
     """
 
     scenario: object
@@ -78,6 +80,7 @@ class VehicleResult:
     fail_reason: list
     trace: dict | None
     events: list
+    line_stretch_s: dict = None
 
     def pair(self, name: str) -> PairResult:
         """The pair named "a-b" (or "b-a")."""

@@ -1,0 +1,101 @@
+"""The paper case written in the vehicle format (`paper-vehicle`), flown by the
+vehicle engine beside the paper engine: the same physics, so the same answer as
+the step goes to zero.
+
+The two engines integrate differently: the paper engine evaluates the
+velocity-dependent loads at the mid-step (leapfrog) velocities, second order;
+the vehicle engine at the step's start, MuJoCo's semi-implicit Euler, first
+order. At the packaged 4 ms step that is 0.2% of the booster's drag (a dt / 2 of
+velocity at 260 m/s^2 deceleration), 0.24 m of d_rel at +0.6 s. Halving the step
+halves the vehicle engine's difference, and its Richardson extrapolation lands
+on the paper engine's answer.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from sepmj.core import scenario
+from sepmj.sim import engine
+from sepmj.sim.nbody.engine import VehicleEngine
+from tests.conftest import load_tool
+
+# The paper engine's payload frame is the stage's CG with the parachute inside
+# (station 1.60 m); the vehicle's payload body is the structure alone, its CG
+# 0.0605 m forward of that (`sim.model.split_payload`). d_rel is compared
+# between the same points: the stage CG station, fixed in the payload body.
+STAGE_CG_STATION_M = 1.60
+
+
+def _d_rel_stage(res, sc) -> np.ndarray:
+    """(A,) the vehicle run's booster-CG to stage-CG distance at the analysis times."""
+    tr = res.trace
+    t = tr["t_s"][:, 0]
+    idx = [int(np.argmin(np.abs(t - ta))) for ta in sc.analysis.times_after_release_s]
+    payload = sc.body("payload")
+    back = STAGE_CG_STATION_M - payload.x_cg_m  # aft of the structure's CG, m
+    q = Rotation.from_quat(tr["quat_wxyz"][idx, 0, 1], scalar_first=True)
+    stage = tr["pos_m"][idx, 0, 1] - q.apply([back, 0.0, 0.0])
+    return np.linalg.norm(stage - tr["pos_m"][idx, 0, 0], axis=1)
+
+
+def test_the_packaged_file_is_the_tools_output():
+    tool = load_tool("make_paper_vehicle")
+    assert tool.main(["--check"]) == 0
+
+
+# Richardson's extrapolation of a first-order method from h and h/2 removes the
+# O(h) term; what is left is O(h^2), and the paper engine's own step error at
+# 0.5 ms (its answers at 1 and 0.5 ms differ by 0.3 mm): 1 cm, against d_rel of
+# 33 and 64 m and a 4 ms difference of 0.24 m.
+EXTRAPOLATED_ABS_M = 0.01
+
+
+@pytest.mark.slow
+def test_vehicle_engine_converges_to_the_paper_engine():
+    diffs, vals = [], {}
+    for dt in (0.001, 0.0005):
+        sets = [f"integration.timestep_s={dt}"]
+        paper = engine.Engine(scenario.load("paper", sets), 1).run(trace=False).d_rel_m[0]
+        sc = scenario.load("paper-vehicle", sets)
+        res = VehicleEngine(sc, 1).run(trace=True)
+        vals[dt] = _d_rel_stage(res, sc)
+        diffs.append(vals[dt] - paper)
+    # first order: halving the step halves the difference
+    ratio = diffs[0] / diffs[1]
+    assert np.all((ratio > 1.6) & (ratio < 2.4)), ratio
+    richardson = 2 * vals[0.0005] - vals[0.001]
+    np.testing.assert_allclose(richardson, paper, atol=EXTRAPOLATED_ABS_M)
+
+
+def test_the_parachute_ejects_and_stretches_its_lines():
+    sc = scenario.load("paper-vehicle", ["analysis.end_after_release_s=1.0",
+                                         "analysis.times_after_release_s=[0.6, 1.0]"])  # fmt: skip
+    res = VehicleEngine(sc, 1).run(trace=True)
+    assert res.release_time_s["parachute"][0] == pytest.approx(0.6, abs=1e-9)
+    # the paper engine's line stretch is +0.740 s: the same mortar and riser
+    assert res.line_stretch_s["parachute"][0] == pytest.approx(0.740, abs=0.005)
+    tr = res.trace
+    # at ejection the canopy leaves its stowage point aft at the mortar speed and
+    # the payload recoils by m_c / m_payload of it (as the paper engine's mortar)
+    k = int(np.argmin(np.abs(tr["t_s"][:, 0] - 0.6)))
+    v_rel = tr["vel_m_s"][k, 0, 2] - tr["vel_m_s"][k, 0, 1]
+    x_p = Rotation.from_quat(tr["quat_wxyz"][k, 0, 1], scalar_first=True).apply([1, 0, 0])
+    m_c, m_p = sc.body("chute").mass_kg, sc.body("payload").mass_kg
+    assert -v_rel @ x_p == pytest.approx(31.1216 * (1 + m_c / m_p), rel=1e-6)
+
+
+# Momentum at the mortar: the canopy's impulse is the carrier's recoil, so a
+# run in vacuum keeps the total momentum through the ejection (to 1e-9, as the
+# mechanisms' test).
+def test_the_mortar_keeps_momentum():
+    sets = ["environment.atmosphere=false", "environment.gravity=false",
+            "environment.earth_rotation=false", "thrusters.residual.scale=0",
+            "analysis.end_after_release_s=1.0", "analysis.times_after_release_s=[1.0]"]  # fmt: skip
+    sc = scenario.load("paper-vehicle", sets)
+    res = VehicleEngine(sc, 1).run(trace=True)
+    m = np.array([b.mass_kg for b in sc.bodies])
+    p = np.einsum("b,tbi->ti", m, res.trace["vel_m_s"][:, 0])
+    assert np.max(np.linalg.norm(p - p[0], axis=1)) <= 1e-9 * np.linalg.norm(p[0])
