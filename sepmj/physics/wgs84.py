@@ -1,0 +1,416 @@
+"""The rotating WGS-84 Earth with J2 gravity, as NASA's NESC check cases define it.
+
+Reference: E. B. Jackson et al., *Check-Cases for Verification of 6-Degree-of-Freedom
+Flight Vehicle Simulations*, NASA/TM-2015-218675 (2015), and NIMA TR8350.2 for WGS-84.
+
+Frames (all right-handed, axes as columns of the direction-cosine matrices):
+
+- ECEF: Earth-centred, Earth-fixed; z along the spin axis, x through (lat 0, lon 0).
+- ECI: Earth-centred inertial, equal to ECEF at t = 0. ECEF turns by +OMEGA_RAD_S
+  about the common z axis, so after t seconds a vector r_ecef is r_eci = C r_ecef
+  with C = r_eci_from_ecef(t).
+- NED: local north-east-down at a geodetic latitude and longitude (down along the
+  ellipsoid normal).
+- body: the vehicle's axes; attitude is C_eci_body, with quaternion (w, x, y, z)
+  in MuJoCo's convention (the rotation that takes body coordinates to ECI ones).
+
+Every function is pure numpy and broadcasts over leading axes: a (..., 3) vector
+input gives (..., 3) or (...) outputs, a (..., 3, 3) matrix acts on the last two
+axes. Angles in names ending in _deg are degrees, everything else SI.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "A_M",
+    "B_M",
+    "E2",
+    "EP2",
+    "F",
+    "GM_M3_S2",
+    "J2",
+    "OMEGA_RAD_S",
+    "c_ecef_ned",
+    "dcm_from_euler321",
+    "dcm_from_quat",
+    "earth_rate_eci",
+    "ecef_to_geodetic",
+    "euler321_from_dcm",
+    "geodetic_to_ecef",
+    "gravity_j2",
+    "initial_state",
+    "nesc_outputs",
+    "quat_from_dcm",
+    "r_eci_from_ecef",
+    "radii_of_curvature",
+]
+
+A_M = 6378137.0
+"""m, WGS-84 semi-major (equatorial) axis."""
+F = 1.0 / 298.257223563
+"""WGS-84 flattening (dimensionless)."""
+OMEGA_RAD_S = 7.292115e-5
+"""rad/s, Earth's rotation rate about ECEF/ECI z (WGS-84; NESC's 0.004178073 deg/s)."""
+GM_M3_S2 = 3.986004418e14
+"""m^3/s^2, WGS-84's gravitational parameter. The NESC report prints 1.4076443e16
+ft^3/s^2 (3.9860048e14 m^3/s^2) and its README 3.986004e14; the published data use
+this value: case 1's localGravity at t = 0 of sims 03 to 06 gives GM = 3.9860044180e14
+back to 11 digits with this module's J2 field (tests/test_wgs84.py). The three values
+differ by 2e-7 relative at most, 1 mm over case 1's 4.4 km fall."""
+J2 = 1.08262982e-3
+"""Second zonal harmonic (dimensionless), as NESC gives it."""
+B_M = A_M * (1.0 - F)
+"""m, semi-minor (polar) axis."""
+E2 = F * (2.0 - F)
+"""First eccentricity squared, (a^2 - b^2) / a^2."""
+EP2 = E2 / (1.0 - E2)
+"""Second eccentricity squared, (a^2 - b^2) / b^2."""
+
+_Z = np.array([0.0, 0.0, 1.0])
+_GEODETIC_ITERATIONS = 4  # Bowring's iteration converges to < 1e-12 m in 2 at |h| < 1e5 m
+
+
+def _mv(m: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) @ (..., 3) -> (..., 3), broadcast."""
+    return np.einsum("...ij,...j->...i", m, v)
+
+
+def _mt(m: np.ndarray) -> np.ndarray:
+    """Transpose of the last two axes."""
+    return np.swapaxes(m, -1, -2)
+
+
+def earth_rate_eci() -> np.ndarray:
+    """Earth's rotation vector, (3,) rad/s: (0, 0, OMEGA) in ECI and in ECEF alike."""
+    return OMEGA_RAD_S * _Z
+
+
+def radii_of_curvature(lat_deg: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+    """Meridian and prime-vertical radii of curvature of the ellipsoid.
+
+    Args:
+        lat_deg: (...) deg, geodetic latitude.
+
+    Returns:
+        (M_m, N_m): (...) m each. A small change of latitude d(lat) at height h moves
+        (M + h) d(lat) north; a change of longitude d(lon) moves (N + h) cos(lat) d(lon)
+        east (angles in radians).
+    """
+    s = np.sin(np.radians(lat_deg))
+    w2 = 1.0 - E2 * s * s
+    n = A_M / np.sqrt(w2)
+    return n * (1.0 - E2) / w2, n
+
+
+def geodetic_to_ecef(
+    lat_deg: np.ndarray | float, lon_deg: np.ndarray | float, alt_m: np.ndarray | float
+) -> np.ndarray:
+    """ECEF position of geodetic coordinates.
+
+    Args:
+        lat_deg: (...) deg, geodetic latitude.
+        lon_deg: (...) deg, longitude (east positive).
+        alt_m: (...) m, height above the ellipsoid along its normal.
+
+    Returns:
+        (..., 3) m, ECEF position (the three inputs broadcast together).
+    """
+    lat, lon = np.radians(lat_deg), np.radians(lon_deg)
+    h = np.asarray(alt_m, dtype=float)
+    sl, cl = np.sin(lat), np.cos(lat)
+    n = A_M / np.sqrt(1.0 - E2 * sl * sl)
+    return np.stack(
+        np.broadcast_arrays(
+            (n + h) * cl * np.cos(lon), (n + h) * cl * np.sin(lon), (n * (1.0 - E2) + h) * sl
+        ),
+        axis=-1,
+    )
+
+
+def ecef_to_geodetic(r_ecef_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Geodetic coordinates of ECEF positions (Bowring's iteration on the parametric latitude).
+
+    Four fixed iterations from Bowring's start; the round trip with `geodetic_to_ecef`
+    is exact to 1e-8 m or better at heights from -1 km to 100 km, pole to equator
+    (tests/test_wgs84.py). Not meant for points near the Earth's centre.
+
+    Args:
+        r_ecef_m: (..., 3) m, ECEF position.
+
+    Returns:
+        (lat_deg, lon_deg, alt_m): (...) each; latitude in [-90, 90], longitude in
+        (-180, 180], height above the ellipsoid along its normal.
+    """
+    r = np.asarray(r_ecef_m, dtype=float)
+    x, y, z = r[..., 0], r[..., 1], r[..., 2]
+    p = np.hypot(x, y)
+    u = np.arctan2(z * A_M, p * B_M)  # parametric latitude, Bowring's start
+    for _ in range(_GEODETIC_ITERATIONS):
+        lat = np.arctan2(z + EP2 * B_M * np.sin(u) ** 3, p - E2 * A_M * np.cos(u) ** 3)
+        u = np.arctan2((1.0 - F) * np.sin(lat), np.cos(lat))
+    sl, cl = np.sin(lat), np.cos(lat)
+    h = p * cl + z * sl - A_M * np.sqrt(1.0 - E2 * sl * sl)
+    return np.degrees(lat), np.degrees(np.arctan2(y, x)), h
+
+
+def c_ecef_ned(lat_deg: np.ndarray | float, lon_deg: np.ndarray | float) -> np.ndarray:
+    """Direction cosines of local NED in ECEF: v_ecef = C @ v_ned.
+
+    Args:
+        lat_deg: (...) deg, geodetic latitude.
+        lon_deg: (...) deg, longitude.
+
+    Returns:
+        (..., 3, 3): columns are the north, east and down unit vectors in ECEF.
+    """
+    lat, lon = np.radians(lat_deg), np.radians(lon_deg)
+    sl, cl, so, co = np.sin(lat), np.cos(lat), np.sin(lon), np.cos(lon)
+    sl, cl, so, co = np.broadcast_arrays(sl, cl, so, co)
+    zero = np.zeros_like(sl)
+    north = np.stack([-sl * co, -sl * so, cl], axis=-1)
+    east = np.stack([-so, co, zero], axis=-1)
+    down = np.stack([-cl * co, -cl * so, -sl], axis=-1)
+    return np.stack([north, east, down], axis=-1)
+
+
+def gravity_j2(r_m: np.ndarray) -> np.ndarray:
+    """Gravitational acceleration of the J2 Earth (no centrifugal term).
+
+    g = -GM r / |r|^3 [1 + 1.5 J2 (a/|r|)^2 (k - 5 z^2/|r|^2)], k = 1 for x and y and
+    k = 3 for z. The field is symmetric about the spin axis, so the same call serves
+    ECEF positions and ECI positions (the two frames differ by a turn about z): pass
+    either, and the result is in the frame of the input.
+
+    Args:
+        r_m: (..., 3) m, position from the Earth's centre, ECEF or ECI.
+
+    Returns:
+        (..., 3) m/s^2, in the input's frame.
+    """
+    r = np.asarray(r_m, dtype=float)
+    r2 = np.einsum("...i,...i->...", r, r)
+    rn = np.sqrt(r2)
+    zr2 = r[..., 2] ** 2 / r2
+    c = 1.5 * J2 * A_M * A_M / r2
+    s = -GM_M3_S2 / (r2 * rn)
+    g = np.empty(np.broadcast_shapes(r.shape))
+    g[..., 0] = s * r[..., 0] * (1.0 + c * (1.0 - 5.0 * zr2))
+    g[..., 1] = s * r[..., 1] * (1.0 + c * (1.0 - 5.0 * zr2))
+    g[..., 2] = s * r[..., 2] * (1.0 + c * (3.0 - 5.0 * zr2))
+    return g
+
+
+def r_eci_from_ecef(t_s: np.ndarray | float) -> np.ndarray:
+    """Rotation from ECEF to ECI coordinates after t seconds: r_eci = C @ r_ecef.
+
+    Args:
+        t_s: (...) s since the epoch at which ECI and ECEF coincide.
+
+    Returns:
+        (..., 3, 3), a turn of OMEGA_RAD_S * t about z.
+    """
+    th = OMEGA_RAD_S * np.asarray(t_s, dtype=float)
+    c, s = np.cos(th), np.sin(th)
+    zero, one = np.zeros_like(th), np.ones_like(th)
+    return np.stack(
+        [np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1), np.stack([zero, zero, one], -1)],
+        axis=-2,
+    )
+
+
+def dcm_from_euler321(
+    yaw_deg: np.ndarray | float, pitch_deg: np.ndarray | float, roll_deg: np.ndarray | float
+) -> np.ndarray:
+    """C_ned_from_body of 3-2-1 Euler angles (yaw about z, then pitch about y', roll about x'').
+
+    Args:
+        yaw_deg, pitch_deg, roll_deg: (...) deg, attitude of the body relative to the
+            reference (NED) frame.
+
+    Returns:
+        (..., 3, 3): v_ned = C @ v_body; the columns are the body axes in NED.
+    """
+    y, p, r = (np.radians(a) for a in (yaw_deg, pitch_deg, roll_deg))
+    cy, sy, cp, sp, cr, sr = np.broadcast_arrays(
+        np.cos(y), np.sin(y), np.cos(p), np.sin(p), np.cos(r), np.sin(r)
+    )
+    rows = [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
+
+
+def euler321_from_dcm(c_ned_body: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """3-2-1 Euler angles of C_ned_from_body (the inverse of `dcm_from_euler321`).
+
+    Args:
+        c_ned_body: (..., 3, 3), v_ned = C @ v_body.
+
+    Returns:
+        (yaw_deg, pitch_deg, roll_deg): (...) each; yaw and roll in (-180, 180], pitch in
+        [-90, 90]. At pitch = +-90 deg yaw and roll are not separable; the split there
+        is atan2's.
+    """
+    c = np.asarray(c_ned_body, dtype=float)
+    pitch = -np.arcsin(np.clip(c[..., 2, 0], -1.0, 1.0))
+    yaw = np.arctan2(c[..., 1, 0], c[..., 0, 0])
+    roll = np.arctan2(c[..., 2, 1], c[..., 2, 2])
+    return np.degrees(yaw), np.degrees(pitch), np.degrees(roll)
+
+
+def dcm_from_quat(q_wxyz: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a quaternion (w, x, y, z), MuJoCo's convention.
+
+    Args:
+        q_wxyz: (..., 4), normalised here (any non-zero norm is accepted).
+
+    Returns:
+        (..., 3, 3): for a body quaternion, v_world = C @ v_body.
+    """
+    q = np.asarray(q_wxyz, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    rows = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ]
+    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
+
+
+def quat_from_dcm(c: np.ndarray) -> np.ndarray:
+    """Quaternion (w, x, y, z) of a rotation matrix (Shepperd's method), w >= 0.
+
+    Args:
+        c: (..., 3, 3), a proper rotation.
+
+    Returns:
+        (..., 4), unit norm, with dcm_from_quat(q) == c.
+    """
+    c = np.asarray(c, dtype=float)
+    tr = c[..., 0, 0] + c[..., 1, 1] + c[..., 2, 2]
+    # four candidates, each well conditioned where its leading term is largest
+    cand = np.stack(
+        [
+            np.stack(
+                [1 + tr, c[..., 2, 1] - c[..., 1, 2], c[..., 0, 2] - c[..., 2, 0],
+                 c[..., 1, 0] - c[..., 0, 1]], -1),
+            np.stack(
+                [c[..., 2, 1] - c[..., 1, 2], 1 + 2 * c[..., 0, 0] - tr,
+                 c[..., 0, 1] + c[..., 1, 0], c[..., 0, 2] + c[..., 2, 0]], -1),
+            np.stack(
+                [c[..., 0, 2] - c[..., 2, 0], c[..., 0, 1] + c[..., 1, 0],
+                 1 + 2 * c[..., 1, 1] - tr, c[..., 1, 2] + c[..., 2, 1]], -1),
+            np.stack(
+                [c[..., 1, 0] - c[..., 0, 1], c[..., 0, 2] + c[..., 2, 0],
+                 c[..., 1, 2] + c[..., 2, 1], 1 + 2 * c[..., 2, 2] - tr], -1),
+        ],
+        axis=-2,
+    )  # fmt: skip
+    lead = np.stack([tr, c[..., 0, 0], c[..., 1, 1], c[..., 2, 2]], -1)
+    k = np.argmax(lead, axis=-1)
+    q = np.take_along_axis(cand, k[..., None, None], axis=-2)[..., 0, :]
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., :1] < 0.0, -q, q)
+
+
+def initial_state(
+    lat_deg: float,
+    lon_deg: float,
+    alt_m: float,
+    v_ned_m_s: np.ndarray,
+    euler_deg: np.ndarray,
+    omega_body_rad_s: np.ndarray,
+    omega_wrt: str = "inertial",
+) -> dict[str, np.ndarray]:
+    """The ECI state at t = 0 (ECI = ECEF then) of a vehicle given the NESC way.
+
+    Args:
+        lat_deg, lon_deg: deg, geodetic latitude and longitude.
+        alt_m: m, geodetic height above the ellipsoid.
+        v_ned_m_s: (3,) m/s, velocity relative to the Earth in local NED.
+        euler_deg: (3,) deg, (yaw, pitch, roll) 3-2-1 relative to local NED.
+        omega_body_rad_s: (3,) rad/s, body rates (p, q, r) in body axes.
+        omega_wrt: "inertial" if omega_body_rad_s is relative to inertial space,
+            "earth" if relative to the Earth (ECEF); the Earth's rate, in body axes,
+            is then added.
+
+    Returns:
+        dict with r_eci_m (3,) m; v_eci_m_s (3,) m/s, inertial velocity, i.e. the
+        Earth-relative velocity plus OMEGA x r; quat_eci_body_wxyz (4,), body to ECI;
+        omega_body_inertial_rad_s (3,) rad/s, in body axes.
+
+    Raises:
+        ValueError: if omega_wrt is neither "inertial" nor "earth".
+    """
+    if omega_wrt not in ("inertial", "earth"):
+        raise ValueError(f"omega_wrt must be 'inertial' or 'earth', got {omega_wrt!r}")
+    r = geodetic_to_ecef(lat_deg, lon_deg, alt_m)
+    c_en = c_ecef_ned(lat_deg, lon_deg)
+    v = c_en @ np.asarray(v_ned_m_s, dtype=float) + np.cross(earth_rate_eci(), r)
+    c_eb = c_en @ dcm_from_euler321(*np.asarray(euler_deg, dtype=float))
+    w = np.asarray(omega_body_rad_s, dtype=float).copy()
+    if omega_wrt == "earth":
+        w = w + c_eb.T @ earth_rate_eci()
+    return {
+        "r_eci_m": r,
+        "v_eci_m_s": v,
+        "quat_eci_body_wxyz": quat_from_dcm(c_eb),
+        "omega_body_inertial_rad_s": w,
+    }
+
+
+def nesc_outputs(
+    t_s: np.ndarray,
+    r_eci_m: np.ndarray,
+    v_eci_m_s: np.ndarray,
+    quat_eci_body_wxyz: np.ndarray,
+    omega_body_inertial_rad_s: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """NESC's output variables of an ECI trajectory, in SI (angles in degrees).
+
+    Args:
+        t_s: (T,) s since the epoch (ECI = ECEF at t = 0).
+        r_eci_m: (T, 3) m, position in ECI.
+        v_eci_m_s: (T, 3) m/s, inertial velocity in ECI.
+        quat_eci_body_wxyz: (T, 4), body to ECI.
+        omega_body_inertial_rad_s: (T, 3) rad/s, body rates wrt inertial in body axes.
+
+    Returns:
+        dict of (T,) arrays: lat_deg, lon_deg, alt_m (geodetic; NESC's latitude_deg,
+        longitude_deg and altitudeMsl, which is the height above the ellipsoid);
+        v_north_m_s, v_east_m_s, v_down_m_s (velocity relative to the Earth in local
+        NED, feVelocity); yaw_deg, pitch_deg, roll_deg (3-2-1 relative to local NED,
+        eulerAngle); p_deg_s, q_deg_s, r_deg_s (body rates wrt inertial in body axes,
+        bodyAngularRateWrtEi); local_gravity_m_s2 (|gravity_j2|, without the
+        centrifugal term, localGravity).
+    """
+    c_ie = r_eci_from_ecef(t_s)
+    c_ei = _mt(c_ie)
+    r = _mv(c_ei, np.asarray(r_eci_m, dtype=float))
+    v_rel = _mv(c_ei, np.asarray(v_eci_m_s, dtype=float)) - np.cross(earth_rate_eci(), r)
+    lat, lon, alt = ecef_to_geodetic(r)
+    c_ne = _mt(c_ecef_ned(lat, lon))
+    v_ned = _mv(c_ne, v_rel)
+    c_nb = c_ne @ c_ei @ dcm_from_quat(quat_eci_body_wxyz)
+    yaw, pitch, roll = euler321_from_dcm(c_nb)
+    w = np.degrees(np.asarray(omega_body_inertial_rad_s, dtype=float))
+    return {
+        "lat_deg": lat,
+        "lon_deg": lon,
+        "alt_m": alt,
+        "v_north_m_s": v_ned[..., 0],
+        "v_east_m_s": v_ned[..., 1],
+        "v_down_m_s": v_ned[..., 2],
+        "yaw_deg": yaw,
+        "pitch_deg": pitch,
+        "roll_deg": roll,
+        "p_deg_s": w[..., 0],
+        "q_deg_s": w[..., 1],
+        "r_deg_s": w[..., 2],
+        "local_gravity_m_s2": np.linalg.norm(gravity_j2(r), axis=-1),
+    }
