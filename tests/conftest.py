@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import sys
 from pathlib import Path
 
 import pytest
@@ -19,10 +20,15 @@ VACUUM = [
 
 
 def load_tool(name: str):
-    """The module tools/NAME.py (tools are scripts, not a package)."""
+    """The module tools/NAME.py (tools are scripts, not a package).
+
+    It is registered in sys.modules while it runs, as an import would: a dataclass
+    looks its module up there.
+    """
     path = Path(__file__).resolve().parents[1] / "tools" / f"{name}.py"
     spec = importlib.util.spec_from_file_location(name, path)
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
     spec.loader.exec_module(mod)
     return mod
 
