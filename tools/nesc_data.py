@@ -205,8 +205,10 @@ CASES = {
 
 
 def wrap_deg(x: np.ndarray | float) -> np.ndarray:
-    """Angles wrapped to [-180, 180) deg, same shape."""
-    return (np.asarray(x, dtype=float) + 180.0) % 360.0 - 180.0
+    """Angles wrapped to [-180, 180) deg, same shape; those already there unchanged
+    (bit for bit: a small difference keeps its relative precision)."""
+    x = np.asarray(x, dtype=float)
+    return np.where((x >= -180.0) & (x < 180.0), x, (x + 180.0) % 360.0 - 180.0)
 
 
 def read_sim(path: Path) -> dict[str, np.ndarray]:
@@ -428,6 +430,26 @@ COMPARED = (
 """The variables compared one by one (latitude and longitude go in as the position rows)."""
 
 
+def deviation(ref: Reference, key: str, values: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """values - the NASA median at grid indices k, signed: wrapped for yaw and roll,
+    and in metres (north, east) for lat_deg and lon_deg.
+
+    Args:
+        ref: the case's Reference.
+        key: a variable of ref.median.
+        values: (len(k),), the variable at ref.t_s[k].
+        k: (T',) int, grid indices.
+    """
+    med = ref.median
+    lat0, lon0, h = med["lat_deg"][k], med["lon_deg"][k], med["alt_m"][k]
+    if key == "lat_deg":
+        return north_east_m(values, lon0, lat0, lon0, h)[0]
+    if key == "lon_deg":
+        return north_east_m(lat0, values, lat0, lon0, h)[1]
+    d = np.asarray(values, dtype=float) - med[key][k]
+    return wrap_deg(d) if key in WRAPPED_KEYS else d
+
+
 def compare(
     case: int,
     ours: dict[str, np.ndarray],
@@ -461,8 +483,7 @@ def compare(
     for key in COMPARED:
         if key not in mine or key not in ref.median:
             continue
-        d = mine[key] - ref.median[key][k]
-        d = np.abs(wrap_deg(d) if key in WRAPPED_KEYS else d)
+        d = np.abs(deviation(ref, key, mine[key], k))
         lim = _tolerance_of(tol, key)
         spread = float(ref.spread[key][k].max())
         rows.append(Row(case, key, float(d.max()), spread, lim, bool(d.max() <= lim)))
@@ -470,18 +491,18 @@ def compare(
 
 
 _PANELS = (
-    ("alt_m", "altitude, m"),
-    ("lat_deg", "latitude, deg"),
-    ("lon_deg", "longitude, deg"),
-    ("v_north_m_s", "v north, m/s"),
-    ("v_east_m_s", "v east, m/s"),
-    ("v_down_m_s", "v down, m/s"),
-    ("yaw_deg", "yaw, deg"),
-    ("pitch_deg", "pitch, deg"),
-    ("roll_deg", "roll, deg"),
-    ("p_deg_s", "p, deg/s"),
-    ("q_deg_s", "q, deg/s"),
-    ("r_deg_s", "r, deg/s"),
+    ("alt_m", "altitude, m", "m"),
+    ("lat_deg", "latitude, deg", "north, m"),
+    ("lon_deg", "longitude, deg", "east, m"),
+    ("v_north_m_s", "v north, m/s", "m/s"),
+    ("v_east_m_s", "v east, m/s", "m/s"),
+    ("v_down_m_s", "v down, m/s", "m/s"),
+    ("yaw_deg", "yaw, deg", "deg"),
+    ("pitch_deg", "pitch, deg", "deg"),
+    ("roll_deg", "roll, deg", "deg"),
+    ("p_deg_s", "p, deg/s", "deg/s"),
+    ("q_deg_s", "q, deg/s", "deg/s"),
+    ("r_deg_s", "r, deg/s", "deg/s"),
 )
 
 
@@ -494,12 +515,14 @@ def figure(
     label: str = "sepmj",
     data_dir: Path = DATA_DIR,
 ) -> Path:
-    """Ours over theirs: one panel per variable, every NASA sim thin, ours dashed.
+    """Ours over theirs: per variable, a panel of the values (every NASA sim thin, ours
+    dashed) and under it one of the deviations from the NASA median, with the
+    tolerance in its title (and its lines, where they fall inside the view).
 
     Args:
         case: NESC case number.
         ours: `wgs84.nesc_outputs` keys -> (n,) at t_s.
-        t_s: (n,) s.
+        t_s: (n,) s, increasing.
         path: the PNG to write (e.g. docs/nesc_case_01.png).
         ref: the case's Reference, read from data_dir if not given.
         label: our line's legend entry.
@@ -514,22 +537,42 @@ def figure(
     import matplotlib.pyplot as plt
 
     ref = reference(case, data_dir) if ref is None else ref
-    fig, axes = plt.subplots(4, 3, figsize=(13, 11), sharex=True)
-    for ax, (key, title) in zip(axes.flat, _PANELS, strict=True):
+    t_s = np.asarray(t_s, dtype=float)
+    k = np.flatnonzero((ref.t_s >= t_s[0] - 1e-9) & (ref.t_s <= t_s[-1] + 1e-9))
+    mine = resample(ours, t_s, ref.t_s[k])
+    tol = CASES[case].tolerance
+    fig, axes = plt.subplots(8, 3, figsize=(13, 20), sharex=True)
+    for n, (key, title, dev_unit) in enumerate(_PANELS):
+        top, bottom = axes[2 * (n // 3), n % 3], axes[2 * (n // 3) + 1, n % 3]
+        lim = tol.horizontal_m if key in ("lat_deg", "lon_deg") else _tolerance_of(tol, key)
+        seen = [0.0]
         for s in sorted(ref.sims):
             if key in ref.sims[s]:
-                ax.plot(ref.t_s, ref.sims[s][key], lw=0.8, alpha=0.6, label=f"NASA sim {s}")
-        if key in ours:
-            ax.plot(t_s, ours[key], "k--", lw=1.4, label=label)
-        ax.set_title(title, fontsize=10)
-        ax.grid(alpha=0.3)
+                top.plot(ref.t_s, ref.sims[s][key], lw=0.8, alpha=0.6, label=f"NASA sim {s}")
+                d = deviation(ref, key, ref.sims[s][key][k], k)
+                bottom.plot(ref.t_s[k], d, lw=0.8, alpha=0.6)
+                if s in ref.members(key):
+                    seen.append(np.abs(d).max())
+        if key in mine:
+            top.plot(t_s, ours[key], "k--", lw=1.4, label=label)
+            d = deviation(ref, key, mine[key], k)
+            bottom.plot(ref.t_s[k], d, "k--", lw=1.4)
+            seen.append(np.abs(d).max())
+        span = 1.2 * max(max(seen), 1e-12)
+        bottom.axhline(lim, color="r", ls=":", lw=1.0)
+        bottom.axhline(-lim, color="r", ls=":", lw=1.0)
+        bottom.set_ylim(-span, span)
+        top.set_title(title, fontsize=10)
+        bottom.set_title(f"minus the median, {dev_unit} (tolerance {lim:g})", fontsize=9)
+        for ax in (top, bottom):
+            ax.grid(alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("t, s")
-    axes.flat[0].legend(fontsize=7)
+    axes[0, 0].legend(fontsize=7)
     fig.suptitle(f"NESC check case {case}: {CASES[case].title}")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.985))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
+    fig.savefig(path, dpi=80)
     plt.close(fig)
     return path

@@ -69,7 +69,7 @@ EP2 = E2 / (1.0 - E2)
 """Second eccentricity squared, (a^2 - b^2) / b^2."""
 
 _Z = np.array([0.0, 0.0, 1.0])
-_GEODETIC_ITERATIONS = 4  # Bowring's iteration converges to < 1e-12 m in 2 at |h| < 1e5 m
+_GEODETIC_ITERATIONS = 4  # Bowring: at |h| < 100 km, 2e-9 m (double precision) after 3
 
 
 def _mv(m: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -133,7 +133,7 @@ def ecef_to_geodetic(r_ecef_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.n
     """Geodetic coordinates of ECEF positions (Bowring's iteration on the parametric latitude).
 
     Four fixed iterations from Bowring's start; the round trip with `geodetic_to_ecef`
-    is exact to 1e-8 m or better at heights from -1 km to 100 km, pole to equator
+    is exact to 2e-9 m or better at heights from -1 km to 100 km, pole to equator
     (tests/test_wgs84.py). Not meant for points near the Earth's centre.
 
     Args:
