@@ -136,7 +136,7 @@ def test_published_files_read_as_the_readme_says():
             else ["01", "02", "03", "04", "05", "06"]
         )
         for s in sims:
-            assert "yaw_deg" in ref.sims[s] or s == "03"
+            assert ("yaw_deg" in ref.sims[s]) == (s != "03")
         assert ref.median["alt_m"][0] == pytest.approx(nd.CASES[case].alt_m, abs=1e-6)
     # sim 05 (100 Hz) lands on the grid: its 30 s value is its last row
     last = nd.read_sim(nd.DATA_DIR / nd.CASES[9].folder / "Atmos_09_sim_05.csv")

@@ -247,6 +247,15 @@ def test_a_body_fixed_to_the_earth_stays_put_in_the_outputs():
         assert np.abs(out[key]).max() < 1e-9
 
 
+def test_air_velocity_of_a_body_at_rest_on_the_earth_is_zero():
+    st = wgs84.initial_state(20.0, 30.0, 100.0, np.zeros(3), np.zeros(3), np.zeros(3))
+    assert np.abs(wgs84.air_velocity_eci(st["r_eci_m"], st["v_eci_m_s"])).max() < 1e-12
+    v = np.array([0.0, 304.8, -304.8])  # case 9: the airspeed is the Earth-relative speed
+    st = wgs84.initial_state(0.0, 0.0, 0.0, v, np.zeros(3), np.zeros(3))
+    v_air = wgs84.air_velocity_eci(st["r_eci_m"], st["v_eci_m_s"])
+    assert np.linalg.norm(v_air) == pytest.approx(np.linalg.norm(v), rel=1e-15)
+
+
 def test_omega_wrt_is_checked():
     with pytest.raises(ValueError, match="omega_wrt"):
         wgs84.initial_state(0, 0, 0, np.zeros(3), np.zeros(3), np.zeros(3), "body")
@@ -288,14 +297,13 @@ def fly(case: int, *, air_relative: bool = True) -> dict[str, np.ndarray]:
     damping = np.array(
         [veh.b_ref_m**2 * veh.clp, veh.c_ref_m**2 * veh.cmq, veh.b_ref_m**2 * veh.cnr]
     )
-    omega = wgs84.earth_rate_eci()
 
     def rhs(_t, y):
         r, v, q, w = y[:3], y[3:6], y[6:10], y[10:]
         acc, moment = wgs84.gravity_j2(r), np.zeros(3)
         if c.air:
             rho = float(us76(wgs84.ecef_to_geodetic(r)[2]).density_kg_m3)
-            v_air = v - np.cross(omega, r) if air_relative else v
+            v_air = wgs84.air_velocity_eci(r, v) if air_relative else v
             speed = np.linalg.norm(v_air)
             acc = acc - 0.5 * rho * speed * v_air * veh.cd * veh.s_ref_m2 / veh.mass_kg
             moment = 0.25 * rho * speed * veh.s_ref_m2 * damping * w  # qbar S l C (w l / 2V)

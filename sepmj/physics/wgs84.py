@@ -32,6 +32,7 @@ __all__ = [
     "GM_M3_S2",
     "J2",
     "OMEGA_RAD_S",
+    "air_velocity_eci",
     "c_ecef_ned",
     "dcm_from_euler321",
     "dcm_from_quat",
@@ -200,6 +201,24 @@ def gravity_j2(r_m: np.ndarray) -> np.ndarray:
     g[..., 1] = s * r[..., 1] * (1.0 + c * (1.0 - 5.0 * zr2))
     g[..., 2] = s * r[..., 2] * (1.0 + c * (3.0 - 5.0 * zr2))
     return g
+
+
+def air_velocity_eci(r_eci_m: np.ndarray, v_eci_m_s: np.ndarray) -> np.ndarray:
+    """Velocity relative to still air that turns with the Earth, in ECI.
+
+    v_air = v - OMEGA x r. Its length is the airspeed; with the geodetic height,
+    which `ecef_to_geodetic` reads off an ECI position as well as an ECEF one (the
+    ellipsoid is symmetric about z; only the longitude differs), it is all that
+    drag and damping need.
+
+    Args:
+        r_eci_m: (..., 3) m, ECI position.
+        v_eci_m_s: (..., 3) m/s, inertial velocity in ECI.
+
+    Returns:
+        (..., 3) m/s, in ECI axes.
+    """
+    return np.asarray(v_eci_m_s, dtype=float) - np.cross(earth_rate_eci(), r_eci_m)
 
 
 def r_eci_from_ecef(t_s: np.ndarray | float) -> np.ndarray:
