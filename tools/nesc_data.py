@@ -99,6 +99,12 @@ class Vehicle:
     Drag is D = qbar S C_D along the air-relative velocity. Damping moments are
     L = qbar S b C_lp (p b / 2V), M = qbar S c C_mq (q c / 2V), N = qbar S b C_nr (r b / 2V),
     with V the airspeed and qbar = rho V^2 / 2 (the report's non-dimensional rates).
+    Inertia is about principal body axes (Ixx, Iyy, Izz; the cases have no products).
+
+    Which rates damp: case 3's sims 01 and 04 damp the rates relative to inertial
+    (theirs decay to 1e-23 deg/s), sim 06 those relative to the Earth (its decay to
+    the Earth's 0.0042 deg/s). tests/test_wgs84.py damps the inertial rates and
+    meets the median within 0.002 deg/s; the Earth-relative ones give 0.004.
     """
 
     mass_kg: float
