@@ -204,8 +204,15 @@ class Wind:
 
 @dataclass(frozen=True, kw_only=True)
 class Environment:
-    """Switches for each environment effect, and the launch site."""
+    """Switches for each environment effect, and the launch site.
 
+    earth: "flat" is the spherical US76 Earth seen from the rotating launch-site
+    frame (the paper case's, and the default); "wgs84" is the rotating WGS-84
+    ellipsoid with J2 gravity, integrated in the Earth-centred inertial frame
+    (`sepmj.physics.wgs84`; vehicle scenarios only, started from `[geodetic]`).
+    """
+
+    earth: str = "flat"
     atmosphere: bool = True
     # "us76" (US Standard Atmosphere 1976) or "constant" (the two values below,
     # at every altitude: for closed-form checks and wind-tunnel-like cases).
@@ -341,6 +348,8 @@ class Scenario:
 
 
 INTEGRATORS = ("euler", "implicitfast", "implicit", "rk4")
+EARTHS = ("flat", "wgs84")
+"""The Earth models of `Environment.earth`."""
 
 
 # ----------------------------------------------------------------------------

@@ -10,11 +10,30 @@ from __future__ import annotations
 
 from sepmj.core.errors import ScenarioError
 from sepmj.core.reference import REFERENCE_METHODS, REFERENCE_OUTPUTS
-from sepmj.core.schema import INTEGRATORS, LAWS, Aero, Scenario, Stage, Table1, scalar_paths
+from sepmj.core.schema import (
+    EARTHS,
+    INTEGRATORS,
+    LAWS,
+    Aero,
+    Scenario,
+    Stage,
+    Table1,
+    scalar_paths,
+)
 
 
 def _increasing(seq: Table1) -> bool:
     return all(b > a for a, b in zip(seq, seq[1:], strict=False))
+
+
+def validate_earth(earth: str, fname: str) -> None:
+    """environment.earth names a known Earth model (`schema.EARTHS`)."""
+    if earth not in EARTHS:
+        raise ScenarioError(
+            fname,
+            "environment.earth",
+            f"unknown Earth model {earth!r}: must be one of {', '.join(map(repr, EARTHS))}",
+        )
 
 
 def validate(sc: Scenario, fname: str) -> None:
@@ -34,6 +53,14 @@ def validate(sc: Scenario, fname: str) -> None:
         raise ScenarioError(fname, "parachute.mass_kg", "must be less than payload.mass_kg")
     if sc.environment.atmosphere_model not in ("us76", "constant"):
         raise ScenarioError(fname, "environment.atmosphere_model", 'must be "us76" or "constant"')
+    validate_earth(sc.environment.earth, fname)
+    if sc.environment.earth != "flat":
+        raise ScenarioError(
+            fname,
+            "environment.earth",
+            f'"{sc.environment.earth}" needs the vehicle format ([[bodies]] and [geodetic]); '
+            'the booster / payload / parachute format flies the "flat" Earth only',
+        )
     if sc.integration.integrator not in INTEGRATORS:
         raise ScenarioError(
             fname, "integration.integrator", f"must be one of {', '.join(INTEGRATORS)}"

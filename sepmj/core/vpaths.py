@@ -10,7 +10,8 @@ so a path keeps meaning the same thing when a body is added or reordered:
   `thrusters.NAME.FIELD`, `sites.NAME.FIELD`;
 * `pairs.A-B.FIELD`;
 * the single sections as in today's format: `separation.mach`,
-  `environment.latitude_deg`, `analysis.safe_distance_m`, ...
+  `environment.latitude_deg`, `analysis.safe_distance_m`, ...; and
+  `geodetic.lat_deg`, `geodetic.alt_m`, ... on the WGS-84 Earth.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from typing import Any
 from sepmj.core.schema import scalar_paths as _scalar_paths
 
 NAMED = ("bodies", "sites", "welds", "joints", "springs", "thrusters", "pairs")
-SINGLE = ("separation", "environment", "integration", "analysis")
+SINGLE = ("separation", "geodetic", "environment", "integration", "analysis")
 
 
 def member_name(item: Any) -> str:
@@ -37,7 +38,8 @@ def scalar_paths(sc: Any) -> list[str]:
         for item in getattr(sc, sec):
             out += _item_paths(item, f"{sec}.{member_name(item)}.")
     for sec in SINGLE:
-        out += _scalar_paths(getattr(sc, sec), f"{sec}.")
+        if getattr(sc, sec) is not None:  # [separation] and [geodetic] are optional
+            out += _scalar_paths(getattr(sc, sec), f"{sec}.")
     return sorted(out)
 
 

@@ -15,6 +15,11 @@ Frames and stations:
   body x = -s.
 * `Placement` puts a body's forward end at stack-frame (x_m, y_m, z_m), rolled
   by roll_deg about its own axis.
+* On the WGS-84 Earth (`environment.earth = "wgs84"`) the stack starts from
+  `[geodetic]` instead (`Geodetic`): its CG at a geodetic latitude, longitude and
+  height, moving in local north-east-down, its axes at 3-2-1 Euler angles from
+  local NED; the world frame is then Earth-centred inertial (ECI, equal to ECEF
+  at t = 0).
 
 Mechanisms name bodies and sites: a weld holds two bodies until its release
 time; a joint (hinge or ball) pins a body to a parent at one of its sites and
@@ -245,6 +250,32 @@ class Pair:
         return f"{self.a}-{self.b}"
 
 
+RATES_WRT = ("inertial", "earth")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Geodetic:
+    """The stack's start on the WGS-84 Earth (`environment.earth = "wgs84"`), as
+    NASA's NESC check cases give it (`sepmj.physics.wgs84.initial_state`).
+
+    The stack's CG is at geodetic (lat_deg, lon_deg, alt_m: the height above the
+    ellipsoid along its normal) and moves at v_ned_m_s relative to the Earth, in
+    local north-east-down. The stack frame's axes (x forward, y right, z down
+    when level) are at euler_deg = (yaw, pitch, roll), 3-2-1, from local NED; the
+    stack turns at rates_deg_s = (p, q, r) in its own axes, relative to inertial
+    space or, with rates_wrt = "earth", to the Earth (the Earth's rate is then
+    added).
+    """
+
+    lat_deg: float = _range(-90.0, 90.0)
+    lon_deg: float = _range(-360.0, 360.0, default=0.0)
+    alt_m: float
+    v_ned_m_s: Table1 = (0.0, 0.0, 0.0)
+    euler_deg: Table1 = (0.0, 0.0, 0.0)
+    rates_deg_s: Table1 = (0.0, 0.0, 0.0)
+    rates_wrt: str = "inertial"
+
+
 @dataclass(frozen=True, kw_only=True)
 class VehicleScenario:
     """A vehicle of any number of bodies (module docstring). Analysis times
@@ -259,7 +290,9 @@ class VehicleScenario:
     joints: tuple[Joint, ...] = ()
     springs: tuple[Spring, ...] = ()
     thrusters: tuple[Thruster, ...] = ()
-    separation: Separation
+    # The start: [separation] on the flat Earth, [geodetic] on the WGS-84 one.
+    separation: Separation | None = None
+    geodetic: Geodetic | None = None
     environment: Environment = field(default_factory=Environment)
     integration: Integration = field(default_factory=Integration)
     analysis: Analysis = field(default_factory=Analysis)

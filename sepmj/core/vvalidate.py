@@ -4,7 +4,10 @@ Every failure raises `ScenarioError` naming the file, the key and the reason:
 two bodies of one name, a mechanism naming an unknown body or site, a pair
 naming one body twice or a body without collision geometry, a hinge without
 an axis, a thrust table whose times do not increase, a CG or a site off its
-body, inertias no rigid body has, dispersions that cannot be sampled.
+body, inertias no rigid body has, dispersions that cannot be sampled; an
+unknown Earth model, or a start that does not fit it (`[separation]` on the
+flat Earth, `[geodetic]` on the WGS-84 one, within -90..90 deg of latitude and
+-1 .. 86 km of height where there is air).
 """
 
 from __future__ import annotations
@@ -14,12 +17,23 @@ import math
 from sepmj.core import vpaths
 from sepmj.core.errors import ScenarioError
 from sepmj.core.schema import INTEGRATORS
-from sepmj.core.validation import _increasing, _validate_aero, _validate_dispersions
-from sepmj.core.vschema import JOINT_KINDS, NOSES, SHAPES, Body, VehicleScenario
+from sepmj.core.validation import (
+    _increasing,
+    _validate_aero,
+    _validate_dispersions,
+    validate_earth,
+)
+from sepmj.core.vschema import JOINT_KINDS, NOSES, RATES_WRT, SHAPES, Body, VehicleScenario
 
 # A site or CG may sit this far outside its body's outline (a spring seat on a
 # face, a CG on a thin shell's midline): about a wall's thickness, m.
 OUTLINE_SLACK_M = 0.05
+# Geodetic start heights the WGS-84 Earth accepts, m: from 1 km below the
+# ellipsoid (the Dead Sea shore is at -430 m) to the top of the US76 table
+# (`sepmj.physics.atmosphere.ALT_MAX_M`, which the core layer does not import)
+# where there is air; without air, any height from -1 km.
+GEODETIC_ALT_MIN_M = -1000.0
+GEODETIC_ALT_MAX_AIR_M = 86000.0
 
 
 def default_sites(b: Body) -> dict[str, tuple[float, float, float]]:
@@ -285,7 +299,68 @@ def _validate_pairs(sc, names, fname) -> None:
                 )
 
 
+def _validate_start(sc: VehicleScenario, fname: str) -> None:
+    """The Earth model and the start it needs: [separation] on the flat Earth,
+    [geodetic] on the WGS-84 one."""
+    e = sc.environment
+    validate_earth(e.earth, fname)
+    if e.earth == "flat":
+        if sc.separation is None:
+            raise ScenarioError(
+                fname, "separation", 'required key is missing (environment.earth = "flat")'
+            )
+        if sc.geodetic is not None:
+            raise ScenarioError(
+                fname,
+                "geodetic",
+                'is the start on the WGS-84 Earth: set environment.earth = "wgs84"',
+            )
+        return
+    if sc.geodetic is None:
+        raise ScenarioError(
+            fname, "geodetic", 'required key is missing (environment.earth = "wgs84")'
+        )
+    if sc.separation is not None:
+        raise ScenarioError(
+            fname,
+            "separation",
+            "is the start on the flat Earth; on the WGS-84 one the stack starts from [geodetic]",
+        )
+    if e.wind:
+        raise ScenarioError(
+            fname, "environment.wind", "the WGS-84 Earth has still air only: set it false"
+        )
+    if not e.earth_rotation:
+        raise ScenarioError(
+            fname, "environment.earth_rotation", "the WGS-84 Earth always turns: set it true"
+        )
+    g = sc.geodetic
+    for k in ("v_ned_m_s", "euler_deg", "rates_deg_s"):
+        if len(getattr(g, k)) != 3:
+            raise ScenarioError(fname, f"geodetic.{k}", "needs three numbers")
+    if g.rates_wrt not in RATES_WRT:
+        raise ScenarioError(
+            fname, "geodetic.rates_wrt", f"must be one of {', '.join(map(repr, RATES_WRT))}"
+        )
+    if not -90.0 <= g.lat_deg <= 90.0:  # also the field's range, for replace_path callers
+        raise ScenarioError(fname, "geodetic.lat_deg", f"must lie in [-90, 90], got {g.lat_deg}")
+    if g.alt_m < GEODETIC_ALT_MIN_M:
+        raise ScenarioError(
+            fname,
+            "geodetic.alt_m",
+            f"a geodetic height of {g.alt_m} m is below {GEODETIC_ALT_MIN_M:g} m",
+        )
+    if e.atmosphere and g.alt_m > GEODETIC_ALT_MAX_AIR_M:
+        raise ScenarioError(
+            fname,
+            "geodetic.alt_m",
+            f"a geodetic height of {g.alt_m} m is above the atmosphere table's top "
+            f"({GEODETIC_ALT_MAX_AIR_M:g} m); set environment.atmosphere = false for no air",
+        )
+
+
 def _validate_common(sc: VehicleScenario, fname: str) -> None:
+    _validate_start(sc, fname)
     if sc.environment.atmosphere_model not in ("us76", "constant"):
         raise ScenarioError(fname, "environment.atmosphere_model", 'must be "us76" or "constant"')
     if sc.integration.integrator not in INTEGRATORS:

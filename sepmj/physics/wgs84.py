@@ -16,11 +16,15 @@ Frames (all right-handed, axes as columns of the direction-cosine matrices):
 
 Every function is pure numpy and broadcasts over leading axes: a (..., 3) vector
 input gives (..., 3) or (...) outputs, a (..., 3, 3) matrix acts on the last two
-axes. Angles in names ending in _deg are degrees, everything else SI.
+axes. Angles in names ending in _deg are degrees, everything else SI. The
+exceptions are the compiled one-point kernels the vehicle engine's force pass
+calls (`gravity_j2_at`, `geodetic_alt_at`): the same formulas on one point's
+three floats, tested equal to the numpy ones.
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 __all__ = [
@@ -39,8 +43,10 @@ __all__ = [
     "earth_rate_eci",
     "ecef_to_geodetic",
     "euler321_from_dcm",
+    "geodetic_alt_at",
     "geodetic_to_ecef",
     "gravity_j2",
+    "gravity_j2_at",
     "initial_state",
     "nesc_outputs",
     "quat_from_dcm",
@@ -201,6 +207,44 @@ def gravity_j2(r_m: np.ndarray) -> np.ndarray:
     g[..., 1] = s * r[..., 1] * (1.0 + c * (1.0 - 5.0 * zr2))
     g[..., 2] = s * r[..., 2] * (1.0 + c * (3.0 - 5.0 * zr2))
     return g
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def gravity_j2_at(x_m: float, y_m: float, z_m: float) -> tuple[float, float, float]:
+    """`gravity_j2` at one point, m/s^2: the compiled kernel of the engine's force pass.
+
+    The same formula, term for term, on the point's three coordinates (ECEF or ECI;
+    the result is in the frame of the input).
+    """
+    r2 = x_m * x_m + y_m * y_m + z_m * z_m
+    rn = np.sqrt(r2)
+    zr2 = z_m * z_m / r2
+    c = 1.5 * J2 * A_M * A_M / r2
+    s = -GM_M3_S2 / (r2 * rn)
+    return (
+        s * x_m * (1.0 + c * (1.0 - 5.0 * zr2)),
+        s * y_m * (1.0 + c * (1.0 - 5.0 * zr2)),
+        s * z_m * (1.0 + c * (3.0 - 5.0 * zr2)),
+    )
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def geodetic_alt_at(x_m: float, y_m: float, z_m: float) -> float:
+    """The geodetic height of one point, m: `ecef_to_geodetic`'s altitude, compiled.
+
+    Bowring's iteration with the same start and the same number of iterations. An
+    ECI position gives the same height as the ECEF one (the ellipsoid is symmetric
+    about z), so the force pass passes its ECI positions directly.
+    """
+    p = np.sqrt(x_m * x_m + y_m * y_m)
+    u = np.arctan2(z_m * A_M, p * B_M)
+    lat = 0.0
+    for _ in range(_GEODETIC_ITERATIONS):
+        su, cu = np.sin(u), np.cos(u)
+        lat = np.arctan2(z_m + EP2 * B_M * su * su * su, p - E2 * A_M * cu * cu * cu)
+        u = np.arctan2((1.0 - F) * np.sin(lat), np.cos(lat))
+    sl, cl = np.sin(lat), np.cos(lat)
+    return p * cl + z_m * sl - A_M * np.sqrt(1.0 - E2 * sl * sl)
 
 
 def air_velocity_eci(r_eci_m: np.ndarray, v_eci_m_s: np.ndarray) -> np.ndarray:

@@ -14,6 +14,22 @@ in the scenario's order, `BODY.NAME_UNIT`:
 * `BODY.mach`, `BODY.q_pa`: Mach number and dynamic pressure (Pa) at its CG.
 
 Then per listed pair `PAIR.d_rel_m` and `PAIR.clearance_m`.
+
+On the WGS-84 Earth (`environment.earth = "wgs84"`) the world frame is
+Earth-centred inertial (ECI, equal to ECEF at t = 0): `BODY.x_m` ... and
+`BODY.vx_m_s` ... are then the CG's ECI position and inertial velocity, and
+every body also has, as NASA's NESC check cases give them
+(`sepmj.physics.wgs84.nesc_outputs`):
+
+* `BODY.lat_deg`, `BODY.lon_deg`, `BODY.alt_m`: geodetic latitude, longitude and
+  height above the ellipsoid of its CG;
+* `BODY.v_north_m_s`, `BODY.v_east_m_s`, `BODY.v_down_m_s`: its velocity relative
+  to the Earth in local north-east-down;
+* 6-DOF bodies: `BODY.yaw_deg`, `BODY.pitch_deg`, `BODY.roll_deg` are then the
+  3-2-1 Euler angles relative to local NED (they replace the launch-frame ones),
+  and `BODY.p_deg_s`, `BODY.q_deg_s`, `BODY.r_deg_s` are the body rates relative
+  to inertial space, in body axes (the same columns as on the flat Earth, where
+  the launch frame turns with the Earth; here ECI does not).
 """
 
 from __future__ import annotations
@@ -24,23 +40,43 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from sepmj.physics import wgs84
+
+# The WGS-84 Earth's extra columns per body (module docstring), after BODY.vz_m_s.
+GEODETIC_COLUMNS = (
+    "lat_deg", "lon_deg", "alt_m", "v_north_m_s", "v_east_m_s", "v_down_m_s",
+)  # fmt: skip
+
 
 def columns(res, world: int = 0) -> dict[str, np.ndarray]:
     """Column name -> (T,) values of one world."""
     tr, w = res.trace, world
-    out = {"t_s": tr["t_s"][:, w]}
+    t = tr["t_s"][:, w]
+    out = {"t_s": t}
+    geodetic = res.scenario.environment.earth == "wgs84"
     for k, b in enumerate(res.scenario.bodies):
         n = b.name
         for i, ax in enumerate("xyz"):
             out[f"{n}.{ax}_m"] = tr["pos_m"][:, w, k, i]
         for i, ax in enumerate("xyz"):
             out[f"{n}.v{ax}_m_s"] = tr["vel_m_s"][:, w, k, i]
+        if geodetic:
+            g = wgs84.nesc_outputs(
+                t, tr["pos_m"][:, w, k], tr["vel_m_s"][:, w, k], tr["quat_wxyz"][:, w, k],
+                tr["rates_rad_s"][:, w, k],
+            )  # fmt: skip
+            for c in GEODETIC_COLUMNS:
+                out[f"{n}.{c}"] = g[c]
         if b.dof == 6:
             q = tr["quat_wxyz"][:, w, k]
-            yaw, pitch, roll = np.degrees(
-                Rotation.from_quat(q, scalar_first=True).as_euler("ZYX")
-            ).T
-            out[f"{n}.yaw_deg"], out[f"{n}.pitch_deg"], out[f"{n}.roll_deg"] = yaw, -pitch, roll
+            if geodetic:
+                yaw, pitch, roll = g["yaw_deg"], g["pitch_deg"], g["roll_deg"]
+            else:
+                yaw, pitch, roll = np.degrees(
+                    Rotation.from_quat(q, scalar_first=True).as_euler("ZYX")
+                ).T
+                pitch = -pitch
+            out[f"{n}.yaw_deg"], out[f"{n}.pitch_deg"], out[f"{n}.roll_deg"] = yaw, pitch, roll
             for i, c in enumerate("wxyz"):
                 out[f"{n}.q{c}"] = q[:, i]
             for i, c in enumerate("pqr"):

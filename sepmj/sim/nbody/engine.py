@@ -30,7 +30,7 @@ from scipy.spatial.transform import Rotation
 from sepmj.core import vpaths
 from sepmj.core.errors import SepmjError
 from sepmj.core.vschema import VehicleScenario
-from sepmj.physics import atmosphere, earth, wind
+from sepmj.physics import atmosphere, earth, wgs84, wind
 from sepmj.physics.aero import AeroTable
 from sepmj.sim.nbody import forces, kernel
 from sepmj.sim.nbody.build import Compiled, build, hinge_axis
@@ -131,6 +131,7 @@ class VehicleEngine:
             gravity=e.gravity,
             earth_rotation=e.earth_rotation,
             omega_rad_s=earth.earth_rate(e.latitude_deg, e.azimuth_deg),
+            wgs84=e.earth == "wgs84",
         )
 
     def _bodies(self) -> tuple[forces.BodyLoads, ...]:
@@ -204,15 +205,39 @@ class VehicleEngine:
             for j in self.sc.joints
         )
 
+    def _geodetic_start(self) -> tuple[np.ndarray, np.ndarray, Rotation, np.ndarray]:
+        """The stack CG's ECI position and velocity (N, 3), the stack's turn to ECI
+        and its angular velocity (N, 3) in ECI, from [geodetic] (WGS-84 Earth)."""
+        g = self.sc.geodetic
+        lat, lon, alt = (self.value(f"geodetic.{k}") for k in ("lat_deg", "lon_deg", "alt_m"))
+        st = [
+            wgs84.initial_state(
+                lat[w], lon[w], alt[w], np.asarray(g.v_ned_m_s), np.asarray(g.euler_deg),
+                np.radians(g.rates_deg_s), g.rates_wrt,
+            )
+            for w in range(self.n)
+        ]  # fmt: skip
+        r = np.stack([s["r_eci_m"] for s in st])
+        v = np.stack([s["v_eci_m_s"] for s in st])
+        mat = wgs84.dcm_from_quat(np.stack([s["quat_eci_body_wxyz"] for s in st]))
+        om_w = np.einsum("nij,nj->ni", mat, np.stack([s["omega_body_inertial_rad_s"] for s in st]))
+        return r, v, Rotation.from_matrix(mat), om_w
+
     def initial_state(self, qpos: np.ndarray, qvel: np.ndarray, model: mujoco.MjModel) -> None:
         """Turn and move the stack, as built, to the separation state, in place.
 
         The stack's CG (all bodies' mass) is at (downrange, cross-range,
         altitude) with the airspeed Mach * a along (flight path angle, heading),
         the stack axis at incidence (alpha, beta) to it, turning at the body
-        rates (roll, pitch, yaw) about the CG.
+        rates (roll, pitch, yaw) about the CG. On the WGS-84 Earth the CG's state
+        and the stack's attitude and rates come from [geodetic] instead
+        (`wgs84.initial_state`, in ECI); each body is placed about the CG alike.
         """
-        c, sc = self.compiled, self.sc
+        sc = self.sc
+        if sc.environment.earth == "wgs84":
+            p0, v0, rot, om_w = self._geodetic_start()
+            self._place(qpos, qvel, model, p0, v0, rot, rot.as_matrix(), om_w)
+            return
         s = {k: self.value(f"separation.{k}") for k in vpaths._scalar_paths(sc.separation)}
         gamma, psi = np.radians(s["flight_path_angle_deg"]), np.radians(s["heading_deg"])
         e_v = np.stack([np.cos(gamma) * np.cos(psi), np.cos(gamma) * np.sin(psi), np.sin(gamma)], 1)
@@ -247,6 +272,13 @@ class VehicleEngine:
         )
         om_w = np.einsum("nij,nj->ni", mat, om_b)
         p0 = np.stack([s["downrange_m"], s["crossrange_m"], alt], 1)
+        self._place(qpos, qvel, model, p0, v0, rot, mat, om_w)
+
+    def _place(self, qpos, qvel, model, p0, v0, rot, mat, om_w) -> None:
+        """Each body's state, in place, for the stack's CG at p0 moving at v0 (N, 3),
+        turned by rot (mat: its (N, 3, 3) matrices) and turning at om_w (N, 3),
+        world frame."""
+        c, sc = self.compiled, self.sc
         # the stack's CG at qpos0: each body's CoM in the stack frame, by mass
         d = mujoco.MjData(model)
         mujoco.mj_kinematics(model, d)
@@ -411,8 +443,16 @@ class VehicleEngine:
             "h_torque": np.stack([h.torque_n_m for h in hinges], 1) if hinges else np.zeros((n, 0)),
             "env": (
                 np.array(
-                    [env.atmosphere, env.us76, env.wind, env.gravity, env.earth_rotation], np.int64
-                ),
+                    [
+                        env.atmosphere,
+                        env.us76,
+                        env.wind,
+                        env.gravity,
+                        env.earth_rotation,
+                        env.wgs84,
+                    ],
+                    np.int64,
+                ),  # fmt: skip
                 float(e.constant_temperature_k),
                 float(e.constant_density_kg_m3),
                 np.asarray(env.omega_rad_s, float),

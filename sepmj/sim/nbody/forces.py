@@ -4,7 +4,10 @@ Per body, from MuJoCo's state at the start of the step, into (N, nbody, 6)
 `xfrc_applied` at the body's CoM (moments moved as `mj_applyFT` does):
 
 * gravity of the spherical Earth (`gravity.gravity_accel`) and the Earth-rotation
-  apparent accelerations (`earth.apparent_accel`) on its mass;
+  apparent accelerations (`earth.apparent_accel`) on its mass; on the WGS-84
+  Earth (`Env.wgs84`, world frame ECI) J2 gravity (`wgs84.gravity_j2`) alone,
+  with the air turning with the Earth (`wgs84.air_velocity_eci`) and the
+  geodetic altitude;
 * its aerodynamics: the coefficient tables (`aero.aero_loads`, at the moment
   reference station), a constant drag coefficient along the air-relative
   velocity, constant damping derivatives;
@@ -23,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sepmj.physics import atmosphere, earth, gravity, wind
+from sepmj.physics import atmosphere, earth, gravity, wgs84, wind
 from sepmj.physics.aero import AeroTable, aero_loads
 from sepmj.physics.gravity import R_EARTH_M
 
@@ -123,6 +126,9 @@ class Env:
     gravity: bool
     earth_rotation: bool
     omega_rad_s: np.ndarray
+    # The WGS-84 Earth in ECI (`environment.earth = "wgs84"`): J2 gravity, no
+    # apparent accelerations, air turning with the Earth, geodetic altitude.
+    wgs84: bool = False
 
 
 def altitude_m(pos_m: np.ndarray) -> np.ndarray:
@@ -194,16 +200,24 @@ def loads(
         com = xipos[:, b.id]
         v, w_loc = com_velocity(b, qvel, xpos, xipos, rot)
         m = b.mass_kg[:, None]
-        if env.gravity:
-            add(b.id, m * gravity.gravity_accel(com), None)
-        if env.earth_rotation:
-            add(b.id, m * earth.apparent_accel(com, v, env.omega_rad_s), None)
+        if env.wgs84:
+            if env.gravity:
+                add(b.id, m * wgs84.gravity_j2(com), None)
+        else:
+            if env.gravity:
+                add(b.id, m * gravity.gravity_accel(com), None)
+            if env.earth_rotation:
+                add(b.id, m * earth.apparent_accel(com, v, env.omega_rad_s), None)
         if not env.atmosphere:
             continue
-        alt = altitude_m(com)
+        if env.wgs84:
+            alt = wgs84.ecef_to_geodetic(com)[2]
+            v_air = wgs84.air_velocity_eci(com, v)
+        else:
+            alt = altitude_m(com)
+            w = wind.wind_velocity(alt, *env.wind_tab, env.azimuth_deg) if env.wind else 0.0
+            v_air = v - w
         rho, sound = air_at(env, alt)
-        w = wind.wind_velocity(alt, *env.wind_tab, env.azimuth_deg) if env.wind else 0.0
-        v_air = v - w
         speed = np.linalg.norm(v_air, axis=1)
         mach[:, k] = speed / sound
         qdyn[:, k] = 0.5 * rho * speed**2

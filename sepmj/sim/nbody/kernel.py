@@ -3,7 +3,8 @@
 The formulas are those of `sepmj.sim.nbody.forces` (its docstring), with the
 physics modules' own one-point kernels (`atmosphere.state_at`,
 `wind.velocity_at`, `gravity.accel_at`, `earth.accel_at`,
-`aero.stage_loads_at`). Per-body tables of different sizes are padded into
+`aero.stage_loads_at`, and on the WGS-84 Earth `wgs84.gravity_j2_at` and
+`wgs84.geodetic_alt_at`). Per-body tables of different sizes are padded into
 one array each, with their sizes alongside. `pack` builds the arrays once per
 run from the force pass's dataclasses.
 """
@@ -13,7 +14,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from sepmj.physics import atmosphere, earth, gravity, wind
+from sepmj.physics import atmosphere, earth, gravity, wgs84, wind
 from sepmj.physics.aero import stage_loads_at
 from sepmj.physics.gravity import R_EARTH_M
 
@@ -56,8 +57,11 @@ def force_pass(
             time after start s and thrust N; thr_start, thr_scale (N, K).
         h_int (H, 2) body and parent ids; h_axis (H, 3) body frame; h_torque (N, H) N m;
             h_on (N, H) engaged.
-        env (5,): atmosphere, us76, wind, gravity, earth rotation switches;
+        env (6,): atmosphere, us76, wind, gravity, earth rotation, WGS-84 switches;
             const_t, const_rho: the constant atmosphere; omega (3,) rad/s; wind_tab (3, W).
+            With WGS-84 the world frame is ECI: gravity is `wgs84.gravity_j2_at`, there
+            are no apparent accelerations, the air moves with the Earth (v - OMEGA x r)
+            and the altitude is the geodetic height (`wgs84.geodetic_alt_at`).
         mach_out, q_out: (N, B) each body's Mach number and dynamic pressure, written.
     """
     n = qvel.shape[0]
@@ -89,15 +93,31 @@ def force_pass(
                 vy = qvel[w, d + 1] + ow2 * ox - ow0 * oz
                 vz = qvel[w, d + 2] + ow0 * oy - ow1 * ox
             m = bprm[w, k, 0]
-            if env[3]:
-                gx, gy, gz = gravity.accel_at(cx, cy, cz)
-                _add(xfrc, w, bid, m * gx, m * gy, m * gz, cx, cy, cz, cx, cy, cz, 0.0, 0.0, 0.0)
-            if env[4]:
-                ax, ay, az = earth.accel_at(cx, cy, cz, vx, vy, vz, omega)
-                _add(xfrc, w, bid, m * ax, m * ay, m * az, cx, cy, cz, cx, cy, cz, 0.0, 0.0, 0.0)
+            if env[5]:  # WGS-84 in ECI: J2 gravity, no apparent accelerations
+                if env[3]:
+                    gx, gy, gz = wgs84.gravity_j2_at(cx, cy, cz)
+                    _add(
+                        xfrc, w, bid, m * gx, m * gy, m * gz, cx, cy, cz, cx, cy, cz, 0.0, 0.0, 0.0
+                    )
+            else:
+                if env[3]:
+                    gx, gy, gz = gravity.accel_at(cx, cy, cz)
+                    _add(
+                        xfrc, w, bid, m * gx, m * gy, m * gz, cx, cy, cz, cx, cy, cz, 0.0, 0.0, 0.0
+                    )
+                if env[4]:
+                    ax, ay, az = earth.accel_at(cx, cy, cz, vx, vy, vz, omega)
+                    _add(
+                        xfrc, w, bid, m * ax, m * ay, m * az, cx, cy, cz, cx, cy, cz, 0.0, 0.0, 0.0
+                    )
             if not env[0]:
                 continue
-            alt = np.sqrt(cx * cx + cy * cy + (cz + R_EARTH_M) ** 2) - R_EARTH_M
+            if env[5]:
+                alt = wgs84.geodetic_alt_at(cx, cy, cz)
+                # still air turning with the Earth: v - OMEGA x r (the wind is off)
+                vx, vy = vx + wgs84.OMEGA_RAD_S * cy, vy - wgs84.OMEGA_RAD_S * cx
+            else:
+                alt = np.sqrt(cx * cx + cy * cy + (cz + R_EARTH_M) ** 2) - R_EARTH_M
             if env[1]:
                 _, _, rho, sound, _ = atmosphere.state_at(alt)
             else:
