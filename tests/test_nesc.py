@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -117,12 +118,8 @@ def test_wgs84_loads_are_j2_gravity_and_air_relative_drag():
         np.zeros((1, 0), bool), e._env(), xf,
     )  # fmt: skip
     b = bodies[0]
-    r, v = (
-        sim.xipos[0, b.id],
-        forces.com_velocity(
-            b, sim.qvel, sim.xpos, sim.xipos, sim.xmat.reshape(1, -1, 3, 3)[:, b.id]
-        )[0][0],
-    )
+    rot = sim.xmat.reshape(1, -1, 3, 3)[:, b.id]
+    r, v = sim.xipos[0, b.id], forces.com_velocity(b, sim.qvel, sim.xpos, sim.xipos, rot)[0][0]
     v_air = wgs84.air_velocity_eci(r, v)
     assert np.linalg.norm(v_air) == pytest.approx(304.8 * np.sqrt(2), rel=1e-12)
     rho = 1.225  # US76 at 0 m
@@ -269,7 +266,7 @@ def test_trajectory_csv_has_the_geodetic_columns(tmp_path):
     for key in (*trajectory.GEODETIC_COLUMNS, "yaw_deg", "pitch_deg", "roll_deg", "p_deg_s",
                 "q_deg_s", "r_deg_s"):  # fmt: skip
         assert np.array_equal(col[f"brick.{key}"], want[key]), key
-    assert col["brick.alt_m"][0] == 9144.0 or abs(col["brick.alt_m"][0] - 9144.0) < 1e-8
+    assert col["brick.alt_m"][0] == pytest.approx(9144.0, abs=1e-8)
     # the flat Earth's csv has none of them
     flat = trajectory.columns(
         VehicleEngine(
@@ -301,3 +298,102 @@ def test_case_meets_issue_19s_tolerances(case, refs):
     assert len(rows) == 13
     failed = [r for r in rows if not r.passed]
     assert not failed, failed
+
+
+TWO_BODIES = """
+name = "two"
+description = "two free bodies, one behind the other, on the WGS-84 Earth"
+[[bodies]]
+name = "front"
+mass_kg = 3.0
+x_cg_m = 0.5
+ixx_kg_m2 = 1.0
+iyy_kg_m2 = 2.0
+izz_kg_m2 = 2.0
+[bodies.geometry]
+length_m = 1.0
+diameter_m = 0.3
+[[bodies]]
+name = "back"
+mass_kg = 1.0
+x_cg_m = 0.5
+ixx_kg_m2 = 1.0
+iyy_kg_m2 = 2.0
+izz_kg_m2 = 2.0
+[bodies.geometry]
+length_m = 1.0
+diameter_m = 0.3
+[bodies.placement]
+x_m = -1.5
+[geodetic]
+lat_deg = 40.0
+lon_deg = -105.0
+alt_m = 1500.0
+v_ned_m_s = [10.0, -20.0, 5.0]
+euler_deg = [30.0, 10.0, -20.0]
+rates_deg_s = [5.0, -10.0, 15.0]
+[environment]
+earth = "wgs84"
+wind = false
+[integration]
+timestep_s = 0.001
+integrator = "rk4"
+[analysis]
+times_after_release_s = [0.1]
+end_after_release_s = 0.1
+trace_interval_s = 0.1
+"""
+
+
+def test_a_stack_is_placed_rigidly_about_its_cg(tmp_path):
+    """Two bodies 1.5 m apart: the stack's CG is at [geodetic], each body moves with
+    it as one rigid body (v = v_cg + w x r), and each has the stack's attitude and
+    rates; the summary reports the geodetic state."""
+    p = tmp_path / "two.toml"
+    p.write_text(TWO_BODIES)
+    sc = scenario.load(p)
+    res = VehicleEngine(sc, 1).run()
+    tr = res.trace
+    pos, vel = tr["pos_m"][0, 0], tr["vel_m_s"][0, 0]  # (2, 3) at t = 0
+    g = sc.geodetic
+    st = wgs84.initial_state(
+        g.lat_deg, g.lon_deg, g.alt_m, np.array(g.v_ned_m_s), np.array(g.euler_deg),
+        np.radians(g.rates_deg_s),
+    )  # fmt: skip
+    cg = (3.0 * pos[0] + pos[1]) / 4.0
+    assert cg == pytest.approx(st["r_eci_m"], abs=1e-8)
+    assert np.linalg.norm(pos[0] - pos[1]) == pytest.approx(1.5, abs=1e-9)
+    c = wgs84.dcm_from_quat(st["quat_eci_body_wxyz"])
+    w = c @ st["omega_body_inertial_rad_s"]
+    for k in range(2):
+        assert vel[k] == pytest.approx(st["v_eci_m_s"] + np.cross(w, pos[k] - cg), abs=1e-9)
+        assert wgs84.dcm_from_quat(tr["quat_wxyz"][0, 0, k]) == pytest.approx(c, abs=1e-12)
+        assert tr["rates_rad_s"][0, 0, k] == pytest.approx(st["omega_body_inertial_rad_s"])
+    from sepmj.views import vsummary
+
+    s = vsummary.summarize(res)
+    assert s["earth"] == "wgs84"
+    assert s["bodies"][0]["final"]["geodetic"]["alt_m"] == pytest.approx(1500.0, abs=20.0)
+    assert "(geodetic)" in vsummary.format_text(s)
+
+
+@needs_data
+def test_the_tool_writes_the_table_and_the_figure(tmp_path, capsys):
+    short = [
+        "--set",
+        "analysis.end_after_release_s=2.0",
+        "--set",
+        "analysis.times_after_release_s=[2.0]",
+    ]
+    js = tmp_path / "t.json"
+    code = nesc.main(["--cases", "2", "--json", str(js), "--figures", str(tmp_path), *short])
+    assert code == 0
+    rows = json.loads(js.read_text())
+    assert len(rows) == 13 and all(r["passed"] and r["case"] == 2 for r in rows)
+    assert (tmp_path / "nesc_case_02.png").stat().st_size > 0
+    assert "13 of 13 pass" in capsys.readouterr().out
+    assert (
+        nesc.main(["--cases", "1", "--data", str(tmp_path / "none"), "--no-figures", *short]) == 2
+    )
+    with pytest.raises(SystemExit):
+        nesc.main(["--cases", "4"])

@@ -4,7 +4,10 @@
 mass, degrees of freedom and final state) and `pairs` (one entry per listed
 pair: its analysis times, d_rel and clearance there, the clearance minimum
 after first opening and when, recontact, and when the safe distance was
-reached), with the mechanisms' release times and the run's status.
+reached), with the mechanisms' release times and the run's status. On the
+WGS-84 Earth (`earth`: "wgs84") each body's final state also has `geodetic`:
+latitude, longitude, geodetic height and the NED velocity relative to the
+Earth (`sepmj.physics.wgs84.nesc_outputs`); `pos_m` and `vel_m_s` are ECI.
 """
 
 from __future__ import annotations
@@ -12,6 +15,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from sepmj.physics import wgs84
 
 
 def _f(x) -> float | None:
@@ -34,6 +39,16 @@ def summarize(res, world: int = 0) -> dict:
                 "vel_m_s": [_f(x) for x in tr["vel_m_s"][-1, w, k]],
                 "mach": _f(tr["mach"][-1, w, k]),
             }
+            if sc.environment.earth == "wgs84":  # ECI: the geodetic state says more
+                g = wgs84.nesc_outputs(
+                    tr["t_s"][-1:, w], tr["pos_m"][-1:, w, k], tr["vel_m_s"][-1:, w, k],
+                    tr["quat_wxyz"][-1:, w, k], tr["rates_rad_s"][-1:, w, k],
+                )  # fmt: skip
+                e["final"]["geodetic"] = {
+                    key: _f(g[key][0])
+                    for key in ("lat_deg", "lon_deg", "alt_m", "v_north_m_s", "v_east_m_s",
+                                "v_down_m_s")
+                }  # fmt: skip
         bodies.append(e)
     pairs = []
     for p in res.pairs:
@@ -61,6 +76,7 @@ def summarize(res, world: int = 0) -> dict:
         "scenario": sc.name,
         "description": sc.description,
         "format": "vehicle",
+        "earth": sc.environment.earth,
         "end_s": sc.analysis.end_after_release_s,
         "failed": bool(res.failed[w]),
         "fail_reason": res.fail_reason[w],
@@ -82,7 +98,15 @@ def format_text(s: dict) -> str:
         lines.append(f"  FAILED at +{_n(s['fail_time_s'], '.3f')} s: {s['fail_reason']}")
     for b in s["bodies"]:
         f = b.get("final")
-        if f:
+        if f and "geodetic" in f:
+            g = f["geodetic"]
+            v = [g[k] for k in ("v_north_m_s", "v_east_m_s", "v_down_m_s")]
+            lines.append(
+                f"  {b['name']}: at +{_n(f['t_s'], '.2f')} s, lat {_n(g['lat_deg'], '.6f')} deg, "
+                f"lon {_n(g['lon_deg'], '.6f')} deg, alt {_n(g['alt_m'], '.1f')} m (geodetic), "
+                f"speed {_n(math.hypot(*v), '.2f')} m/s over the Earth, Mach {_n(f['mach'], '.3f')}"
+            )
+        elif f:
             lines.append(
                 f"  {b['name']}: at +{_n(f['t_s'], '.2f')} s, z {_n(f['pos_m'][2], '.1f')} m, "
                 f"speed {_n(math.hypot(*f['vel_m_s']), '.2f')} m/s, Mach {_n(f['mach'], '.3f')}"
