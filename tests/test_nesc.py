@@ -397,3 +397,14 @@ def test_the_tool_writes_the_table_and_the_figure(tmp_path, capsys):
     )
     with pytest.raises(SystemExit):
         nesc.main(["--cases", "4"])
+
+
+@needs_data
+def test_the_step_study_reports_fractions_of_the_tolerances():
+    entries = nesc.study([2], integrators=("rk4", "euler"), steps_s=(0.01,))
+    assert [(e["integrator"], e["passed"]) for e in entries] == [("rk4", True), ("euler", False)]
+    rk4, euler = entries
+    assert max(rk4[g] for g in nesc.STUDY_GROUPS) < 0.01  # RK4 tumbles the brick right
+    assert euler["rates"] > 10.0  # semi-implicit Euler at 10 ms: 44 times the rate tolerance
+    text = nesc.format_study(entries)
+    assert text.splitlines()[0].startswith("case") and "NO" in text.splitlines()[2]

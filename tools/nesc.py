@@ -15,7 +15,13 @@ theirs (docs/nesc_case_NN.png).
     python tools/nesc.py --cases 2,3 --no-figures
     python tools/nesc.py --json nesc.json --data ../shared/nesc
     python tools/nesc.py --cases 2 --set integration.integrator=euler \\
-        --set integration.timestep_s=0.002       # the step and integrator study
+        --set integration.timestep_s=0.002       # one integrator and step
+    python tools/nesc.py --study --cases 2,3     # the step and integrator study
+
+`--study` flies the cases with each of MuJoCo's integrators (RK4, Euler, implicit,
+implicitfast) at 1, 2, 5 and 10 ms and prints, per run, the largest deviation of
+each group of variables as a fraction of its tolerance (1 is the tolerance) and
+whether every variable passes.
 
 Exit status: 0 if every compared variable passes, 1 if one fails, 2 on bad input.
 """
@@ -89,6 +95,56 @@ def run(
     return rows
 
 
+STUDY_INTEGRATORS = ("rk4", "euler", "implicit", "implicitfast")
+STUDY_STEPS_S = (0.001, 0.002, 0.005, 0.01)
+STUDY_GROUPS = {
+    "alt": ("alt_m",),
+    "horizontal": ("horizontal_m",),
+    "v_ned": ("v_north_m_s", "v_east_m_s", "v_down_m_s"),
+    "euler": ("yaw_deg", "pitch_deg", "roll_deg"),
+    "rates": ("p_deg_s", "q_deg_s", "r_deg_s"),
+}
+"""The study's columns: the largest max_dev / tolerance over each group's variables."""
+
+
+def study(
+    cases: list[int],
+    data_dir: Path = nd.DATA_DIR,
+    integrators: tuple[str, ...] = STUDY_INTEGRATORS,
+    steps_s: tuple[float, ...] = STUDY_STEPS_S,
+) -> list[dict]:
+    """Each case at each integrator and step: per group, the largest deviation as a
+    fraction of its tolerance, and whether every variable passes."""
+    out = []
+    for case in cases:
+        ref = nd.reference(case, data_dir)
+        for integ in integrators:
+            for dt in steps_s:
+                ov = (f"integration.integrator={integ}", f"integration.timestep_s={dt}")
+                t, ours = fly(case, ov)
+                rows = {r.variable: r for r in nd.compare(case, ours, t, ref=ref)}
+                entry = {"case": case, "integrator": integ, "timestep_s": dt}
+                for g, keys in STUDY_GROUPS.items():
+                    entry[g] = max(rows[k].max_dev / rows[k].tolerance for k in keys)
+                entry["passed"] = all(r.passed for r in rows.values())
+                out.append(entry)
+                print(format_study([entry], head=False), flush=True)
+    return out
+
+
+def format_study(entries: list[dict], head: bool = True) -> str:
+    """The study as text: one line per case, integrator and step."""
+    cols = "".join(f"{g:>11}" for g in STUDY_GROUPS)
+    lines = [f"case  integrator    step ms{cols}  pass"] if head else []
+    for e in entries:
+        vals = "".join(f"{e[g]:>11.3g}" for g in STUDY_GROUPS)
+        lines.append(
+            f"{e['case']:>4}  {e['integrator']:<12} {1000 * e['timestep_s']:>7g}{vals}  "
+            f"{'yes' if e['passed'] else 'NO'}"
+        )
+    return "\n".join(lines)
+
+
 def format_table(rows: list[nd.Row]) -> str:
     """The verification table, one line per case and variable."""
     head = f"{'case':>4}  {'variable':<14} {'max dev':>11} {'NASA spread':>11} {'tolerance':>9}  "
@@ -127,7 +183,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override"
     )
+    ap.add_argument(
+        "--study", action="store_true", help="the integrator and step study (module docstring)"
+    )
     args = ap.parse_args(argv)
+    if args.study:
+        try:
+            entries = study(args.cases, args.data)
+        except (SepmjError, FileNotFoundError) as e:
+            print(f"nesc: {e}", file=sys.stderr)
+            return 2
+        print(format_study(entries))
+        if args.json:
+            args.json.write_text(json.dumps(entries, indent=1) + "\n")
+        return 0
     try:
         rows = run(
             args.cases, tuple(args.set), args.data, None if args.no_figures else args.figures
