@@ -210,6 +210,9 @@ class Environment:
     frame (the paper case's, and the default); "wgs84" is the rotating WGS-84
     ellipsoid with J2 gravity, integrated in the Earth-centred inertial frame
     (`sepmj.physics.wgs84`; vehicle scenarios only, started from `[geodetic]`).
+    On the WGS-84 Earth latitude_deg and azimuth_deg are not used (the start's
+    place is `[geodetic]`), the air is still (wind must be false) and the Earth
+    always turns (earth_rotation must be true); gravity switches J2 gravity.
     """
 
     earth: str = "flat"

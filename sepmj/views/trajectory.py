@@ -28,8 +28,8 @@ every body also has, as NASA's NESC check cases give them
 * 6-DOF bodies: `BODY.yaw_deg`, `BODY.pitch_deg`, `BODY.roll_deg` are then the
   3-2-1 Euler angles relative to local NED (they replace the launch-frame ones),
   and `BODY.p_deg_s`, `BODY.q_deg_s`, `BODY.r_deg_s` are the body rates relative
-  to inertial space, in body axes (the same columns as on the flat Earth, where
-  the launch frame turns with the Earth; here ECI does not).
+  to inertial space, in body axes, as NESC gives them (on the flat Earth the same
+  columns are relative to the launch-site frame, which turns with the Earth).
 """
 
 from __future__ import annotations
