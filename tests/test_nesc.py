@@ -408,3 +408,15 @@ def test_the_step_study_reports_fractions_of_the_tolerances():
     assert euler["rates"] > 10.0  # semi-implicit Euler at 10 ms: 44 times the rate tolerance
     text = nesc.format_study(entries)
     assert text.splitlines()[0].startswith("case") and "NO" in text.splitlines()[2]
+
+
+def test_each_world_starts_at_its_own_geodetic_values():
+    """[geodetic]'s numbers are per-world parameters (dispersions, sweeps)."""
+    sc = _load(
+        "nesc-06", "analysis.end_after_release_s=0.1", "analysis.times_after_release_s=[0.1]"
+    )
+    ov = {"geodetic.lat_deg": np.array([0.0, 45.0]), "geodetic.alt_m": np.array([9144.0, 100.0])}
+    tr = VehicleEngine(sc, 2, ov).run().trace
+    lat, _, alt = wgs84.ecef_to_geodetic(tr["pos_m"][0, :, 0])
+    assert lat == pytest.approx([0.0, 45.0], abs=1e-12)
+    assert alt == pytest.approx([9144.0, 100.0], abs=1e-8)
