@@ -108,10 +108,11 @@ def test_unknown_name_lists_the_packaged_ones(tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["simulate", "nosuch", "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "no packaged scenario" in err and "paper, wake" in err
+    listed = ", ".join(scenario.packaged_names())
+    assert "no packaged scenario" in err and listed in err
     assert err.count("\n") == 1 and not out.exists()
     assert main(["init", "--scenario", "nosuch", str(tmp_path / "x.toml")]) == 2
-    assert "available: paper, wake" in capsys.readouterr().err
+    assert f"available: {listed}" in capsys.readouterr().err
     assert not (tmp_path / "x.toml").exists()
     # a path-like argument is a path: not found, as before
     with pytest.raises(ScenarioError, match="file not found"):
@@ -121,7 +122,12 @@ def test_unknown_name_lists_the_packaged_ones(tmp_path, capsys):
 def test_init_lists_and_writes_packaged_scenarios(tmp_path, capsys, monkeypatch):
     assert main(["init", "--list"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert [ln.split()[0] for ln in lines] == list(scenario.packaged_names()) == ["paper", "wake"]
+    names = list(scenario.packaged_names())
+    assert [ln.split()[0] for ln in lines] == names == sorted(names)
+    assert {"paper", "wake", "single", "staging", "fairing", "strapon", "paper-vehicle"} <= set(
+        names
+    )
+    assert {f"nesc-0{k}" for k in (1, 2, 3, 6, 9)} <= set(names)
     dest = tmp_path / "w.toml"
     assert main(["init", "--scenario", "wake", str(dest)]) == 0
     assert dest.read_text() == WAKE_TEXT
