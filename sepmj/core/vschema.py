@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 
 from sepmj.core.reference import Reference
 from sepmj.core.schema import (
+    Aero,
     Analysis,
     Correlation,
     Dispersion,
@@ -43,7 +44,6 @@ from sepmj.core.schema import (
     Origin,
     Separation,
     Table1,
-    Table2,
     Uncertainty,
     _nonneg,
     _pos,
@@ -99,9 +99,10 @@ class Placement:
 
 
 @dataclass(frozen=True, kw_only=True)
-class BodyAero:
+class BodyAero(Aero):
     """A body's aerodynamics: the tables of `schema.Aero` (against Mach and total
-    incidence, body axes, axisymmetric) and/or constant coefficients.
+    incidence, body axes, axisymmetric; its fields, inherited) and/or constant
+    coefficients.
 
     ref_area_m2 and ref_length_m default (0) from the body's diameter (its
     section and its diameter); moment_ref_m is a station (aft of the forward
@@ -113,23 +114,13 @@ class BodyAero:
 
     ref_area_m2: float = _nonneg(default=0.0)
     ref_length_m: float = _nonneg(default=0.0)
+    moment_ref_m: float = _nonneg(default=0.0)
     ref_span_m: float = _nonneg(default=0.0)
     ref_chord_m: float = _nonneg(default=0.0)
-    moment_ref_m: float = _nonneg(default=0.0)
-    mach: Table1 = ()
-    alpha_deg: Table1 = ()
-    ca: Table2 = ()
-    cn: Table2 = ()
-    cm: Table2 = ()
-    cmq: Table1 = ()
-    clp: Table1 = ()
-    cl0: Table1 = ()
-    ca_scale: float = _pos(default=1.0)
     cd: float = _nonneg(default=0.0)
     clp_const: float = 0.0
     cmq_const: float = 0.0
     cnr_const: float = 0.0
-    table_csv: str = ""
 
 
 @dataclass(frozen=True, kw_only=True)
