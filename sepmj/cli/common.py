@@ -59,13 +59,20 @@ def replay(args: argparse.Namespace):
     """Scenario, overrides and stored outputs of one Monte Carlo sample."""
     import numpy as np
 
-    from sepmj.uq import mcstats, store, uncertainty
+    from sepmj.uq import mcstats, store, uncertainty, vehicle
 
     src = Path(args.from_dir)
     cfg = store.CampaignConfig.load(src)
     sc = store.campaign_scenario(src, cfg)
     table = store.load_samples(src)
-    if args.worst:
+    is_vehicle = vehicle.is_vehicle(sc)
+    if args.worst and is_vehicle:  # the good sample with the smallest clearance of any pair
+        ok = ~table["failed"].astype(bool)
+        c = np.where(ok, table["any.min_clearance_m"], np.inf)
+        k = int(table["index"][int(np.argmin(c))]) if ok.any() else None
+        if k is None:
+            raise SepmjError(f"{src}: every sample failed; no worst-clearance sample")
+    elif args.worst:
         k = mcstats.worst_sample(table)
         if k is None:
             raise SepmjError(f"{src}: every sample failed; no worst-clearance sample")
@@ -76,6 +83,8 @@ def replay(args: argparse.Namespace):
     params = uncertainty.resolve(sc)
     x = table["inputs"][k]
     ov = {q.path: np.array([x[i]]) for i, q in enumerate(params)}
+    if is_vehicle:
+        return sc, ov, k, None
     return (
         sc,
         ov,
@@ -124,14 +133,22 @@ def print_stats(st: dict) -> None:
     for t, p in st["p_unsafe"].items():
         ci = f" [{p['ci95'][0]:.3g}, {p['ci95'][1]:.3g}]" if p.get("ci95") else ""
         print(f"  P(d_rel < safe distance) at +{t} s: {p['p']:.3g}{ci}")
+    for name, e in st.get("pairs", {}).items():  # a vehicle: per pair
+        m, p = e["min_clearance_m"], e["p_recontact"]
+        mc = "-" if m["mean"] is None else f"{m['mean']:.3f} (sigma {m['std']:.3f})"
+        pr = "-" if p["p"] is None else f"{p['p']:.3g}"
+        if p.get("ci95"):
+            pr += f" [{p['ci95'][0]:.3g}, {p['ci95'][1]:.3g}]"
+        print(f"  {name}: min_clearance {mc} m, P(recontact) {pr}")
     if "p_recontact" in st:
+        what = "P(recontact of any pair)" if "pairs" in st else "P(recontact)"
         p = st["p_recontact"]
         if p["p"] is None:
-            print("  P(recontact): not measured")
+            print(f"  {what}: not measured")
         elif p.get("ci95"):
-            print(f"  P(recontact): {p['p']:.3g} [{p['ci95'][0]:.3g}, {p['ci95'][1]:.3g}]")
+            print(f"  {what}: {p['p']:.3g} [{p['ci95'][0]:.3g}, {p['ci95'][1]:.3g}]")
         else:
-            print(f"  P(recontact): {p['p']:.3g} (normal approximation)")
+            print(f"  {what}: {p['p']:.3g} (normal approximation)")
 
 
 def open_cluster(args: argparse.Namespace):

@@ -40,10 +40,12 @@ def run(args: argparse.Namespace) -> int:
     st = fosm.run_fosm(sc, nthread=args.threads)
     with Staging(out) as tmp:
         (tmp / "stats.json").write_text(json.dumps(st, indent=2) + "\n")
-        uqplots.fosm_figures(tmp, st, sc.analysis.safe_distance_m)
+        if st.get("format") != "vehicle":  # the figures draw the paper case's one pair
+            uqplots.fosm_figures(tmp, st, sc.analysis.safe_distance_m)
     for line in table_warnings(st):
         print(line, file=sys.stderr)
     if not args.quiet:
         print_stats(st)
-        print(f"  wrote {out}/: stats.json, envelope.png, importance.png")
+        figures = "" if st.get("format") == "vehicle" else ", envelope.png, importance.png"
+        print(f"  wrote {out}/: stats.json{figures}")
     return 0

@@ -105,7 +105,7 @@ def add_parser(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     from sepmj.core import scenario
     from sepmj.sim.tablerange import TablesOutsideGrid
-    from sepmj.uq import runner, store
+    from sepmj.uq import runner, store, vehicle
     from sepmj.views import uqplots
 
     if args.resume:
@@ -119,9 +119,11 @@ def run(args: argparse.Namespace) -> int:
                 "--resume DIR continues a campaign: it keeps its --until, --sampler, --replicates"
             )
         out = Path(args.resume)
-        store.CampaignConfig.load(out)
+        cfg = store.CampaignConfig.load(out)
+        is_vehicle = vehicle.is_vehicle(store.campaign_scenario(out, cfg))
     else:
         base = scenario.load(args.scenario, args.set)
+        is_vehicle = vehicle.is_vehicle(base)
         u = base.uncertainty
         out = Path(args.out)
         check_writable(out)
@@ -135,6 +137,13 @@ def run(args: argparse.Namespace) -> int:
             out, base, runs, chunk, tuple(args.until), args.min_runs, args.sampler, replicates
         )
     progress = not (args.no_progress or args.quiet)
+    from sepmj.views import live
+
+    if is_vehicle and (args.rrd or live.wanted(args)):
+        raise SepmjError(
+            "--rrd and the live viewer draw the paper case's campaign; a vehicle's campaign "
+            "writes samples.npz, samples.csv and stats.json (per pair)"
+        )
     existed = out.exists()
     try:
         # Connect first: an unreachable scheduler must leave nothing behind.
@@ -158,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
                 threads=args.threads,
                 progress=progress,
                 client=client,
-                on_complete=uqplots.mc_figures,
+                on_complete=None if is_vehicle else uqplots.mc_figures,
             )
         if not complete:  # every chunk was handed out, so this is a defect, said plainly
             raise SepmjError(f"campaign {out} ended incomplete; resume it: sepmj mc --resume {out}")
@@ -175,8 +184,6 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
-    from sepmj.views import live
-
     rrd = bool(args.rrd or live.wanted(args))
     if rrd:
         from sepmj.views.campaign_record import write_campaign_recording
@@ -191,9 +198,13 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         with contextlib.redirect_stdout(text_to):
             print_stats(st)
+        figures = (
+            ""
+            if is_vehicle
+            else ", convergence.png, histograms.png, payload_drag_pdf.png, envelope.png"
+        )
         print(
-            f"  wrote {out}/: samples.npz, samples.csv, stats.json, convergence.png, "
-            "histograms.png, payload_drag_pdf.png, envelope.png"
+            f"  wrote {out}/: samples.npz, samples.csv, stats.json{figures}"
             + (", campaign.rrd (Rerun recording: rerun campaign.rrd)" if rrd else ""),
             file=text_to,
         )

@@ -73,7 +73,7 @@ def _run(args: argparse.Namespace, live) -> int:
     from sepmj.core.vschema import VehicleScenario
 
     if isinstance(sc, VehicleScenario):
-        return _run_vehicle(args, sc, out)
+        return _run_vehicle(args, sc, out, ov, k)
     sinks = live.live_sinks(args)
     eng = engine.Engine(sc, 1, ov, nthread=1)
     res = eng.run(trace=True)
@@ -134,15 +134,20 @@ def _run(args: argparse.Namespace, live) -> int:
     return 1 if res.failed[0] else 0
 
 
-def _run_vehicle(args: argparse.Namespace, sc, out: Path) -> int:
+def _run_vehicle(args: argparse.Namespace, sc, out: Path, ov=None, k=None) -> int:
     """A vehicle scenario: summary.json, trajectory.csv, vehicle.xml, the recording
     and the figures (`sepmj.views.vsummary`, `trajectory`, `vehicle_record`,
-    `vehicle_plots`)."""
+    `vehicle_plots`). ov: a campaign sample's or design point's inputs (--from)."""
     from sepmj.sim.nbody.engine import VehicleEngine
     from sepmj.views import trajectory, vsummary
 
-    res = VehicleEngine(sc, 1).run(trace=True)
+    res = VehicleEngine(sc, 1, ov or {}).run(trace=True)
     s = vsummary.summarize(res)
+    inputs = {path: float(v[0]) for path, v in (ov or {}).items()}
+    if getattr(args, "design_point", False):
+        s["design_point"] = {"from": str(args.from_dir), "inputs": inputs}
+    elif k is not None:
+        s["replay"] = {"from": str(args.from_dir), "sample": int(k), "inputs": inputs}
     written = ["summary.json", "trajectory.csv", "vehicle.xml"]
     with Staging(out) as tmp:
         (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")

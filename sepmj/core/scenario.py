@@ -117,6 +117,12 @@ def copy_inputs(
     """
     src = resolve(path)
     ov = list(overrides)
+    if not hasattr(sc, "mjcf"):  # a vehicle: its bodies' CSV tables, by absolute path
+        for b in sc.bodies:
+            csv_path = b.aero.table_csv if b.aero is not None else ""
+            if csv_path and Path(csv_path).is_absolute():
+                ov.append(f'bodies.{b.name}.aero.table_csv="{csv_path}"')
+        return src, tuple(ov)
     if Path(sc.mjcf).is_absolute():
         ov.append(f'mjcf="{sc.mjcf}"')
     for stage in AERO_STAGES:  # CSV tables next to the original file, by absolute path

@@ -9,28 +9,17 @@ import numpy as np
 from sepmj.core.errors import SepmjError
 from sepmj.core.schema import Scenario
 from sepmj.exec import worker
-from sepmj.uq import quantities, review, uncertainty
+from sepmj.uq import quantities, review, uncertainty, vehicle
 from sepmj.uq.mc import run_samples, sample_columns
 from sepmj.uq.mcstats import OUTPUT_NAMES, grid_times, outputs_at, tables_outside_grid
-
-
-def normal_below(x: float, mean: float, std: float) -> dict:
-    """P(X <= x) for X normal(mean, std): {"p", "z"}; z is None when std is 0.
-
-    A non-finite mean or std (an output that was never measured) gives p None.
-    """
-    from scipy.stats import norm
-
-    if not (np.isfinite(mean) and np.isfinite(std)):
-        return {"p": None, "z": None}
-    if std == 0:
-        return {"p": float(mean <= x), "z": None}
-    z = (x - mean) / std
-    return {"p": float(norm.cdf(z)), "z": float(z)}
+from sepmj.uq.stats import normal_below
 
 
 def run_fosm(sc: Scenario, *, nthread: int = 0) -> dict:
-    """FOSM (Eq. 7.1) of the scenario: one batch of 2P + 1 worlds; the stats.json content."""
+    """FOSM (Eq. 7.1) of the scenario: one batch of 2P + 1 worlds; the stats.json content
+    (a vehicle's, per pair: `sepmj.uq.vehicle.run_fosm`)."""
+    if vehicle.is_vehicle(sc):
+        return vehicle.run_fosm(sc, nthread=nthread)
     params = uncertainty.resolve(sc)
     if not params:
         raise SepmjError("the scenario has no [[dispersions]]: nothing to disperse")

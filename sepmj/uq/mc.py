@@ -17,7 +17,7 @@ from sepmj.core.schema import Scenario
 from sepmj.exec import worker
 from sepmj.sim import tablerange
 from sepmj.sim.engine import Engine, RunResult
-from sepmj.uq import samplers, uncertainty
+from sepmj.uq import samplers, uncertainty, vehicle
 
 # A running chunk reports its progress every this many steps.
 REPORT_EVERY_STEPS = 25
@@ -69,7 +69,10 @@ def draw_inputs(
 
 
 def sample_columns(res: RunResult) -> dict[str, np.ndarray]:
-    """Per-sample outputs of a run as named (n, ...) arrays."""
+    """Per-sample outputs of a run as named (n, ...) arrays (a vehicle's run is
+    its columns already, `sepmj.uq.vehicle`)."""
+    if isinstance(res, vehicle.VehicleColumns):
+        return dict(res)
     return {
         "d_rel_m": res.d_rel_m,
         "rel_pos_m": res.rel_pos_m,
@@ -119,7 +122,10 @@ def run_samples(
     nthread: int = 1,
     step_callback: Callable | None = None,
 ) -> RunResult:
-    """Run the samples with inputs x (n, P) as one batch."""
+    """Run the samples with inputs x (n, P) as one batch (a vehicle scenario: on
+    `VehicleEngine`, its columns, `sepmj.uq.vehicle.run_samples`)."""
+    if vehicle.is_vehicle(sc):
+        return vehicle.run_samples(sc, params, x, nthread=nthread, step_callback=step_callback)
     ov = {q.path: x[:, k] for k, q in enumerate(params)}
     return Engine(sc, len(x), ov, nthread=nthread).run(step_callback=step_callback)
 

@@ -35,6 +35,38 @@ and ``clearance`` only); or ``recontact``, ``min_clearance`` at or below
 ``analysis.recontact_threshold_m``: the engine's recontact flag. Its limit
 state is the margin
 g = value - threshold (``<``) or threshold - value (``>``): g < 0 is the event.
+
+A vehicle scenario (`sepmj.core.vschema.VehicleScenario`) senses each listed
+pair, named "A-B" (e.g. ``payload-fairing_left``), and its quantities and
+events are qualified by the pair: ``PAIR:QUANTITY`` and ``PAIR:EVENT``.
+
+=============================  ======  ==========================================
+vehicle QUANTITY               unit    meaning
+=============================  ======  ==========================================
+``PAIR:d_rel@T``               m       the pair's CG-to-CG distance at T
+``PAIR:clearance@T``           m       its surface-to-surface clearance at T
+``PAIR:min_clearance``         m       its smallest clearance once opened beyond
+                                       the recontact threshold
+``PAIR:t_reach@safe``          s       first time its safe measure (d_rel or
+                                       clearance, the pair's ``safe_measure``)
+                                       reaches its safe distance; +inf: never
+``PAIR:d_rel_end``,            m       d_rel and clearance at the end of the run
+``PAIR:clearance_end``
+``any:min_clearance``          m       the smallest min_clearance of all pairs
+=============================  ======  ==========================================
+
+T is one of ``analysis.times_after_release_s``, on the run's clock (a vehicle's
+times are). Vehicle EVENTs: ``PAIR:QUANTITY<THRESHOLD`` and ``>``, ``safe``
+the pair's safe distance (its ``safe_distance_m``, else the analysis'; the
+dispersed one when ``pairs.PAIR.safe_distance_m`` or, for a pair without its
+own, ``analysis.safe_distance_m`` is a dispersion); ``PAIR:recontact``, the
+pair's recontact flag (``PAIR:min_clearance`` at or below the threshold), and
+``any:recontact`` (or plain ``recontact``): some listed pair recontacts, i.e.
+``any:min_clearance`` at or below it. A pair that never opens keeps its
+starting clearance as its min_clearance (`sepmj.sim.nbody.watch`): its flag is
+off while its margin says "event"; the packaged vehicles' pairs open at t = 0.
+A name that is not a listed pair is an error naming the pairs; the paper
+format's quantities keep their names, without a prefix.
 """
 
 from __future__ import annotations
@@ -48,6 +80,7 @@ import numpy as np
 
 from sepmj.core.errors import SepmjError
 from sepmj.core.schema import Scenario
+from sepmj.core.vschema import VehicleScenario
 
 # (run field, samples column, unit, kind of argument, axis of rel_pos or None)
 _AT = {
@@ -100,6 +133,8 @@ class Quantity:
         index: the analysis time, window or reach column (None for plain ones).
         axis: the rel_pos axis for rel_x/y/z, else None.
         time_s: the analysis time, s (quantities at a time), else None.
+        pair: a vehicle's pair ("A-B", or "any"), else None; the column is then
+            "PAIR.FIELD" of the vehicle's samples table (`sepmj.uq.vehicle`).
     """
 
     text: str
@@ -109,6 +144,7 @@ class Quantity:
     index: int | None = None
     axis: int | None = None
     time_s: float | None = None
+    pair: str | None = None
 
     def values(self, source) -> np.ndarray:
         """(n,) the quantity of every world of a `RunResult` or samples table (dict)."""
@@ -156,8 +192,82 @@ def _time_index(t: float, sc: Scenario, where: str) -> int:
     return hits[0]
 
 
+# A vehicle pair's quantities: name -> (PairResult field, unit); those at a time first.
+_PAIR_AT = {"d_rel": ("d_rel_m", "m"), "clearance": ("clearance_at_m", "m")}
+_PAIR_PLAIN = {
+    "min_clearance": ("min_clearance_m", "m"),
+    "d_rel_end": ("d_rel_end_m", "m"),
+    "clearance_end": ("clearance_end_m", "m"),
+}
+PAIR_GRAMMAR = (
+    "PAIR:d_rel@T, PAIR:clearance@T (T an analysis time, s), PAIR:min_clearance, "
+    "PAIR:t_reach@safe, PAIR:d_rel_end, PAIR:clearance_end, any:min_clearance"
+)
+ANY = "any"
+
+
+def pair_names(sc: VehicleScenario) -> list[str]:
+    """The listed pairs' names, "A-B", in order."""
+    return [p.name for p in sc.pairs]
+
+
+def split_pair(text: str, sc: VehicleScenario) -> tuple[str, str]:
+    """(PAIR, rest) of a vehicle's "PAIR:..." text; "B-A" names the pair "A-B".
+
+    Raises:
+        SepmjError: no prefix, or one that is not a listed pair nor "any".
+    """
+    names = pair_names(sc)
+    head, colon, rest = (x.strip() for x in text.strip().partition(":"))
+    if not colon:
+        raise SepmjError(
+            f"{text.strip()!r}: a vehicle's quantities name their pair, PAIR:QUANTITY "
+            f"(e.g. {names[0] if names else 'a-b'}:min_clearance); pairs: "
+            f"{', '.join(names) or 'none listed'}"
+        )
+    if head == ANY:
+        return ANY, rest
+    for p in sc.pairs:
+        if head in (p.name, f"{p.b}-{p.a}"):
+            return p.name, rest
+    near = difflib.get_close_matches(head, names, n=1)
+    hint = f" (did you mean {near[0]}?)" if near else ""
+    raise SepmjError(
+        f"{text.strip()!r}: {head!r} is not a pair of vehicle '{sc.name}'{hint}; "
+        f"pairs: {', '.join(names) or 'none listed'}, or any"
+    )
+
+
+def _parse_pair_quantity(text: str, sc: VehicleScenario) -> Quantity:
+    s = text.strip()
+    pair, rest = split_pair(s, sc)
+    name, at, arg = (p.strip() for p in rest.partition("@"))
+    name = ALIASES.get(name, name)
+    where = f"{pair}:{rest}"
+    if pair == ANY:
+        if name == "min_clearance" and not at:
+            return Quantity("any:min_clearance", name, "m", "any.min_clearance_m", pair=ANY)
+        raise SepmjError(f"{s!r}: 'any' qualifies min_clearance and recontact only")
+    if name in _PAIR_PLAIN and not at:
+        field, unit = _PAIR_PLAIN[name]
+        return Quantity(f"{pair}:{name}", name, unit, f"{pair}.{field}", pair=pair)
+    if name in _PAIR_AT and at and arg:
+        field, unit = _PAIR_AT[name]
+        j = _time_index(_number(arg, "time", where), sc, where)
+        tj = float(sc.analysis.times_after_release_s[j])
+        return Quantity(f"{pair}:{name}@{tj:g}", name, unit, f"{pair}.{field}", j, None, tj, pair)
+    if name == "t_reach" and arg == "safe":
+        return Quantity(f"{pair}:t_reach@safe", name, "s", f"{pair}.t_reach_safe_s", pair=pair)
+    known = [*_PAIR_AT, *_PAIR_PLAIN, "t_reach"]
+    near = difflib.get_close_matches(name, known, n=1)
+    hint = f" (did you mean {near[0]}?)" if near else ""
+    raise SepmjError(f"{s!r}: {rest!r} is not a pair quantity{hint}; quantities: {PAIR_GRAMMAR}")
+
+
 def parse_quantity(text: str, sc: Scenario) -> Quantity:
     """Parse a QUANTITY against the scenario; SepmjError with one sentence if bad."""
+    if isinstance(sc, VehicleScenario):
+        return _parse_pair_quantity(text, sc)
     s = text.strip()
     name, at, arg = (p.strip() for p in s.partition("@"))
     name = ALIASES.get(name, name)
@@ -204,10 +314,30 @@ def parse_quantity(text: str, sc: Scenario) -> Quantity:
     )
 
 
+def pair_quantities(sc: VehicleScenario) -> list[Quantity]:
+    """Every quantity of a vehicle, pair by pair in the pairs' order: d_rel and
+    clearance at each analysis time, min_clearance, t_reach@safe, d_rel and
+    clearance at the end; then any:min_clearance."""
+    out = []
+    for p in sc.pairs:
+        for name in _PAIR_AT:
+            for t in sc.analysis.times_after_release_s:
+                out.append(parse_quantity(f"{p.name}:{name}@{t:g}", sc))
+        out.append(parse_quantity(f"{p.name}:min_clearance", sc))
+        out.append(parse_quantity(f"{p.name}:t_reach@safe", sc))
+        out.append(parse_quantity(f"{p.name}:d_rel_end", sc))
+        out.append(parse_quantity(f"{p.name}:clearance_end", sc))
+    if sc.pairs:
+        out.append(parse_quantity("any:min_clearance", sc))
+    return out
+
+
 def review_quantities(sc: Scenario) -> list[Quantity]:
     """Every quantity the scenario measures besides d_rel and rel_pos, in table order:
     clearance, relative angle and rate at each analysis time, each window's
-    minimum, and the reach times."""
+    minimum, and the reach times (a vehicle: `pair_quantities`)."""
+    if isinstance(sc, VehicleScenario):
+        return pair_quantities(sc)
     out = []
     for t in sc.analysis.times_after_release_s:
         for name in ("clearance", "rel_angle", "rel_rate"):
@@ -242,7 +372,9 @@ class Event:
 
     @property
     def output(self) -> str:
-        return "recontact" if self.text == "recontact" else self.quantity.name
+        if self.text == "recontact" or self.text.endswith(":recontact"):
+            return "recontact"
+        return self.quantity.name
 
     def margin(self, source, safe_m: np.ndarray | None = None) -> np.ndarray:
         """The limit state g (n,), in the quantity's unit; NaN where a world failed.
@@ -269,6 +401,8 @@ def parse_event(text: str, sc: Scenario, param_paths: list[str]) -> Event:
     Args:
         param_paths: the dispersed parameters' paths, in the order of x.
     """
+    if isinstance(sc, VehicleScenario):
+        return _parse_pair_event(text, sc, param_paths)
     s = text.strip()
     if s == "recontact":
         # the engine's flag, min_clearance <= threshold: g < 0 exactly then
@@ -296,6 +430,58 @@ def parse_event(text: str, sc: Scenario, param_paths: list[str]) -> Event:
         if SAFE_PATH in param_paths:
             return Event(s, q, below, None, param_paths.index(SAFE_PATH))
         return Event(s, q, below, float(sc.analysis.safe_distance_m), None)
+    try:
+        thr = float(thr_text)
+    except ValueError:
+        thr = math.nan
+    if not math.isfinite(thr):
+        raise SepmjError(
+            f"event {text!r}: the threshold {thr_text!r} is neither a finite number "
+            f"({q.unit}) nor 'safe'"
+        )
+    return Event(s, q, below, thr, None)
+
+
+def _parse_pair_event(text: str, sc: VehicleScenario, param_paths: list[str]) -> Event:
+    """A vehicle's EVENT: PAIR:recontact, any:recontact (or recontact), or
+    PAIR:QUANTITY<THRESHOLD / >THRESHOLD (module docstring)."""
+    s = text.strip()
+    if s == "recontact":
+        s = f"{ANY}:recontact"
+    try:
+        if s.partition(":")[2].strip() == "recontact":
+            pair, _ = split_pair(s, sc)
+            q = parse_quantity(f"{pair}:min_clearance", sc)
+            thr = float(np.nextafter(sc.analysis.recontact_threshold_m, np.inf))
+            return Event(f"{pair}:recontact", q, True, thr, None)
+        m = _EVENT.match(s)
+        if not m:
+            names = pair_names(sc)
+            ex = names[0] if names else "a-b"
+            raise SepmjError(
+                f"event {text!r} is not PAIR:QUANTITY<THRESHOLD or PAIR:QUANTITY>THRESHOLD "
+                f"(e.g. {ex}:clearance@1<2.5, {ex}:t_reach@safe>1.5) nor PAIR:recontact or "
+                f"any:recontact; quantities: {PAIR_GRAMMAR}; pairs: {', '.join(names)}"
+            )
+        q_text, op, thr_text = m.groups()
+        q = parse_quantity(q_text, sc)
+    except SepmjError as e:
+        msg = str(e)
+        raise SepmjError(msg if msg.startswith("event ") else f"event {text!r}: {msg}") from None
+    below = op == "<"
+    if thr_text == "safe":
+        if q.name not in ("d_rel", "clearance") or q.pair == ANY:
+            raise SepmjError(
+                f"event {text!r}: 'safe' is a pair's distance: use it with PAIR:d_rel or "
+                "PAIR:clearance"
+            )
+        pr = next(p for p in sc.pairs if p.name == q.pair)
+        own = f"pairs.{pr.name}.safe_distance_m"
+        if own in param_paths:
+            return Event(s, q, below, None, param_paths.index(own))
+        if pr.safe_distance_m == 0 and SAFE_PATH in param_paths:
+            return Event(s, q, below, None, param_paths.index(SAFE_PATH))
+        return Event(s, q, below, float(pr.safe_distance_m or sc.analysis.safe_distance_m), None)
     try:
         thr = float(thr_text)
     except ValueError:

@@ -22,7 +22,7 @@ from sepmj.core.errors import SepmjError
 from sepmj.core.files import atomic_savez, atomic_write_text
 from sepmj.exec.base import make_executor
 from sepmj.exec.progress import Progress
-from sepmj.uq import mc, mcstats, stopping, store, tables
+from sepmj.uq import mc, mcstats, stopping, store, tables, vehicle, vmcstats
 
 # How often the loop wakes to redraw progress while tasks run, s.
 POLL_S = 0.5
@@ -120,8 +120,12 @@ def finish_mc(out: Path, cfg: store.CampaignConfig, sc, params) -> tuple[dict, d
         **table,
         input_paths=np.array([q.path for q in params]),
     )
-    tables.write_csv(out / store.SAMPLES_CSV, table, params, sc)
-    st = mcstats.mc_stats(table, params, sc, cfg)
+    if vehicle.is_vehicle(sc):  # per pair (`sepmj.uq.vehicle`)
+        vehicle.write_csv(out / store.SAMPLES_CSV, table, params, sc)
+        st = vmcstats.mc_stats(table, params, sc, cfg)
+    else:
+        tables.write_csv(out / store.SAMPLES_CSV, table, params, sc)
+        st = mcstats.mc_stats(table, params, sc, cfg)
     if (out / store.STOP).exists():
         st["stopping"] = json.loads((out / store.STOP).read_text())
     atomic_write_text(out / store.STATS, json.dumps(st, indent=2) + "\n")

@@ -24,6 +24,7 @@ import numpy as np
 from scipy import stats as st
 from scipy.stats import qmc
 
+from sepmj.core.vschema import VehicleScenario
 from sepmj.uq import uncertainty
 from sepmj.uq.uncertainty import Param
 
@@ -165,6 +166,8 @@ STUDY_CHUNK = 1024  # worlds per engine batch: bounds memory, results do not dep
 def output_name(q) -> str:
     """A quantity's key in sensitivity.json: today's names for d_rel and the clearance
     after the stroke (d_rel_m@0.6, min_clearance_after_stroke_m), else its text."""
+    if q.pair is not None:  # a vehicle's pair quantity: PAIR:QUANTITY
+        return q.text
     if q.name == "d_rel":
         return f"d_rel_m@{q.time_s:g}"
     if q.name == "min_clearance_after_stroke":
@@ -200,9 +203,14 @@ def run_sensitivity(
     corr = uncertainty.correlation_matrix(sc)
     u = sobol_points(p, n=n, seed=seed)
     x = uncertainty.normal_to_physical(params, corr, u)
-    texts = outputs or [f"d_rel@{t:g}" for t in sc.analysis.times_after_release_s] + [
-        "min_clearance_after_stroke"
-    ]
+    if outputs:
+        texts = list(outputs)
+    elif isinstance(sc, VehicleScenario):  # each pair's smallest clearance
+        texts = [f"{pr.name}:min_clearance" for pr in sc.pairs]
+    else:
+        texts = [f"d_rel@{t:g}" for t in sc.analysis.times_after_release_s] + [
+            "min_clearance_after_stroke"
+        ]
     qs = [quantities.parse_quantity(t, sc) for t in texts]
     names = [output_name(q) for q in qs]
     if len(set(names)) < len(names):
@@ -216,7 +224,7 @@ def run_sensitivity(
     fosm = fosm_method.run_fosm(sc, nthread=nthread)
     fosm_imp = {}
     for q, name in zip(qs, names, strict=True):
-        if q.name == "d_rel":
+        if q.name == "d_rel" and q.pair is None:
             fosm_imp[name] = fosm["outputs"]["d_rel_m"][f"{q.time_s:g}"]["importance"]
         elif q.text in fosm["quantities"]:
             fosm_imp[name] = fosm["quantities"][q.text].get("importance")

@@ -128,3 +128,18 @@ def mean_ci(x: np.ndarray, level: float = 0.95) -> tuple[float, float]:
     h = z * float(np.std(x, ddof=1)) / math.sqrt(len(x))
     m = float(np.mean(x))
     return m - h, m + h
+
+
+def normal_below(x: float, mean: float, std: float) -> dict:
+    """P(X <= x) for X normal(mean, std): {"p", "z"}; z is None when std is 0.
+
+    A non-finite mean or std (an output that was never measured) gives p None.
+    """
+    from scipy.stats import norm
+
+    if not (np.isfinite(mean) and np.isfinite(std)):
+        return {"p": None, "z": None}
+    if std == 0:
+        return {"p": float(mean <= x), "z": None}
+    z = (x - mean) / std
+    return {"p": float(norm.cdf(z)), "z": float(z)}

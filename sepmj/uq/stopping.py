@@ -39,6 +39,7 @@ from scipy import stats as st
 
 from sepmj.core.errors import SepmjError
 from sepmj.core.schema import Scenario
+from sepmj.core.vschema import VehicleScenario
 from sepmj.uq import quantities, stats
 from sepmj.uq.quantities import Event, Quantity
 
@@ -104,6 +105,12 @@ def parse_target(text: str, times_s: tuple[float, ...], sc: Scenario | None = No
         general = _parse_general(text, lhs, rel, sc)
         if general is not None:
             return general
+        if isinstance(sc, VehicleScenario):
+            raise SepmjError(
+                f"{where}: a vehicle's targets are mean:PAIR:QUANTITY=REL, std:PAIR:QUANTITY=REL, "
+                "p:PAIR:EVENT=REL or p_recontact=REL (any pair), e.g. "
+                "mean:payload-fairing_left:min_clearance=2% (README 'Quantities and events')"
+            )
     m = re.fullmatch(r"(mean|std)\s*:\s*(\w+)\s*@\s*(\S+)|(p_unsafe)\s*@\s*(\S+)", lhs)
     if m is None:
         kind = re.split(r"[:@]", lhs)[0]
@@ -139,7 +146,10 @@ def _parse_general(text: str, lhs: str, rel: float, sc: Scenario) -> Target | No
         if kind == "p":
             safe_path = quantities.SAFE_PATH
             paths = [d.path for d in sc.dispersions]
-            ev = quantities.parse_event(rest, sc, [safe_path] if safe_path in paths else [])
+            if isinstance(sc, VehicleScenario):  # a pair's own safe distance may be dispersed
+                ev = quantities.parse_event(rest, sc, paths)
+            else:
+                ev = quantities.parse_event(rest, sc, [safe_path] if safe_path in paths else [])
             return Target(text, "p", None, None, rel, event=ev)
         q = quantities.parse_quantity(rest, sc)
     except SepmjError as e:
@@ -250,6 +260,8 @@ def evaluate(
         event = table["recontact"].astype(bool)
     elif target.kind == "p":
         ev = target.event
+        if ev.threshold_param is not None and ev.quantity.pair is not None:
+            safe_m = table["inputs"][:, ev.threshold_param]  # a vehicle's: by input column
         g = ev.margin(table, safe_m if ev.threshold_param is not None else None)
         with np.errstate(invalid="ignore"):
             event = g < 0

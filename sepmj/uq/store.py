@@ -19,7 +19,7 @@ from sepmj.core import scenario as scn
 from sepmj.core.errors import SepmjError
 from sepmj.core.files import SCENARIO_COPY, atomic_savez, create_run_dir, read_config, write_config
 from sepmj.core.schema import Scenario
-from sepmj.uq import stopping, uncertainty
+from sepmj.uq import stopping, uncertainty, vehicle
 
 CONFIG = "campaign.json"
 CHUNKS = "chunks"
@@ -87,7 +87,10 @@ def check_new(
 ) -> None:
     """The checks `prepare` makes before writing anything, for callers that
     must fail early (before connecting to a cluster)."""
-    from sepmj.sim.model import build
+    if vehicle.is_vehicle(sc):
+        from sepmj.sim.nbody.build import build
+    else:
+        from sepmj.sim.model import build
 
     build(sc)  # the MJCF has every element the engine needs, each CG lies in its stage
     if not sc.dispersions:
@@ -218,12 +221,16 @@ def plan(out: Path, max_chunks: int | None = None) -> Plan:
     if (out / STOP).exists():
         todo = []
     done_samples = cfg.runs - sum(b - a for a, b in todo)
-    nsteps = int(
-        np.ceil(
-            (sc.clamp.release_time_s + sc.analysis.end_after_release_s) / sc.integration.timestep_s
-            - 1e-9
+    if vehicle.is_vehicle(sc):
+        nsteps = vehicle.nsteps(sc)
+    else:
+        nsteps = int(
+            np.ceil(
+                (sc.clamp.release_time_s + sc.analysis.end_after_release_s)
+                / sc.integration.timestep_s
+                - 1e-9
+            )
         )
-    )
     todo = todo[:max_chunks] if max_chunks is not None else todo
     return Plan(out, cfg, sc, uncertainty.resolve(sc), todo, done_samples, nsteps)
 

@@ -27,7 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import special
 
+from sepmj.core import vpaths
 from sepmj.core.schema import Dispersion, Scenario, get_path
+from sepmj.core.vschema import VehicleScenario
 
 # FOSM step: +-1 sigma. Central differences are exact for quadratics at any
 # step, and a step of one sigma measures the curvature over the bulk of the
@@ -134,8 +136,14 @@ def resolve(sc: Scenario) -> list[Param]:
     return out
 
 
+def scenario_value(sc: Scenario | VehicleScenario, path: str):
+    """The value at a dotted path of either format: by name (`sepmj.core.vpaths`)
+    in a vehicle scenario, as today in the paper format."""
+    return vpaths.get_path(sc, path) if isinstance(sc, VehicleScenario) else get_path(sc, path)
+
+
 def _resolve_one(sc: Scenario, d: Dispersion) -> Param:
-    nominal = float(get_path(sc, d.path)) if d.nominal is None else float(d.nominal)
+    nominal = float(scenario_value(sc, d.path)) if d.nominal is None else float(d.nominal)
     label = d.label or d.path
     if d.law == "uniform":
         hw = d.half_width if d.half_width is not None else abs(nominal) * d.half_width_pct / 100

@@ -21,7 +21,7 @@ aerodynamic scales, the separation state) into the engine's arrays.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import mujoco
 import numpy as np
@@ -255,7 +255,14 @@ class VehicleEngine:
         mujoco.mj_kinematics(model, d)
         masses = np.stack([self.value(f"bodies.{b}.mass_kg") for b in sc.body_names], 1)
         coms = np.array([d.xipos[c.body[b]] for b in sc.body_names])
-        cg = (masses @ coms) / masses.sum(1, keepdims=True)  # (N, 3)
+        # body by body, not a matrix product: BLAS rounds differently with the
+        # batch's size, and a world must not depend on its batch (a Monte Carlo
+        # chunk is a pure function of its samples)
+        m_sum, m_r = np.zeros((self.n, 1)), np.zeros((self.n, 3))
+        for k in range(len(sc.body_names)):
+            m_sum += masses[:, k : k + 1]
+            m_r += masses[:, k : k + 1] * coms[k]
+        cg = m_r / m_sum  # (N, 3)
         for k, b in enumerate(sc.body_names):
             i, a, dv = c.body[b], c.qpos_adr[b], c.qvel_adr[b]
             r_origin = d.xpos[i] - cg  # body frame origin from the CG, stack frame
@@ -276,8 +283,16 @@ class VehicleEngine:
 
     # ------------------------------------------------------------------ run
 
-    def run(self, trace: bool = True) -> VehicleResult:
-        """Fly every world from t = 0 to analysis.end_after_release_s."""
+    def run(
+        self, trace: bool = True, step_callback: Callable[[int, int], None] | None = None
+    ) -> VehicleResult:
+        """Fly every world from t = 0 to analysis.end_after_release_s.
+
+        Args:
+            trace: keep the bodies' states every trace interval.
+            step_callback: called as step_callback(k, steps) after step k (from 1; a
+                campaign's progress and stop requests); it does not change results.
+        """
         sc, c, n = self.sc, self.compiled, self.n
         m = c.model
         dt = m.opt.timestep
@@ -359,6 +374,8 @@ class VehicleEngine:
                 failed[w] = True
                 fail_t[w] = t + dt
                 fail_reason[w] = errors.get(int(w), "state not finite (diverged)")
+            if step_callback is not None:
+                step_callback(k + 1, steps)
         for name, ts in released_at.items():
             if np.isfinite(ts[0]):
                 events.append((float(ts[0]), f"{name} released"))
