@@ -40,7 +40,9 @@ def add_parser(sub) -> None:
         metavar="QUANTITY",
         help="a quantity to analyse, e.g. d_rel@3, clearance@0.6, rel_angle@0.6 or "
         "t_reach@safe (repeatable; default: d_rel at every analysis time and "
-        "min_clearance_after_stroke; grammar: README 'Quantities and events')",
+        "min_clearance_after_stroke; on a vehicle, a quantity of a pair, e.g. "
+        "payload-fairing_left:clearance@1, default each pair's min_clearance; grammar: "
+        "README 'Quantities and events')",
     )
     p.set_defaults(func=run)
 
