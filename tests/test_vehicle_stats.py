@@ -194,6 +194,15 @@ def test_reliability_on_a_pair_event(tmp_path, capsys, method):
     assert set(r["design_point"]) == {d.path for d in scenario.load("fairing").dispersions}
     if method == "is":
         assert r["is"]["runs"] == 8 and r["ci95"] is not None
+        return
+    # the design point replays with its inputs: it lies on the limit state (nominal 0.46 m)
+    dp = tmp_path / "dp"
+    rc = main(["simulate", "--from", str(out), "--design-point", "--out", str(dp), "--quiet"])
+    assert rc == 0
+    s = json.loads((dp / "summary.json").read_text())
+    assert s["design_point"]["inputs"] == r["design_point"]
+    pair = next(p for p in s["pairs"] if p["name"] == LEFT)
+    assert abs(pair["clearance_at_m"][1] - 0.45) < 1e-3
 
 
 def test_sensitivity_on_a_pair_quantity(tmp_path, capsys):
