@@ -16,7 +16,7 @@ import pytest
 from sepmj.cli.main import main
 from sepmj.core import scenario
 from sepmj.core.errors import SepmjError
-from sepmj.uq import quantities, runner, stopping, store, uncertainty
+from sepmj.uq import fosm, quantities, runner, stopping, store, uncertainty
 from sepmj.uq.mcstats import safe_distance
 
 SHORT = ["analysis.end_after_release_s=0.8", "analysis.times_after_release_s=[0.5,0.8]"]
@@ -232,3 +232,16 @@ def test_bad_pair_exits_2_with_one_line(tmp_path, capsys, argv):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "payload-fairing_left" in err
     assert not out.exists()
+
+
+def test_a_dispersion_the_engine_takes_the_same_everywhere_is_refused(tmp_path, capsys):
+    lat = '[[dispersions]]\npath = "environment.latitude_deg"\nlaw = "normal"\nthree_sigma = 1.0'
+    f = tmp_path / "fairing_lat.toml"
+    f.write_text(scenario.resolve("fairing").read_text() + "\n" + lat + "\n")
+    out = tmp_path / "mc"
+    assert main(["mc", str(f), *SETS, "--runs", "2", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "environment.latitude_deg" in err
+    assert not out.exists()
+    with pytest.raises(SepmjError, match="same in every world"):
+        fosm.run_fosm(scenario.load(f, SHORT), nthread=1)

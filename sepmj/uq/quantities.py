@@ -57,9 +57,8 @@ vehicle QUANTITY               unit    meaning
 
 T is one of ``analysis.times_after_release_s``, on the run's clock (a vehicle's
 times are). Vehicle EVENTs: ``PAIR:QUANTITY<THRESHOLD`` and ``>``, ``safe``
-the pair's safe distance (its ``safe_distance_m``, else the analysis'; the
-dispersed one when ``pairs.PAIR.safe_distance_m`` or, for a pair without its
-own, ``analysis.safe_distance_m`` is a dispersion); ``PAIR:recontact``, the
+the pair's safe distance (its ``safe_distance_m``, else the analysis'; fixed:
+the vehicle engine takes no safe distance per world); ``PAIR:recontact``, the
 pair's recontact flag (``PAIR:min_clearance`` at or below the threshold), and
 ``any:recontact`` (or plain ``recontact``): some listed pair recontacts, i.e.
 ``any:min_clearance`` at or below it. A pair that never opens keeps its
@@ -444,7 +443,8 @@ def parse_event(text: str, sc: Scenario, param_paths: list[str]) -> Event:
 
 def _parse_pair_event(text: str, sc: VehicleScenario, param_paths: list[str]) -> Event:
     """A vehicle's EVENT: PAIR:recontact, any:recontact (or recontact), or
-    PAIR:QUANTITY<THRESHOLD / >THRESHOLD (module docstring)."""
+    PAIR:QUANTITY<THRESHOLD / >THRESHOLD (module docstring). param_paths: unused
+    (no threshold of a vehicle's event is dispersed)."""
     s = text.strip()
     if s == "recontact":
         s = f"{ANY}:recontact"
@@ -475,12 +475,8 @@ def _parse_pair_event(text: str, sc: VehicleScenario, param_paths: list[str]) ->
                 f"event {text!r}: 'safe' is a pair's distance: use it with PAIR:d_rel or "
                 "PAIR:clearance"
             )
+        # fixed: the vehicle engine takes no safe distance per world (it is not dispersed)
         pr = next(p for p in sc.pairs if p.name == q.pair)
-        own = f"pairs.{pr.name}.safe_distance_m"
-        if own in param_paths:
-            return Event(s, q, below, None, param_paths.index(own))
-        if pr.safe_distance_m == 0 and SAFE_PATH in param_paths:
-            return Event(s, q, below, None, param_paths.index(SAFE_PATH))
         return Event(s, q, below, float(pr.safe_distance_m or sc.analysis.safe_distance_m), None)
     try:
         thr = float(thr_text)

@@ -146,10 +146,7 @@ def _parse_general(text: str, lhs: str, rel: float, sc: Scenario) -> Target | No
         if kind == "p":
             safe_path = quantities.SAFE_PATH
             paths = [d.path for d in sc.dispersions]
-            if isinstance(sc, VehicleScenario):  # a pair's own safe distance may be dispersed
-                ev = quantities.parse_event(rest, sc, paths)
-            else:
-                ev = quantities.parse_event(rest, sc, [safe_path] if safe_path in paths else [])
+            ev = quantities.parse_event(rest, sc, [safe_path] if safe_path in paths else [])
             return Target(text, "p", None, None, rel, event=ev)
         q = quantities.parse_quantity(rest, sc)
     except SepmjError as e:
@@ -260,8 +257,6 @@ def evaluate(
         event = table["recontact"].astype(bool)
     elif target.kind == "p":
         ev = target.event
-        if ev.threshold_param is not None and ev.quantity.pair is not None:
-            safe_m = table["inputs"][:, ev.threshold_param]  # a vehicle's: by input column
         g = ev.margin(table, safe_m if ev.threshold_param is not None else None)
         with np.errstate(invalid="ignore"):
             event = g < 0

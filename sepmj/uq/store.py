@@ -89,6 +89,9 @@ def check_new(
     must fail early (before connecting to a cluster)."""
     if vehicle.is_vehicle(sc):
         from sepmj.sim.nbody.build import build
+        from sepmj.sim.nbody.engine import check_per_world
+
+        check_per_world([d.path for d in sc.dispersions])  # before anything is written
     else:
         from sepmj.sim.model import build
 

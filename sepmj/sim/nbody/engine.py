@@ -40,6 +40,43 @@ from sepmj.sim.sims import BatchSim, LoopSim
 
 # Fields of a body that go into the model per world.
 _MASS_FIELDS = ("mass_kg", "ixx_kg_m2", "iyy_kg_m2", "izz_kg_m2")
+_AERO_FIELDS = (
+    "ref_area_m2", "ref_length_m", "ref_span_m", "ref_chord_m", "moment_ref_m", "ca_scale", "cd",
+    "clp_const", "cmq_const", "cnr_const",
+)  # fmt: skip
+# The fields of each named array that the engine reads per world (`VehicleEngine.value`);
+# every other numeric path is read from the scenario, the same in every world.
+PER_WORLD = {
+    "bodies": frozenset((*_MASS_FIELDS, *(f"aero.{f}" for f in _AERO_FIELDS))),
+    "springs": frozenset(("stiffness_n_m", "compression_m")),
+    "thrusters": frozenset(("start_time_s", "scale")),
+    "joints": frozenset(("torque_n_m", "engage_time_s", "release_time_s")),
+    "welds": frozenset(("release_time_s",)),
+}
+
+
+def check_per_world(paths) -> None:
+    """SepmjError for the first path that cannot vary between worlds: one that
+    changes the geometry, or one the engine reads from the scenario alone."""
+    for p in paths:
+        if ".geometry." in p or ".placement." in p or p.startswith("sites.") or ".x_cg_m" in p:
+            raise SepmjError(f"'{p}' changes the geometry: it cannot vary between worlds")
+        if not varies_per_world(p):  # it would be read from the scenario, silently
+            raise SepmjError(
+                f"'{p}' is the same in every world of the vehicle engine: it cannot vary "
+                "between worlds (a dispersion); what can: separation.*, and per body, "
+                "spring, thruster, joint and weld: "
+                + "; ".join(f"{k}.NAME.{{{','.join(sorted(v))}}}" for k, v in PER_WORLD.items())
+            )
+
+
+def varies_per_world(path: str) -> bool:
+    """Whether the engine takes a numeric path's value per world (an override, a
+    dispersion): the separation state and the `PER_WORLD` fields."""
+    parts = path.split(".")
+    if parts[0] == "separation":
+        return True
+    return len(parts) >= 3 and ".".join(parts[2:]) in PER_WORLD.get(parts[0], ())
 
 
 class VehicleEngine:
@@ -71,9 +108,7 @@ class VehicleEngine:
                 raise SepmjError(f"'{p}' is not a numeric parameter of vehicle '{sc.name}'")
             a = np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
             self.overrides[p] = a
-        for p in self.overrides:
-            if ".geometry." in p or ".placement." in p or p.startswith("sites.") or ".x_cg_m" in p:
-                raise SepmjError(f"'{p}' changes the geometry: it cannot vary between worlds")
+        check_per_world(self.overrides)
         self.sc, self.n, self.nthread, self.loop = sc, n, nthread, loop
         self.compiled: Compiled = build(sc)
 
