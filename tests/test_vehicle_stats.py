@@ -16,7 +16,7 @@ import pytest
 from sepmj.cli.main import main
 from sepmj.core import scenario
 from sepmj.core.errors import SepmjError
-from sepmj.uq import fosm, quantities, runner, stopping, store, uncertainty
+from sepmj.uq import fosm, quantities, runner, stopping, store, uncertainty, vehicle, vmcstats
 from sepmj.uq.mcstats import safe_distance
 
 SHORT = ["analysis.end_after_release_s=0.8", "analysis.times_after_release_s=[0.5,0.8]"]
@@ -149,6 +149,29 @@ def test_mc_chunking_and_resume_bit_identical(campaigns):
         assert set(za.files) == set(zb.files)
         for k in za.files:
             assert za[k].tobytes() == zb[k].tobytes(), k
+
+
+def test_failed_samples_are_counted_with_their_inputs(campaigns, fairing, tmp_path):
+    out, _ = campaigns
+    table = store.load_samples(out)
+    table["failed"] = table["failed"].copy()
+    table["failed"][1] = True
+    table["fail_reason"] = table["fail_reason"].copy()
+    table["fail_reason"][1] = "state not finite (diverged)"
+    for k in [k for k in table if k.startswith(LEFT + ".") and table[k].dtype != bool]:
+        table[k] = table[k].astype(float)  # a failed world's readings are NaN
+        table[k][1] = np.nan
+    params = uncertainty.resolve(fairing)
+    st = vmcstats.mc_stats(table, params, fairing, store.CampaignConfig.load(out))
+    assert st["failed"] == 1
+    (f,) = st["failed_samples"]
+    assert f["index"] == 1 and set(f["inputs"]) == {q.path for q in params}
+    assert st["pairs"][LEFT]["min_clearance_m"]["n"] == 5
+    assert st["pairs"][LEFT]["p_recontact"]["n"] == 5
+    vehicle.write_csv(tmp_path / "s.csv", table, params, fairing)
+    with open(tmp_path / "s.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert rows[1]["failed"] == "1" and rows[1]["fail_reason"] == "state not finite (diverged)"
 
 
 def test_until_takes_pair_targets(campaigns, fairing):
