@@ -39,6 +39,7 @@ from scipy import stats as st
 
 from sepmj.core.errors import SepmjError
 from sepmj.core.schema import Scenario
+from sepmj.core.vschema import VehicleScenario
 from sepmj.uq import quantities, stats
 from sepmj.uq.quantities import Event, Quantity
 
@@ -104,6 +105,12 @@ def parse_target(text: str, times_s: tuple[float, ...], sc: Scenario | None = No
         general = _parse_general(text, lhs, rel, sc)
         if general is not None:
             return general
+        if isinstance(sc, VehicleScenario):
+            raise SepmjError(
+                f"{where}: a vehicle's targets are mean:PAIR:QUANTITY=REL, std:PAIR:QUANTITY=REL, "
+                "p:PAIR:EVENT=REL or p_recontact=REL (any pair), e.g. "
+                "mean:payload-fairing_left:min_clearance=2% (README 'Quantities and events')"
+            )
     m = re.fullmatch(r"(mean|std)\s*:\s*(\w+)\s*@\s*(\S+)|(p_unsafe)\s*@\s*(\S+)", lhs)
     if m is None:
         kind = re.split(r"[:@]", lhs)[0]

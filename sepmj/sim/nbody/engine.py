@@ -21,7 +21,7 @@ aerodynamic scales, the separation state) into the engine's arrays.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import mujoco
 import numpy as np
@@ -40,6 +40,61 @@ from sepmj.sim.sims import BatchSim, LoopSim
 
 # Fields of a body that go into the model per world.
 _MASS_FIELDS = ("mass_kg", "ixx_kg_m2", "iyy_kg_m2", "izz_kg_m2")
+_AERO_FIELDS = (
+    "ref_area_m2", "ref_length_m", "ref_span_m", "ref_chord_m", "moment_ref_m", "ca_scale", "cd",
+    "clp_const", "cmq_const", "cnr_const",
+)  # fmt: skip
+# The fields of each named array that the engine reads per world (`VehicleEngine.value`);
+# every other numeric path is read from the scenario, the same in every world.
+PER_WORLD = {
+    "bodies": frozenset((*_MASS_FIELDS, *(f"aero.{f}" for f in _AERO_FIELDS))),
+    "springs": frozenset(("stiffness_n_m", "compression_m")),
+    "thrusters": frozenset(("start_time_s", "scale")),
+    "joints": frozenset(("torque_n_m", "engage_time_s", "release_time_s")),
+    "welds": frozenset(("release_time_s",)),
+    "parachutes": frozenset(
+        (
+            "eject_time_s",
+            "mortar_speed_m_s",
+            "bag_cd_s_m2",
+            "reefed_cd_s_m2",
+            "full_cd_s_m2",
+            "disreef_time_s",
+            "reefed_fill_time_s",
+            "full_fill_time_s",
+            "fill_exponent",
+            "cd_s_scale",
+            "riser_length_m",
+            "riser_stiffness_n_m",
+            "riser_damping_ratio",
+        )
+    ),  # fmt: skip
+}
+
+
+def check_per_world(paths) -> None:
+    """SepmjError for the first path that cannot vary between worlds: one that
+    changes the geometry, or one the engine reads from the scenario alone."""
+    for p in paths:
+        if ".geometry." in p or ".placement." in p or p.startswith("sites.") or ".x_cg_m" in p:
+            raise SepmjError(f"'{p}' changes the geometry: it cannot vary between worlds")
+        if not varies_per_world(p):  # it would be read from the scenario, silently
+            raise SepmjError(
+                f"'{p}' is the same in every world of the vehicle engine: it cannot vary "
+                "between worlds (a dispersion); what can: separation.*, geodetic.*, and per body, "
+                "spring, thruster, joint, weld and parachute: "
+                + "; ".join(f"{k}.NAME.{{{','.join(sorted(v))}}}" for k, v in PER_WORLD.items())
+            )
+
+
+def varies_per_world(path: str) -> bool:
+    """Whether the engine takes a numeric path's value per world (an override, a
+    dispersion): the start state ([separation], or [geodetic] on the WGS-84
+    Earth) and the `PER_WORLD` fields."""
+    parts = path.split(".")
+    if parts[0] in ("separation", "geodetic"):
+        return True
+    return len(parts) >= 3 and ".".join(parts[2:]) in PER_WORLD.get(parts[0], ())
 
 
 class VehicleEngine:
@@ -71,9 +126,7 @@ class VehicleEngine:
                 raise SepmjError(f"'{p}' is not a numeric parameter of vehicle '{sc.name}'")
             a = np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()
             self.overrides[p] = a
-        for p in self.overrides:
-            if ".geometry." in p or ".placement." in p or p.startswith("sites.") or ".x_cg_m" in p:
-                raise SepmjError(f"'{p}' changes the geometry: it cannot vary between worlds")
+        check_per_world(self.overrides)
         self.sc, self.n, self.nthread, self.loop = sc, n, nthread, loop
         self.compiled: Compiled = build(sc)
 
@@ -110,6 +163,12 @@ class VehicleEngine:
                 ls[:, t, 0] = c.spring_length0_m[s.name] + self.value(
                     f"springs.{s.name}.compression_m"
                 )
+        if any(p.startswith("parachutes.") for p in self.overrides):  # the risers
+            k, ls = sim.field("tendon_stiffness"), sim.field("tendon_lengthspring")
+            for pc in self.sc.parachutes:
+                t = c.tendon[f"{pc.name}_riser"]
+                k[:, t] = self.value(f"parachutes.{pc.name}.riser_stiffness_n_m")
+                ls[:, t, 1] = self.value(f"parachutes.{pc.name}.riser_length_m")
         sim.set_const()
         return sim
 
@@ -287,7 +346,14 @@ class VehicleEngine:
         mujoco.mj_kinematics(model, d)
         masses = np.stack([self.value(f"bodies.{b}.mass_kg") for b in sc.body_names], 1)
         coms = np.array([d.xipos[c.body[b]] for b in sc.body_names])
-        cg = (masses @ coms) / masses.sum(1, keepdims=True)  # (N, 3)
+        # body by body, not a matrix product: BLAS rounds differently with the
+        # batch's size, and a world must not depend on its batch (a Monte Carlo
+        # chunk is a pure function of its samples)
+        m_sum, m_r = np.zeros((self.n, 1)), np.zeros((self.n, 3))
+        for k in range(len(sc.body_names)):
+            m_sum += masses[:, k : k + 1]
+            m_r += masses[:, k : k + 1] * coms[k]
+        cg = m_r / m_sum  # (N, 3)
         for k, b in enumerate(sc.body_names):
             i, a, dv = c.body[b], c.qpos_adr[b], c.qvel_adr[b]
             r_origin = d.xpos[i] - cg  # body frame origin from the CG, stack frame
@@ -308,11 +374,18 @@ class VehicleEngine:
 
     # ------------------------------------------------------------------ run
 
-    def run(self, trace: bool = True, inputs: list | None = None) -> VehicleResult:
+    def run(
+        self,
+        trace: bool = True,
+        step_callback: Callable[[int, int], None] | None = None,
+        inputs: list | None = None,
+    ) -> VehicleResult:
         """Fly every world from t = 0 to analysis.end_after_release_s.
 
         Args:
-            trace: record the time series.
+            trace: keep the bodies' states every trace interval.
+            step_callback: called as step_callback(k, steps) after step k (from 1; a
+                campaign's progress and stop requests); it does not change results.
             inputs: a list to append each step's (eq_active, xfrc_applied) to,
                 copies: what MuJoCo was given (a benchmark replays them to time
                 MuJoCo alone on the same trajectory, `tools/bench_bodies.py`).
@@ -440,6 +513,8 @@ class VehicleEngine:
                 failed[w] = True
                 fail_t[w] = t + dt
                 fail_reason[w] = errors.get(int(w), "state not finite (diverged)")
+            if step_callback is not None:
+                step_callback(k + 1, steps)
         chute_names = {p.name for p in sc.parachutes}
         for name, ts in released_at.items():
             if np.isfinite(ts[0]):
