@@ -23,7 +23,13 @@ from sepmj.core.validation import (
     _validate_dispersions,
     validate_earth,
 )
-from sepmj.core.vschema import JOINT_KINDS, NOSES, RATES_WRT, SHAPES, Body, VehicleScenario
+from sepmj.core.vmechanisms import (
+    _unknown,
+    _validate_mechanisms,
+    _validate_pairs,
+    _validate_parachutes,
+)
+from sepmj.core.vschema import NOSES, RATES_WRT, SHAPES, Body, VehicleScenario
 
 # A site or CG may sit this far outside its body's outline (a spring seat on a
 # face, a CG on a thin shell's midline): about a wall's thickness, m.
@@ -170,186 +176,6 @@ def _sites(sc: VehicleScenario, names: dict[str, int], fname: str) -> dict[str, 
             )
         out[s.name] = s.body
     return out
-
-
-_PLURAL = {"body": "bodies", "site": "sites"}
-
-
-def _unknown(fname: str, key: str, what: str, name: str, known) -> ScenarioError:
-    import difflib
-
-    close = difflib.get_close_matches(name, list(known), n=1)
-    hint = f"; did you mean '{close[0]}'?" if close else ""
-    return ScenarioError(
-        fname,
-        key,
-        f"unknown {what} '{name}'{hint} (the vehicle's {_PLURAL[what]}: {', '.join(known)})",
-    )
-
-
-def _validate_mechanisms(sc, names, sites, fname) -> None:
-    mech: set[str] = set()
-
-    def named(sec: str, i: int, name: str) -> str:
-        key = f"{sec}.{name}"
-        if name in mech:
-            raise ScenarioError(fname, f"{key}.name", f"there is already a mechanism '{name}'")
-        mech.add(name)
-        return key
-
-    for i, w in enumerate(sc.welds):
-        key = named("welds", i, w.name)
-        for side in ("body_a", "body_b"):
-            if getattr(w, side) not in names:
-                raise _unknown(fname, f"{key}.{side}", "body", getattr(w, side), names)
-        if w.body_a == w.body_b:
-            raise ScenarioError(fname, f"{key}.body_b", "a weld holds two different bodies")
-    for i, j in enumerate(sc.joints):
-        key = named("joints", i, j.name)
-        for side in ("body", "parent"):
-            if getattr(j, side) not in names:
-                raise _unknown(fname, f"{key}.{side}", "body", getattr(j, side), names)
-        if j.body == j.parent:
-            raise ScenarioError(fname, f"{key}.parent", "a joint pins a body to another body")
-        if j.kind not in JOINT_KINDS:
-            raise ScenarioError(fname, f"{key}.kind", f"must be one of {', '.join(JOINT_KINDS)}")
-        if sc.bodies[names[j.body]].dof != 6:
-            raise ScenarioError(fname, f"{key}.body", "a joint turns a 6-DOF body")
-        if j.site not in sites:
-            raise _unknown(fname, f"{key}.site", "site", j.site, sites)
-        if sites[j.site] != j.body:
-            raise ScenarioError(
-                fname, f"{key}.site", f"site '{j.site}' is on '{sites[j.site]}', not on '{j.body}'"
-            )
-        if j.kind == "hinge":
-            if len(j.axis) != 3 or math.hypot(*j.axis) < 1e-9:
-                raise ScenarioError(
-                    fname, f"{key}.axis", "a hinge needs an axis: three numbers, not all zero"
-                )
-        elif j.release_angle_deg:
-            raise ScenarioError(
-                fname, f"{key}.release_angle_deg", "only a hinge releases at an angle"
-            )
-        elif j.torque_n_m:
-            raise ScenarioError(
-                fname, f"{key}.torque_n_m", "only a hinge has a torque about its axis"
-            )
-        if j.release_time_s <= j.engage_time_s:
-            raise ScenarioError(fname, f"{key}.release_time_s", "must come after engage_time_s")
-    for i, s in enumerate(sc.springs):
-        key = named("springs", i, s.name)
-        for side in ("site_a", "site_b"):
-            if getattr(s, side) not in sites:
-                raise _unknown(fname, f"{key}.{side}", "site", getattr(s, side), sites)
-        if sites[s.site_a] == sites[s.site_b]:
-            raise ScenarioError(fname, f"{key}.site_b", "a spring acts between two bodies")
-    for i, t in enumerate(sc.thrusters):
-        key = named("thrusters", i, t.name)
-        if t.body not in names:
-            raise _unknown(fname, f"{key}.body", "body", t.body, names)
-        if t.site not in sites:
-            raise _unknown(fname, f"{key}.site", "site", t.site, sites)
-        if sites[t.site] != t.body:
-            raise ScenarioError(
-                fname, f"{key}.site", f"site '{t.site}' is on '{sites[t.site]}', not on '{t.body}'"
-            )
-        if len(t.direction) != 3 or math.hypot(*t.direction) < 1e-9:
-            raise ScenarioError(fname, f"{key}.direction", "needs three numbers, not all zero")
-        if len(t.time_s) < 2 or not _increasing(t.time_s):
-            raise ScenarioError(
-                fname,
-                f"{key}.time_s",
-                "needs >= 2 strictly increasing times (s after start_time_s)",
-            )
-        if len(t.thrust_n) != len(t.time_s):
-            raise ScenarioError(
-                fname, f"{key}.thrust_n", f"needs {len(t.time_s)} values, one per time"
-            )
-        if any(not (v >= 0 and math.isfinite(v)) for v in t.thrust_n):
-            raise ScenarioError(
-                fname,
-                f"{key}.thrust_n",
-                "thrust must be >= 0: a retro-rocket points its direction aft",
-            )
-
-
-def _validate_parachutes(sc, names, sites, fname) -> None:
-    canopies: set[str] = set()
-    mech = {m.name for sec in (sc.welds, sc.joints, sc.springs, sc.thrusters) for m in sec}
-    for p in sc.parachutes:
-        key = f"parachutes.{p.name}"
-        if sc.environment.earth != "flat":
-            raise ScenarioError(
-                fname,
-                key,
-                "parachutes fly on the flat Earth model only for now (environment.earth)",
-            )
-        if p.name in mech:
-            raise ScenarioError(fname, f"{key}.name", f"there is already a mechanism '{p.name}'")
-        mech.add(p.name)
-        for side in ("body", "carrier"):
-            if getattr(p, side) not in names:
-                raise _unknown(fname, f"{key}.{side}", "body", getattr(p, side), names)
-        b = sc.bodies[names[p.body]]
-        if b.dof != 3:
-            raise ScenarioError(
-                fname, f"{key}.body", f"'{p.body}' must be a 3-DOF body (dof = 3): a canopy"
-            )
-        if p.body == p.carrier or p.body in canopies:
-            raise ScenarioError(
-                fname, f"{key}.body", f"'{p.body}' is already a canopy or the carrier"
-            )
-        canopies.add(p.body)
-        if b.geometry is not None and b.geometry.collision:
-            raise ScenarioError(
-                fname, f"{key}.body",
-                f"'{p.body}' rides stowed inside '{p.carrier}': "
-                "give its geometry collision = false",
-            )  # fmt: skip
-        for side in ("stowage_site", "attach_site"):
-            s = getattr(p, side)
-            if s not in sites:
-                raise _unknown(fname, f"{key}.{side}", "site", s, sites)
-            if sites[s] != p.carrier:
-                raise ScenarioError(
-                    fname, f"{key}.{side}", f"site '{s}' is on '{sites[s]}', not on '{p.carrier}'"
-                )
-        if len(p.mortar_direction) != 3 or math.hypot(*p.mortar_direction) < 1e-9:
-            raise ScenarioError(
-                fname, f"{key}.mortar_direction", "needs three numbers, not all zero"
-            )
-        if not p.disreef_time_s > p.eject_time_s:
-            raise ScenarioError(fname, f"{key}.disreef_time_s", "must come after eject_time_s")
-        if p.full_cd_s_m2 < p.reefed_cd_s_m2:
-            raise ScenarioError(fname, f"{key}.full_cd_s_m2", "must be >= reefed_cd_s_m2")
-
-
-def _validate_pairs(sc, names, fname) -> None:
-    seen: set[frozenset] = set()
-    for p in sc.pairs:
-        key = f"pairs.{p.name}"
-        for side in ("a", "b"):
-            if getattr(p, side) not in names:
-                raise _unknown(fname, f"{key}.{side}", "body", getattr(p, side), names)
-        if p.a == p.b:
-            raise ScenarioError(
-                fname, f"{key}.b", f"a pair names two bodies; '{p.a}' is named twice"
-            )
-        if p.safe_measure not in ("d_rel", "clearance"):
-            raise ScenarioError(fname, f"{key}.safe_measure", 'must be "d_rel" or "clearance"')
-        ident = frozenset((p.a, p.b))
-        if ident in seen:
-            raise ScenarioError(fname, key, f"the pair {p.a}, {p.b} is listed twice")
-        seen.add(ident)
-        for side in ("a", "b"):
-            b = sc.bodies[names[getattr(p, side)]]
-            if b.geometry is None or not b.geometry.collision:
-                raise ScenarioError(
-                    fname,
-                    f"{key}.{side}",
-                    f"body '{b.name}' has no collision geometry (no [bodies.geometry]): "
-                    "its clearance cannot be measured",
-                )
 
 
 def _validate_start(sc: VehicleScenario, fname: str) -> None:
