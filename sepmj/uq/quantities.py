@@ -72,14 +72,30 @@ from __future__ import annotations
 
 import difflib
 import math
-import re
-from dataclasses import dataclass
 
 import numpy as np
 
 from sepmj.core.errors import SepmjError
 from sepmj.core.schema import Scenario
 from sepmj.core.vschema import VehicleScenario
+from sepmj.uq.pairquantities import (  # noqa: F401  (re-exported)
+    ANY,
+    PAIR_GRAMMAR,
+    pair_names,
+    pair_quantities,
+    parse_pair_event,
+    parse_pair_quantity,
+    split_pair,
+)
+from sepmj.uq.quantity_types import (  # noqa: F401  (re-exported)
+    _EVENT,
+    ALIASES,
+    TIME_MATCH_S,
+    Event,
+    Quantity,
+    _number,
+    _time_index,
+)
 
 # (run field, samples column, unit, kind of argument, axis of rel_pos or None)
 _AT = {
@@ -95,73 +111,13 @@ _PLAIN = {
     "min_clearance": ("min_clearance_m", "m"),
     "min_clearance_after_stroke": ("min_clearance_after_stroke_m", "m"),
 }
-ALIASES = {
-    "d_rel_m": "d_rel",
-    "rel_x_m": "rel_x",
-    "rel_y_m": "rel_y",
-    "rel_z_m": "rel_z",
-    "clearance_m": "clearance",
-    "rel_angle_deg": "rel_angle",
-    "rel_rate_deg_s": "rel_rate",
-    "min_clearance_m": "min_clearance",
-    "min_clearance_after_stroke_m": "min_clearance_after_stroke",
-    "t_reach_s": "t_reach",
-}
 NAMES = (*_AT, "min_clearance", "t_reach", *_PLAIN)
-# An analysis time matches when they agree to this (s): times are written with
-# a few decimals in TOML and on the command line.
-TIME_MATCH_S = 1e-9
 GRAMMAR = (
     "d_rel@T, rel_x@T, rel_y@T, rel_z@T, clearance@T, rel_angle@T, rel_rate@T "
     "(T an analysis time, s), min_clearance@T0..T1 (a declared clearance window), "
     "min_clearance, min_clearance_after_stroke, t_reach@D (a declared reach "
     "distance, m) or t_reach@safe"
 )
-_EVENT = re.compile(r"^\s*(.+?)\s*([<>])\s*(\S+)\s*$")
-
-
-@dataclass(frozen=True)
-class Quantity:
-    """A parsed QUANTITY.
-
-    Attributes:
-        text: canonical form, e.g. "clearance@0.6".
-        name: one of NAMES.
-        unit: "m", "s", "deg" or "deg/s".
-        column: its field of `RunResult` and column of the samples table.
-        index: the analysis time, window or reach column (None for plain ones).
-        axis: the rel_pos axis for rel_x/y/z, else None.
-        time_s: the analysis time, s (quantities at a time), else None.
-        pair: a vehicle's pair ("A-B", or "any"), else None; the column is then
-            "PAIR.FIELD" of the vehicle's samples table (`sepmj.uq.vehicle`).
-    """
-
-    text: str
-    name: str
-    unit: str
-    column: str
-    index: int | None = None
-    axis: int | None = None
-    time_s: float | None = None
-    pair: str | None = None
-
-    def values(self, source) -> np.ndarray:
-        """(n,) the quantity of every world of a `RunResult` or samples table (dict)."""
-        a = source[self.column] if isinstance(source, dict) else getattr(source, self.column)
-        if a is None:
-            raise SepmjError(f"{self.text}: this run did not measure {self.column}")
-        a = np.asarray(a, dtype=float)
-        if self.index is not None:
-            a = a[:, self.index]
-        if self.axis is not None:
-            a = a[:, self.axis]
-        return a
-
-    @property
-    def stats_name(self) -> str:
-        """Its row name in stats.json: name with its unit, e.g. 'clearance_m'."""
-        suffix = {"m": "_m", "s": "_s", "deg": "_deg", "deg/s": "_deg_s"}[self.unit]
-        return self.name + suffix
 
 
 def _unknown(text: str, name: str) -> SepmjError:
@@ -170,103 +126,10 @@ def _unknown(text: str, name: str) -> SepmjError:
     return SepmjError(f"{text!r}: unknown quantity {name!r}{hint}; quantities: {GRAMMAR}")
 
 
-def _number(text: str, what: str, where: str) -> float:
-    try:
-        v = float(text.strip().removesuffix("s") if what == "time" else text)
-    except ValueError:
-        v = math.nan
-    if not math.isfinite(v):
-        raise SepmjError(f"{where!r}: the {what} {text!r} is not a finite number")
-    return v
-
-
-def _time_index(t: float, sc: Scenario, where: str) -> int:
-    times = list(sc.analysis.times_after_release_s)
-    hits = [j for j, tj in enumerate(times) if abs(tj - t) <= TIME_MATCH_S]
-    if not hits:
-        raise SepmjError(
-            f"{where!r}: +{t:g} s is not an analysis time; the scenario's "
-            f"analysis.times_after_release_s are {', '.join(f'{x:g}' for x in times)}"
-        )
-    return hits[0]
-
-
-# A vehicle pair's quantities: name -> (PairResult field, unit); those at a time first.
-_PAIR_AT = {"d_rel": ("d_rel_m", "m"), "clearance": ("clearance_at_m", "m")}
-_PAIR_PLAIN = {
-    "min_clearance": ("min_clearance_m", "m"),
-    "d_rel_end": ("d_rel_end_m", "m"),
-    "clearance_end": ("clearance_end_m", "m"),
-}
-PAIR_GRAMMAR = (
-    "PAIR:d_rel@T, PAIR:clearance@T (T an analysis time, s), PAIR:min_clearance, "
-    "PAIR:t_reach@safe, PAIR:d_rel_end, PAIR:clearance_end, any:min_clearance"
-)
-ANY = "any"
-
-
-def pair_names(sc: VehicleScenario) -> list[str]:
-    """The listed pairs' names, "A-B", in order."""
-    return [p.name for p in sc.pairs]
-
-
-def split_pair(text: str, sc: VehicleScenario) -> tuple[str, str]:
-    """(PAIR, rest) of a vehicle's "PAIR:..." text; "B-A" names the pair "A-B".
-
-    Raises:
-        SepmjError: no prefix, or one that is not a listed pair nor "any".
-    """
-    names = pair_names(sc)
-    head, colon, rest = (x.strip() for x in text.strip().partition(":"))
-    if not colon:
-        raise SepmjError(
-            f"{text.strip()!r}: a vehicle's quantities name their pair, PAIR:QUANTITY "
-            f"(e.g. {names[0] if names else 'a-b'}:min_clearance); pairs: "
-            f"{', '.join(names) or 'none listed'}"
-        )
-    if head == ANY:
-        return ANY, rest
-    for p in sc.pairs:
-        if head in (p.name, f"{p.b}-{p.a}"):
-            return p.name, rest
-    near = difflib.get_close_matches(head, names, n=1)
-    hint = f" (did you mean {near[0]}?)" if near else ""
-    raise SepmjError(
-        f"{text.strip()!r}: {head!r} is not a pair of vehicle '{sc.name}'{hint}; "
-        f"pairs: {', '.join(names) or 'none listed'}, or any"
-    )
-
-
-def _parse_pair_quantity(text: str, sc: VehicleScenario) -> Quantity:
-    s = text.strip()
-    pair, rest = split_pair(s, sc)
-    name, at, arg = (p.strip() for p in rest.partition("@"))
-    name = ALIASES.get(name, name)
-    where = f"{pair}:{rest}"
-    if pair == ANY:
-        if name == "min_clearance" and not at:
-            return Quantity("any:min_clearance", name, "m", "any.min_clearance_m", pair=ANY)
-        raise SepmjError(f"{s!r}: 'any' qualifies min_clearance and recontact only")
-    if name in _PAIR_PLAIN and not at:
-        field, unit = _PAIR_PLAIN[name]
-        return Quantity(f"{pair}:{name}", name, unit, f"{pair}.{field}", pair=pair)
-    if name in _PAIR_AT and at and arg:
-        field, unit = _PAIR_AT[name]
-        j = _time_index(_number(arg, "time", where), sc, where)
-        tj = float(sc.analysis.times_after_release_s[j])
-        return Quantity(f"{pair}:{name}@{tj:g}", name, unit, f"{pair}.{field}", j, None, tj, pair)
-    if name == "t_reach" and arg == "safe":
-        return Quantity(f"{pair}:t_reach@safe", name, "s", f"{pair}.t_reach_safe_s", pair=pair)
-    known = [*_PAIR_AT, *_PAIR_PLAIN, "t_reach"]
-    near = difflib.get_close_matches(name, known, n=1)
-    hint = f" (did you mean {near[0]}?)" if near else ""
-    raise SepmjError(f"{s!r}: {rest!r} is not a pair quantity{hint}; quantities: {PAIR_GRAMMAR}")
-
-
 def parse_quantity(text: str, sc: Scenario) -> Quantity:
     """Parse a QUANTITY against the scenario; SepmjError with one sentence if bad."""
     if isinstance(sc, VehicleScenario):
-        return _parse_pair_quantity(text, sc)
+        return parse_pair_quantity(text, sc)
     s = text.strip()
     name, at, arg = (p.strip() for p in s.partition("@"))
     name = ALIASES.get(name, name)
@@ -313,24 +176,6 @@ def parse_quantity(text: str, sc: Scenario) -> Quantity:
     )
 
 
-def pair_quantities(sc: VehicleScenario) -> list[Quantity]:
-    """Every quantity of a vehicle, pair by pair in the pairs' order: d_rel and
-    clearance at each analysis time, min_clearance, t_reach@safe, d_rel and
-    clearance at the end; then any:min_clearance."""
-    out = []
-    for p in sc.pairs:
-        for name in _PAIR_AT:
-            for t in sc.analysis.times_after_release_s:
-                out.append(parse_quantity(f"{p.name}:{name}@{t:g}", sc))
-        out.append(parse_quantity(f"{p.name}:min_clearance", sc))
-        out.append(parse_quantity(f"{p.name}:t_reach@safe", sc))
-        out.append(parse_quantity(f"{p.name}:d_rel_end", sc))
-        out.append(parse_quantity(f"{p.name}:clearance_end", sc))
-    if sc.pairs:
-        out.append(parse_quantity("any:min_clearance", sc))
-    return out
-
-
 def review_quantities(sc: Scenario) -> list[Quantity]:
     """Every quantity the scenario measures besides d_rel and rel_pos, in table order:
     clearance, relative angle and rate at each analysis time, each window's
@@ -349,48 +194,6 @@ def review_quantities(sc: Scenario) -> list[Quantity]:
     return out
 
 
-@dataclass(frozen=True)
-class Event:
-    """A parsed EVENT.
-
-    Attributes:
-        text: the EVENT as given.
-        quantity: what it tests (recontact: min_clearance, against the next float
-            above the threshold, so that g < 0 is exactly the engine's flag).
-        below: True when the event is quantity < threshold.
-        threshold: the fixed threshold in the quantity's unit (None when it is
-            the dispersed safe distance).
-        threshold_param: index of the dispersed safe distance in x (None if fixed).
-    """
-
-    text: str
-    quantity: Quantity
-    below: bool
-    threshold: float | None
-    threshold_param: int | None
-
-    @property
-    def output(self) -> str:
-        if self.text == "recontact" or self.text.endswith(":recontact"):
-            return "recontact"
-        return self.quantity.name
-
-    def margin(self, source, safe_m: np.ndarray | None = None) -> np.ndarray:
-        """The limit state g (n,), in the quantity's unit; NaN where a world failed.
-
-        Args:
-            source: a `RunResult` or a samples table (dict).
-            safe_m: (n,) the per-world safe distance when the threshold is the
-                dispersed one.
-        """
-        v = self.quantity.values(source)
-        thr = self.threshold if self.threshold_param is None else safe_m
-        g = v - thr if self.below else thr - v
-        failed = source["failed"] if isinstance(source, dict) else source.failed
-        with np.errstate(invalid="ignore"):
-            return np.where(np.asarray(failed, bool), np.nan, np.asarray(g, dtype=float))
-
-
 SAFE_PATH = "analysis.safe_distance_m"
 
 
@@ -401,7 +204,7 @@ def parse_event(text: str, sc: Scenario, param_paths: list[str]) -> Event:
         param_paths: the dispersed parameters' paths, in the order of x.
     """
     if isinstance(sc, VehicleScenario):
-        return _parse_pair_event(text, sc, param_paths)
+        return parse_pair_event(text, sc, param_paths)
     s = text.strip()
     if s == "recontact":
         # the engine's flag, min_clearance <= threshold: g < 0 exactly then
@@ -429,55 +232,6 @@ def parse_event(text: str, sc: Scenario, param_paths: list[str]) -> Event:
         if SAFE_PATH in param_paths:
             return Event(s, q, below, None, param_paths.index(SAFE_PATH))
         return Event(s, q, below, float(sc.analysis.safe_distance_m), None)
-    try:
-        thr = float(thr_text)
-    except ValueError:
-        thr = math.nan
-    if not math.isfinite(thr):
-        raise SepmjError(
-            f"event {text!r}: the threshold {thr_text!r} is neither a finite number "
-            f"({q.unit}) nor 'safe'"
-        )
-    return Event(s, q, below, thr, None)
-
-
-def _parse_pair_event(text: str, sc: VehicleScenario, param_paths: list[str]) -> Event:
-    """A vehicle's EVENT: PAIR:recontact, any:recontact (or recontact), or
-    PAIR:QUANTITY<THRESHOLD / >THRESHOLD (module docstring). param_paths: unused
-    (no threshold of a vehicle's event is dispersed)."""
-    s = text.strip()
-    if s == "recontact":
-        s = f"{ANY}:recontact"
-    try:
-        if s.partition(":")[2].strip() == "recontact":
-            pair, _ = split_pair(s, sc)
-            q = parse_quantity(f"{pair}:min_clearance", sc)
-            thr = float(np.nextafter(sc.analysis.recontact_threshold_m, np.inf))
-            return Event(f"{pair}:recontact", q, True, thr, None)
-        m = _EVENT.match(s)
-        if not m:
-            names = pair_names(sc)
-            ex = names[0] if names else "a-b"
-            raise SepmjError(
-                f"event {text!r} is not PAIR:QUANTITY<THRESHOLD or PAIR:QUANTITY>THRESHOLD "
-                f"(e.g. {ex}:clearance@1<2.5, {ex}:t_reach@safe>1.5) nor PAIR:recontact or "
-                f"any:recontact; quantities: {PAIR_GRAMMAR}; pairs: {', '.join(names)}"
-            )
-        q_text, op, thr_text = m.groups()
-        q = parse_quantity(q_text, sc)
-    except SepmjError as e:
-        msg = str(e)
-        raise SepmjError(msg if msg.startswith("event ") else f"event {text!r}: {msg}") from None
-    below = op == "<"
-    if thr_text == "safe":
-        if q.name not in ("d_rel", "clearance") or q.pair == ANY:
-            raise SepmjError(
-                f"event {text!r}: 'safe' is a pair's distance: use it with PAIR:d_rel or "
-                "PAIR:clearance"
-            )
-        # fixed: the vehicle engine takes no safe distance per world (it is not dispersed)
-        pr = next(p for p in sc.pairs if p.name == q.pair)
-        return Event(s, q, below, float(pr.safe_distance_m or sc.analysis.safe_distance_m), None)
     try:
         thr = float(thr_text)
     except ValueError:

@@ -1,0 +1,151 @@
+"""A vehicle's quantities and events, named by pair (`sepmj.uq.quantities`'s
+docstring has the grammar): PAIR:QUANTITY, PAIR:EVENT, any:recontact."""
+
+from __future__ import annotations
+
+import difflib
+import math
+
+import numpy as np
+
+from sepmj.core.errors import SepmjError
+from sepmj.core.vschema import VehicleScenario
+from sepmj.uq.quantity_types import _EVENT, ALIASES, Event, Quantity, _number, _time_index
+
+# A vehicle pair's quantities: name -> (PairResult field, unit); those at a time first.
+_PAIR_AT = {"d_rel": ("d_rel_m", "m"), "clearance": ("clearance_at_m", "m")}
+_PAIR_PLAIN = {
+    "min_clearance": ("min_clearance_m", "m"),
+    "d_rel_end": ("d_rel_end_m", "m"),
+    "clearance_end": ("clearance_end_m", "m"),
+}
+PAIR_GRAMMAR = (
+    "PAIR:d_rel@T, PAIR:clearance@T (T an analysis time, s), PAIR:min_clearance, "
+    "PAIR:t_reach@safe, PAIR:d_rel_end, PAIR:clearance_end, any:min_clearance"
+)
+ANY = "any"
+
+
+def pair_names(sc: VehicleScenario) -> list[str]:
+    """The listed pairs' names, "A-B", in order."""
+    return [p.name for p in sc.pairs]
+
+
+def split_pair(text: str, sc: VehicleScenario) -> tuple[str, str]:
+    """(PAIR, rest) of a vehicle's "PAIR:..." text; "B-A" names the pair "A-B".
+
+    Raises:
+        SepmjError: no prefix, or one that is not a listed pair nor "any".
+    """
+    names = pair_names(sc)
+    head, colon, rest = (x.strip() for x in text.strip().partition(":"))
+    if not colon:
+        raise SepmjError(
+            f"{text.strip()!r}: a vehicle's quantities name their pair, PAIR:QUANTITY "
+            f"(e.g. {names[0] if names else 'a-b'}:min_clearance); pairs: "
+            f"{', '.join(names) or 'none listed'}"
+        )
+    if head == ANY:
+        return ANY, rest
+    for p in sc.pairs:
+        if head in (p.name, f"{p.b}-{p.a}"):
+            return p.name, rest
+    near = difflib.get_close_matches(head, names, n=1)
+    hint = f" (did you mean {near[0]}?)" if near else ""
+    raise SepmjError(
+        f"{text.strip()!r}: {head!r} is not a pair of vehicle '{sc.name}'{hint}; "
+        f"pairs: {', '.join(names) or 'none listed'}, or any"
+    )
+
+
+def parse_pair_quantity(text: str, sc: VehicleScenario) -> Quantity:
+    s = text.strip()
+    pair, rest = split_pair(s, sc)
+    name, at, arg = (p.strip() for p in rest.partition("@"))
+    name = ALIASES.get(name, name)
+    where = f"{pair}:{rest}"
+    if pair == ANY:
+        if name == "min_clearance" and not at:
+            return Quantity("any:min_clearance", name, "m", "any.min_clearance_m", pair=ANY)
+        raise SepmjError(f"{s!r}: 'any' qualifies min_clearance and recontact only")
+    if name in _PAIR_PLAIN and not at:
+        field, unit = _PAIR_PLAIN[name]
+        return Quantity(f"{pair}:{name}", name, unit, f"{pair}.{field}", pair=pair)
+    if name in _PAIR_AT and at and arg:
+        field, unit = _PAIR_AT[name]
+        j = _time_index(_number(arg, "time", where), sc, where)
+        tj = float(sc.analysis.times_after_release_s[j])
+        return Quantity(f"{pair}:{name}@{tj:g}", name, unit, f"{pair}.{field}", j, None, tj, pair)
+    if name == "t_reach" and arg == "safe":
+        return Quantity(f"{pair}:t_reach@safe", name, "s", f"{pair}.t_reach_safe_s", pair=pair)
+    known = [*_PAIR_AT, *_PAIR_PLAIN, "t_reach"]
+    near = difflib.get_close_matches(name, known, n=1)
+    hint = f" (did you mean {near[0]}?)" if near else ""
+    raise SepmjError(f"{s!r}: {rest!r} is not a pair quantity{hint}; quantities: {PAIR_GRAMMAR}")
+
+
+def pair_quantities(sc: VehicleScenario) -> list[Quantity]:
+    """Every quantity of a vehicle, pair by pair in the pairs' order: d_rel and
+    clearance at each analysis time, min_clearance, t_reach@safe, d_rel and
+    clearance at the end; then any:min_clearance."""
+    out = []
+    for p in sc.pairs:
+        for name in _PAIR_AT:
+            for t in sc.analysis.times_after_release_s:
+                out.append(parse_pair_quantity(f"{p.name}:{name}@{t:g}", sc))
+        out.append(parse_pair_quantity(f"{p.name}:min_clearance", sc))
+        out.append(parse_pair_quantity(f"{p.name}:t_reach@safe", sc))
+        out.append(parse_pair_quantity(f"{p.name}:d_rel_end", sc))
+        out.append(parse_pair_quantity(f"{p.name}:clearance_end", sc))
+    if sc.pairs:
+        out.append(parse_pair_quantity("any:min_clearance", sc))
+    return out
+
+
+def parse_pair_event(text: str, sc: VehicleScenario, param_paths: list[str]) -> Event:
+    """A vehicle's EVENT: PAIR:recontact, any:recontact (or recontact), or
+    PAIR:QUANTITY<THRESHOLD / >THRESHOLD (module docstring). param_paths: unused
+    (no threshold of a vehicle's event is dispersed)."""
+    s = text.strip()
+    if s == "recontact":
+        s = f"{ANY}:recontact"
+    try:
+        if s.partition(":")[2].strip() == "recontact":
+            pair, _ = split_pair(s, sc)
+            q = parse_pair_quantity(f"{pair}:min_clearance", sc)
+            thr = float(np.nextafter(sc.analysis.recontact_threshold_m, np.inf))
+            return Event(f"{pair}:recontact", q, True, thr, None)
+        m = _EVENT.match(s)
+        if not m:
+            names = pair_names(sc)
+            ex = names[0] if names else "a-b"
+            raise SepmjError(
+                f"event {text!r} is not PAIR:QUANTITY<THRESHOLD or PAIR:QUANTITY>THRESHOLD "
+                f"(e.g. {ex}:clearance@1<2.5, {ex}:t_reach@safe>1.5) nor PAIR:recontact or "
+                f"any:recontact; quantities: {PAIR_GRAMMAR}; pairs: {', '.join(names)}"
+            )
+        q_text, op, thr_text = m.groups()
+        q = parse_pair_quantity(q_text, sc)
+    except SepmjError as e:
+        msg = str(e)
+        raise SepmjError(msg if msg.startswith("event ") else f"event {text!r}: {msg}") from None
+    below = op == "<"
+    if thr_text == "safe":
+        if q.name not in ("d_rel", "clearance") or q.pair == ANY:
+            raise SepmjError(
+                f"event {text!r}: 'safe' is a pair's distance: use it with PAIR:d_rel or "
+                "PAIR:clearance"
+            )
+        # fixed: the vehicle engine takes no safe distance per world (it is not dispersed)
+        pr = next(p for p in sc.pairs if p.name == q.pair)
+        return Event(s, q, below, float(pr.safe_distance_m or sc.analysis.safe_distance_m), None)
+    try:
+        thr = float(thr_text)
+    except ValueError:
+        thr = math.nan
+    if not math.isfinite(thr):
+        raise SepmjError(
+            f"event {text!r}: the threshold {thr_text!r} is neither a finite number "
+            f"({q.unit}) nor 'safe'"
+        )
+    return Event(s, q, below, thr, None)
