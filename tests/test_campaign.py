@@ -166,9 +166,12 @@ def test_ctrl_c_stops_at_chunk_boundary_and_says_how_to_resume(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    deadline = time.monotonic() + 120
+    # a fresh venv compiles numba's caches before the first chunk: on a loaded
+    # 2-core machine that alone can take minutes, so wait up to 5 for it
+    deadline = time.monotonic() + 300
     while time.monotonic() < deadline and not list((out / "chunks").glob("[0-9]*.npz")):
         time.sleep(0.02)
+    assert list((out / "chunks").glob("[0-9]*.npz")), "no chunk within 5 minutes"
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130
