@@ -139,7 +139,10 @@ def test_published_files_read_as_the_readme_says():
             assert ("yaw_deg" in ref.sims[s]) == (s != "03")
         assert ref.median["alt_m"][0] == pytest.approx(nd.CASES[case].alt_m, abs=1e-6)
     # sim 05 (100 Hz) lands on the grid: its 30 s value is its last row
-    last = nd.read_sim(nd.DATA_DIR / nd.CASES[9].folder / "Atmos_09_sim_05.csv")
+    path = nd.DATA_DIR / nd.CASES[9].folder / "Atmos_09_sim_05.csv"
+    if not path.exists():  # the copy in tests/data/nesc is gzipped
+        path = path.with_suffix(".csv.gz")
+    last = nd.read_sim(path)
     assert nd.reference(9).sims["05"]["alt_m"][-1] == last["alt_m"][-1]
 
 
