@@ -25,6 +25,11 @@ from tests.conftest import variant
 SHORT = ["analysis.end_after_release_s=0.6", "analysis.times_after_release_s=[0.3, 0.6]"]
 
 
+def _default_sigint() -> None:
+    """In the child before exec: SIGINT back to its default action."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def make(tmp_path, name, runs=24, chunk=8, seed=3, sets=SHORT, threads=1):
     out = tmp_path / name
     store.prepare(out, None, list(sets), "mc", runs, seed, chunk)
@@ -165,6 +170,10 @@ def test_ctrl_c_stops_at_chunk_boundary_and_says_how_to_resume(tmp_path):
         _mc_cmd("--runs", "200", "--chunk-size", "4", "--threads", "1", *sets, "--out", str(out)),
         stderr=subprocess.PIPE,
         text=True,
+        # Ctrl-C as a terminal delivers it: with SIGINT's default action, whatever
+        # this test runner inherited (a shell's background job starts with SIGINT
+        # ignored, and an ignored signal stays ignored across exec)
+        preexec_fn=_default_sigint,
     )
     # a fresh venv compiles numba's caches before the first chunk: on a loaded
     # 2-core machine that alone can take minutes, so wait up to 5 for it

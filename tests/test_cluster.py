@@ -23,6 +23,11 @@ from tests.test_campaign import SHORT, assert_tables_identical, make
 RUNS, CHUNK, SEED = 48, 6, 11  # 8 chunks: more than the 2 workers hold at once
 
 
+def _default_sigint() -> None:
+    """In the child before exec: SIGINT back to its default action."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.fixture(scope="module")
 def local_cluster():
     with cluster.open_client(workers=2) as client:
@@ -156,6 +161,10 @@ def test_ctrl_c_on_the_cluster_exits_130_and_keeps_whole_chunks(tmp_path):
         [*cmd, "--runs", "400", "--chunk-size", "4", *sets, "--out", str(out)],
         stderr=subprocess.PIPE,
         text=True,
+        # Ctrl-C as a terminal delivers it: with SIGINT's default action, whatever
+        # this test runner inherited (a shell's background job starts with SIGINT
+        # ignored, and an ignored signal stays ignored across exec)
+        preexec_fn=_default_sigint,
     )
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not list((out / "chunks").glob("[0-9]*.npz")):
