@@ -4,13 +4,20 @@ docstring has the grammar): PAIR:QUANTITY, PAIR:EVENT, any:recontact."""
 from __future__ import annotations
 
 import difflib
-import math
 
 import numpy as np
 
 from sepmj.core.errors import SepmjError
 from sepmj.core.vschema import VehicleScenario
-from sepmj.uq.quantity_types import _EVENT, ALIASES, Event, Quantity, _number, _time_index
+from sepmj.uq.quantity_types import (
+    _EVENT,
+    ALIASES,
+    Event,
+    Quantity,
+    _number,
+    _time_index,
+    read_threshold,
+)
 
 # A vehicle pair's quantities: name -> (PairResult field, unit); those at a time first.
 _PAIR_AT = {"d_rel": ("d_rel_m", "m"), "clearance": ("clearance_at_m", "m")}
@@ -139,13 +146,4 @@ def parse_pair_event(text: str, sc: VehicleScenario, param_paths: list[str]) -> 
         # fixed: the vehicle engine takes no safe distance per world (it is not dispersed)
         pr = next(p for p in sc.pairs if p.name == q.pair)
         return Event(s, q, below, float(pr.safe_distance_m or sc.analysis.safe_distance_m), None)
-    try:
-        thr = float(thr_text)
-    except ValueError:
-        thr = math.nan
-    if not math.isfinite(thr):
-        raise SepmjError(
-            f"event {text!r}: the threshold {thr_text!r} is neither a finite number "
-            f"({q.unit}) nor 'safe'"
-        )
-    return Event(s, q, below, thr, None)
+    return Event(s, q, below, read_threshold(text, thr_text, q.unit), None)

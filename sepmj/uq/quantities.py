@@ -71,7 +71,6 @@ format's quantities keep their names, without a prefix.
 from __future__ import annotations
 
 import difflib
-import math
 
 import numpy as np
 
@@ -95,6 +94,7 @@ from sepmj.uq.quantity_types import (  # noqa: F401  (re-exported)
     Quantity,
     _number,
     _time_index,
+    read_threshold,
 )
 
 # (run field, samples column, unit, kind of argument, axis of rel_pos or None)
@@ -232,13 +232,4 @@ def parse_event(text: str, sc: Scenario, param_paths: list[str]) -> Event:
         if SAFE_PATH in param_paths:
             return Event(s, q, below, None, param_paths.index(SAFE_PATH))
         return Event(s, q, below, float(sc.analysis.safe_distance_m), None)
-    try:
-        thr = float(thr_text)
-    except ValueError:
-        thr = math.nan
-    if not math.isfinite(thr):
-        raise SepmjError(
-            f"event {text!r}: the threshold {thr_text!r} is neither a finite number "
-            f"({q.unit}) nor 'safe'"
-        )
-    return Event(s, q, below, thr, None)
+    return Event(s, q, below, read_threshold(text, thr_text, q.unit), None)

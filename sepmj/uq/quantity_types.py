@@ -86,6 +86,20 @@ def _number(text: str, what: str, where: str) -> float:
     return v
 
 
+def read_threshold(text: str, thr_text: str, unit: str) -> float:
+    """An EVENT's numeric threshold; SepmjError naming the event if it is not finite."""
+    try:
+        thr = float(thr_text)
+    except ValueError:
+        thr = math.nan
+    if not math.isfinite(thr):
+        raise SepmjError(
+            f"event {text!r}: the threshold {thr_text!r} is neither a finite number "
+            f"({unit}) nor 'safe'"
+        )
+    return thr
+
+
 def _time_index(t: float, sc: Scenario, where: str) -> int:
     times = list(sc.analysis.times_after_release_s)
     hits = [j for j, tj in enumerate(times) if abs(tj - t) <= TIME_MATCH_S]
