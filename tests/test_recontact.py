@@ -36,18 +36,35 @@ def _minima(res):
     }  # fmt: skip
 
 
+def _same(a, b, tol):
+    """Within tol, or both the same infinity (a minimum never taken) or NaN (no time)."""
+    return abs(a - b) < tol or (a == b) or (a != a and b != b)
+
+
 @pytest.mark.slow
-def test_paper_case_minima_do_not_move_with_the_step():
-    got = {}
+@pytest.mark.parametrize("name", ["paper", "wake"])
+def test_minima_do_not_move_with_the_step(name):
+    got, d_rel = {}, {}
     for dt in (0.004, 0.0005):
-        sc = scenario.load("paper", [f"integration.timestep_s={dt}", WINDOWS])
-        got[dt] = _minima(engine.Engine(sc, 1).run())
+        sc = scenario.load(name, [f"integration.timestep_s={dt}", WINDOWS])
+        res = engine.Engine(sc, 1).run()
+        got[dt], d_rel[dt] = _minima(res), res.d_rel_m[0]
     for key, (m, t) in got[0.004].items():
         m8, t8 = got[0.0005][key]
-        assert abs(m - m8) < MIN_TOL_M and abs(t - t8) < MIN_TOL_S, (key, m, m8, t, t8)
-    # the minimum after the stroke is at the stroke's end, where the spring lets go
-    # (it was read at the first step after it: 0.119 m at 4 ms, 0.102 m at 0.5 ms)
-    assert got[0.004]["min_clearance_after_stroke_m"][0] == pytest.approx(0.10197, abs=1e-4)
+        assert _same(m, m8, MIN_TOL_M) and _same(t, t8, MIN_TOL_S), (key, m, m8, t, t8)
+    if name == "paper":
+        # the minimum after the stroke is at the stroke's end, where the spring lets
+        # go (it was read at the first step after it: 0.119 m at 4 ms, 0.102 at 0.5 ms)
+        assert got[0.004]["min_clearance_after_stroke_m"][0] == pytest.approx(0.10197, abs=1e-4)
+    else:
+        # the wake presses the stack shut: contact 16 ms after release, clearance 0
+        # (the overlap is the contact's compliance, not a clearance), and the stack
+        # stays shut. With the ratio's old step to 1 at the base plane the booster
+        # bounced off each millimetre of overlap, and d_rel(+3 s) was 1.9 m at 4 ms,
+        # 6.3 m at 1 ms and 29 m at 0.25 ms.
+        m, t = got[0.004]["min_clearance_m"]
+        assert m == 0.0 and t == pytest.approx(0.0161, abs=MIN_TOL_S)
+        np.testing.assert_allclose(d_rel[0.004], d_rel[0.0005], rtol=0, atol=MIN_TOL_M)
 
 
 def test_recontact_needs_the_clearance_to_open_first():

@@ -74,13 +74,33 @@ def test_momentum_deficit_is_the_drag(xi, cd):
 
 def test_ratio_is_one_ahead_and_outside_and_recovers_far_downstream():
     cd = 1.0
-    assert np.all(wake.q_ratio(np.array([-10.0, -0.1, 0.0]), np.zeros(3), cd, 1.5) == 1.0)
+    ahead = wake.AHEAD_BLEND_DIAMETERS
+    assert np.all(wake.q_ratio(np.array([-10.0, -ahead]), np.zeros(2), cd, 1.5) == 1.0)
+    # no virtual origin: at the base itself the wake has no width
+    assert wake.q_ratio(np.array([0.0]), np.zeros(1), cd, 1.5)[0] == 1.0
     b = wake.spread_constant(BETA) * (np.pi / 4 * cd * 50.0) ** (1 / 3)
     assert np.all(wake.q_ratio(np.full(3, 50.0), b * np.array([1.0, 1.5, 10.0]), cd, 1.5) == 1)
     xi = np.geomspace(10.0, 1e6, 9)
     d = _defect(xi, np.zeros_like(xi), cd)
     assert np.all(np.diff(d) < 0) and d[-1] < 1e-3
     np.testing.assert_allclose(d * xi ** (2 / 3), d[0] * xi[0] ** (2 / 3), rtol=EXACT_TOL)
+
+
+def test_ratio_is_continuous_across_the_base_plane():
+    """A step to 1 at the plane put a jump in the trailing body's drag at the contact
+    surface: each millimetre of contact overlap kicked a pressed stack apart. Ahead of
+    the plane the ratio returns linearly to 1 over AHEAD_BLEND_DIAMETERS."""
+    ahead, x0 = wake.AHEAD_BLEND_DIAMETERS, 2.0
+    rad = np.zeros(5)
+    eps = 1e-9
+    xi = np.array([eps, 0.0, -eps, -0.5 * ahead, -ahead])
+    r = wake.q_ratio(xi, rad, 1.0, 1.5, virtual_origin_diameters=x0)
+    base = r[1]
+    assert base < 0.9  # the base is in the wake
+    # continuous at the plane: the change over 2e-9 diameters is of that order
+    assert abs(r[0] - base) < 1e-7 and abs(r[2] - base) < 1e-7
+    np.testing.assert_allclose(r[3], 1.0 - 0.5 * (1.0 - base), rtol=EXACT_TOL)
+    assert r[4] == 1.0
 
 
 def test_virtual_origin_floor_and_spread_factor():

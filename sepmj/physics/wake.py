@@ -29,7 +29,11 @@ Mach number. Three additions of ours, each a scenario parameter:
 
 Everything is in base diameters D: with A = pi D^2 / 4 and xi = x / D,
 C_D A / x^2 = (pi / 4) C_D / xi^2, so the ratio depends on (xi, r/D, C_D, M) only.
-The ratio is 1 ahead of the base (xi <= 0) and outside the wake (r >= b).
+The ratio is 1 outside the wake (r >= b) and more than AHEAD_BLEND_DIAMETERS
+ahead of the base; between the base plane and there it returns linearly from the
+base's value to 1, so that it is continuous across the plane (a trailing body
+pressed against the base, its overlap the contact's compliance, is in the base
+flow, not in free stream).
 """
 
 from __future__ import annotations
@@ -40,6 +44,14 @@ import numba
 import numpy as np
 
 BETA_SCHLICHTING = 0.18  # l / b, Schlichting's experimental value (plane wake)
+# Ahead of the base plane the ratio returns linearly to 1 over this distance (base
+# diameters). A step from the wake's value to 1 at the plane put a jump in the
+# trailing body's drag at the contact surface itself: in a closed-up stack each
+# millimetre of contact penetration switched the booster to free-stream drag, which
+# kicked it off the payload, and the bounces (their energy set by the step) decided
+# when the stack separated (wake d_rel(+3 s) 1.9 m at 4 ms, 6.3 m at 1 ms, 29 m at
+# 0.25 ms). One diameter is ours: about the length of a base's shoulder expansion.
+AHEAD_BLEND_DIAMETERS = 1.0
 CANOPY_CD0 = 0.5  # a canopy's C_D on its nominal area S0 (as views/video/canopy.py)
 
 
@@ -93,14 +105,28 @@ def q_ratio_at(xi, rad, cd, mach, beta, x0, q_min, mach_grid, factor):
         mach_grid, factor: (K,) the half-width factor k(M) table.
 
     Returns:
-        The ratio, in [q_min, 1]; 1 ahead of the base and outside the wake.
+        The ratio, in [q_min, 1]; 1 outside the wake and AHEAD_BLEND_DIAMETERS
+        or more ahead of the base, continuous across the base plane.
     """
-    if not xi > 0.0 or not cd > 0.0:
+    if not xi > -AHEAD_BLEND_DIAMETERS or not cd > 0.0:
         return 1.0
+    r = _behind_base(max(xi, 0.0), rad, cd, mach, beta, x0, q_min, mach_grid, factor)
+    if xi < 0.0:
+        # ahead of the base plane: the base's ratio, returning linearly to 1 over
+        # AHEAD_BLEND_DIAMETERS, so that the ratio is continuous at the plane
+        return 1.0 - (1.0 - r) * (1.0 + xi / AHEAD_BLEND_DIAMETERS)
+    return r
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _behind_base(xi, rad, cd, mach, beta, x0, q_min, mach_grid, factor):
+    """The far-wake ratio at xi >= 0 base diameters behind the base (q_ratio_at's args)."""
     k = _factor_at(mach, mach_grid, factor)
     xe = xi + x0
     kk = (105.0 * beta * beta / (2.0 * np.pi)) ** (1.0 / 3.0)
     b = k * kk * (0.25 * np.pi * cd * xe) ** (1.0 / 3.0)  # half-width, diameters
+    if not b > 0.0:  # at the origin itself (no virtual origin): a wake of no width
+        return 1.0
     eta = rad / b
     if eta >= 1.0:
         return 1.0

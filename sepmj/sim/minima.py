@@ -6,6 +6,14 @@ as the smallest reading, refined by the vertex of the parabola through the
 three consecutive readings around it once the reading after it arrives: an
 O(dt^3) estimate of the value and O(dt^2) of the time. A minimum at the edge of
 its span, or one whose neighbours were not sensed (inf), stays the reading.
+
+A clearance is never below zero. A reading <= 0 is a contact: the geoms touch
+(clearance 0), and how deep they overlap is the soft contact's compliance under
+the load pressing them together, not a distance between surfaces. It moves with
+the step and the contact parameters (wake, a stack pressed shut for 3 s: -3.1 mm
+at 4 ms, -5.1 mm at 0.25 ms), so it is not reported as a clearance. The minimum
+becomes 0 at the first contact, timed where the line through the last reading
+before it and the first in contact crosses zero (`touch`).
 """
 
 from __future__ import annotations
@@ -26,7 +34,8 @@ def refine(m, mt, at_prev, w, c, c1, c2, t1, dt, t_lo, t_hi):
             x = -b / (2.0 * a)
             tx = t1 + x * dt
             if -1.0 <= x <= 1.0 and t_lo <= tx <= t_hi:
-                p = c1 - b * b / (4.0 * a)
+                # a vertex below zero: the readings say the geoms touched between steps
+                p = max(c1 - b * b / (4.0 * a), 0.0)
                 if p < m[w]:
                     m[w] = p
                     mt[w] = tx
@@ -44,6 +53,21 @@ def take(m, mt, at_prev, w, c, t, reading):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def touch(m, mt, at_prev, w, c, c1, t, dt, t_lo):
+    """A reading c <= 0 (m) at t (s): contact. The minimum m[w] becomes 0, at the
+    zero crossing of the line from the reading before, c1 (m, one step dt (s)
+    earlier; inf where not sensed), not before t_lo (s, the span's start), unless
+    it already is 0 or NaN."""
+    if m[w] > 0.0:
+        t0 = t
+        if 0.0 < c1 < np.inf:
+            t0 = max(t - dt + dt * c1 / (c1 - c), t_lo)
+        m[w] = 0.0
+        mt[w] = t0
+    at_prev[w] = False
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def update(m, mt, at_prev, w, c, c1, c2, t, dt, nan_propagates):
     """One reading c at time t (s) of world w into the running minimum m[w], its
     time mt[w] (s) and at_prev[w] (the minimum is the previous step's reading).
@@ -55,6 +79,9 @@ def update(m, mt, at_prev, w, c, c1, c2, t, dt, nan_propagates):
     if c != c or m[w] != m[w]:
         if nan_propagates:
             m[w] = np.nan
+        return
+    if c <= 0.0:
+        touch(m, mt, at_prev, w, c, c1, t, dt, -np.inf)
         return
     refine(m, mt, at_prev, w, c, c1, c2, t - dt, dt, -np.inf, np.inf)
     take(m, mt, at_prev, w, c, t, True)

@@ -289,7 +289,7 @@ def _record(
             # the clearance at the stroke's end, between this step and the last
             # (both sensed: the sensor runs through the stroke)
             ce = c1[w] + frac * (c - c1[w]) if c < np.inf and c1[w] < np.inf else c
-            min_clear_after[w] = ce
+            min_clear_after[w] = max(ce, 0.0) if ce == ce else ce  # contact: 0 (minima)
             min_clear_after_t[w] = stroke_end[w]
             mca_prev[w] = False
         prev_spring[w] = sl

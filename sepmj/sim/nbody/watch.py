@@ -3,7 +3,8 @@
 Recontact, for any pair, is the paper case's definition (README "Recontact"):
 the clearance falls to the threshold after it has first opened beyond it. The
 minimum is refined between steps by the parabola through the three samples
-around a sampled local minimum, so it does not move with where steps fall.
+around a sampled local minimum, so it does not move with where steps fall. A
+clearance is never below zero: a reading <= 0 is contact (sepmj.sim.minima).
 """
 
 from __future__ import annotations
@@ -50,9 +51,18 @@ class PairWatch:
         opened = np.isfinite(self.opened_t)
         newly = ~opened & (c > self.thr)
         self.opened_t[newly] = t
-        # the sampled minimum, once opened (a reading that opens does not count)
-        take = (opened | newly) & (c < self.min_c)
-        self.min_c[take], self.min_t[take] = c[take], t
+        # the sampled minimum, once opened (a reading that opens does not count);
+        # a reading <= 0 is contact, clearance 0 from where the line through the
+        # last reading crosses zero (sepmj.sim.minima: overlap is not a clearance)
+        cc = np.maximum(c, 0.0)
+        tt = np.full(c.shape, float(t))
+        if self.prev:
+            tp, _, cp = self.prev[-1]
+            cross = (c <= 0.0) & (cp > 0.0) & np.isfinite(cp)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tt[cross] = (tp + cp / (cp - c) * (t - tp))[cross]
+        take = (opened | newly) & (cc < self.min_c)
+        self.min_c[take], self.min_t[take] = cc[take], tt[take]
         if len(self.prev) == 2:
             (t0, _, c0), (t1, _, c1) = self.prev
             curv = c0 - 2 * c1 + c
@@ -60,7 +70,7 @@ class PairWatch:
             local &= self.opened_t < t0 + 0.5 * (t1 - t0)
             with np.errstate(divide="ignore", invalid="ignore"):
                 shift = 0.5 * (c0 - c) / curv
-                vertex = c1 - (c0 - c) ** 2 / (8 * curv)
+                vertex = np.maximum(c1 - (c0 - c) ** 2 / (8 * curv), 0.0)
             better = local & (vertex < self.min_c)
             self.min_c[better] = vertex[better]
             self.min_t[better] = (t1 + shift * (t1 - t0))[better]
