@@ -30,14 +30,14 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sepmj import api
     from sepmj.core import scenario
-    from sepmj.uq import fosm
     from sepmj.views import uqplots
 
     sc = scenario.load(args.scenario, args.set)
     out = Path(args.out)
     check_writable(out)
-    st = fosm.run_fosm(sc, nthread=args.threads)
+    st = api.fosm(sc, threads=args.threads).stats
     with Staging(out) as tmp:
         (tmp / "stats.json").write_text(json.dumps(st, indent=2) + "\n")
         if st.get("format") != "vehicle":  # the figures draw the paper case's one pair

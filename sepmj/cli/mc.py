@@ -8,6 +8,7 @@ import json
 import sys
 from pathlib import Path
 
+from sepmj.api.studies import DEFAULT_REPLICATES
 from sepmj.cli.common import (
     DEFAULT_MC_OUT,
     check_writable,
@@ -18,10 +19,6 @@ from sepmj.cli.common import (
     table_warnings,
 )
 from sepmj.core.errors import SepmjError
-
-# Replicates of a randomized-QMC design when --replicates is not given: enough
-# degrees of freedom (15) for a Student t interval within 6% of the normal one.
-DEFAULT_REPLICATES = 16
 
 
 def add_parser(sub) -> None:
@@ -105,6 +102,7 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sepmj import api
     from sepmj.core import scenario
     from sepmj.sim.tablerange import TablesOutsideGrid
     from sepmj.uq import runner, store, vehicle
@@ -149,30 +147,33 @@ def run(args: argparse.Namespace) -> int:
     existed = out.exists()
     try:
         # Connect first: an unreachable scheduler must leave nothing behind.
+        figures = None if is_vehicle else uqplots.mc_figures
         with open_cluster(args) as client:
-            if not args.resume:
-                store.prepare(
-                    out,
-                    args.scenario,
-                    args.set,
-                    "mc",
+            if args.resume:
+                complete = runner.run_mc(
+                    out, threads=args.threads, progress=progress, client=client,
+                    on_complete=figures,
+                )  # fmt: skip
+                if not complete:  # every chunk was handed out: a defect, said plainly
+                    raise SepmjError(
+                        f"campaign {out} ended incomplete; resume it: sepmj mc --resume {out}"
+                    )
+            else:  # a new campaign: what sepmj.monte_carlo() runs
+                api.monte_carlo(
+                    base,
                     runs,
-                    seed,
-                    chunk,
-                    until=tuple(args.until),
-                    min_runs=args.min_runs,
+                    seed=seed,
+                    chunk_size=chunk,
                     sampler=args.sampler,
                     replicates=replicates,
+                    until=tuple(args.until),
+                    min_runs=args.min_runs,
+                    out=out,
+                    threads=args.threads,
+                    progress=progress,
+                    client=client,
+                    on_complete=figures,
                 )
-            complete = runner.run_mc(
-                out,
-                threads=args.threads,
-                progress=progress,
-                client=client,
-                on_complete=None if is_vehicle else uqplots.mc_figures,
-            )
-        if not complete:  # every chunk was handed out, so this is a defect, said plainly
-            raise SepmjError(f"campaign {out} ended incomplete; resume it: sepmj mc --resume {out}")
     except TablesOutsideGrid:
         if not args.resume:  # strict tables: the new campaign is an error, not a result
             _remove_campaign(out, existed)

@@ -8,13 +8,11 @@ import json
 import shutil
 from pathlib import Path
 
+from sepmj.api.studies import DEFAULT_IS_RUNS, RARE
 from sepmj.cli.common import Staging, check_writable, cluster_args, common_args, open_cluster
-from sepmj.core.errors import SepmjError
 from sepmj.core.files import SCENARIO_COPY
 
 DEFAULT_RELIABILITY_OUT = "sepmj-reliability"
-DEFAULT_IS_RUNS = 2000
-RARE = ("subset", "nais")
 
 
 def add_parser(sub) -> None:
@@ -90,24 +88,25 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sepmj import api
     from sepmj.core import scenario
-    from sepmj.uq.reliability import study
 
-    opts = check_options(args)
+    check_options(args)
     sc = scenario.load(args.scenario, args.set)
     out = Path(args.out)
     check_writable(out)
     with open_cluster(args) as client:
-        res = study.run_reliability(
+        res = api.reliability(
             sc,
             args.event,
             method=args.method,
-            runs=DEFAULT_IS_RUNS if args.runs is None else args.runs,
+            runs=args.runs,
             seed=args.seed,
-            nthread=args.threads,
-            rare_options=opts,
+            level_probability=args.level_probability,
+            runs_per_level=args.runs_per_level,
+            threads=args.threads,
             client=client,
-        )
+        ).data
     # the scenario copy lets `sepmj simulate --from DIR --design-point` replay it
     src, ov = scenario.copy_inputs(args.scenario, sc, args.set)
     res["overrides"] = list(ov)
@@ -124,41 +123,18 @@ def run(args: argparse.Namespace) -> int:
 
 def check_options(args: argparse.Namespace):
     """The subset/NAIS options (a `rare.RareOptions`), or None for FORM, SORM and IS;
-    SepmjError for an option the method does not use, or values that estimate nothing."""
-    from sepmj.uq.reliability import rare
+    SepmjError for an option the method does not use, or values that estimate
+    nothing (`sepmj.api.studies.rare_options`)."""
+    from sepmj.api.studies import rare_options
 
-    if args.seed < 0:
-        raise SepmjError(f"--seed must be >= 0, got {args.seed}")
-    if args.method in RARE:
-        if args.runs is not None:
-            raise SepmjError(
-                f"--runs is the importance-sampling world count of FORM + IS (a design-point "
-                f"method for smooth events); --method {args.method} takes its budget from "
-                "--runs-per-level (worlds per level) and stops when it reaches the event"
-            )
-        opts = rare.RareOptions(
-            level_probability=rare.DEFAULT_LEVEL_PROBABILITY
-            if args.level_probability is None
-            else args.level_probability,
-            runs_per_level=args.runs_per_level,
-        )
-        rare.check_options(args.method, opts)
-        return opts
-    given = [
-        f for f, v in (("--level-probability", args.level_probability),
-                       ("--runs-per-level", args.runs_per_level)) if v is not None
-    ]  # fmt: skip
-    if given:
-        raise SepmjError(
-            f"{' and '.join(given)} set the levels of --method subset or nais; --method "
-            f"{args.method} searches a design point and uses none"
-        )
-    if args.scheduler or args.workers:
-        raise SepmjError(
-            f"--method {args.method} runs its FORM batches in process; --scheduler and "
-            "--workers run the batches of --method subset or nais"
-        )
-    return None
+    return rare_options(
+        args.method,
+        runs=args.runs,
+        level_probability=args.level_probability,
+        runs_per_level=args.runs_per_level,
+        seed=args.seed,
+        distributed=bool(args.scheduler or args.workers),
+    )
 
 
 def print_reliability(r: dict) -> None:

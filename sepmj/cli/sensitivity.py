@@ -48,16 +48,16 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from sepmj import api
     from sepmj.core import scenario
-    from sepmj.uq import sensitivity
     from sepmj.views import sensitivityplots
 
     sc = scenario.load(args.scenario, args.set)
     out = Path(args.out)
     check_writable(out)
-    res = sensitivity.run_sensitivity(
-        sc, runs=args.runs, seed=args.seed, nthread=args.threads, outputs=tuple(args.output)
-    )
+    res = api.sensitivity(
+        sc, runs=args.runs, seed=args.seed, threads=args.threads, outputs=tuple(args.output)
+    ).data
     with Staging(out) as tmp:
         (tmp / "sensitivity.json").write_text(json.dumps(res, indent=2) + "\n")
         sensitivityplots.sobol_figure(tmp / "sobol.png", res)

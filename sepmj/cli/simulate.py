@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace, live) -> int:
     import numpy as np
 
-    from sepmj.sim import engine
+    from sepmj.api.simulation import run_simulation
     from sepmj.views import plots, record, summary
 
     sc, ov, k, stored = run_inputs(args)
@@ -75,9 +75,9 @@ def _run(args: argparse.Namespace, live) -> int:
     if isinstance(sc, VehicleScenario):
         return _run_vehicle(args, sc, out, ov, k)
     sinks = live.live_sinks(args)
-    eng = engine.Engine(sc, 1, ov, nthread=1)
-    res = eng.run(trace=True)
-    s = summary.summarize(res, sc)
+    sim = run_simulation(sc, ov)  # what sepmj.simulate() runs
+    res, vehicle = sim.run, sim.model
+    s = dict(sim.summary)
     if getattr(args, "design_point", False):
         s["design_point"] = {
             "from": str(args.from_dir),
@@ -103,14 +103,12 @@ def _run(args: argparse.Namespace, live) -> int:
         if args.frames:
             from sepmj.views import render
 
-            rr_ = render.SeparationRenderer(eng.vehicle, tr, render.RenderSpec(640, 360))
+            rr_ = render.SeparationRenderer(vehicle, tr, render.RenderSpec(640, 360))
             try:
                 frames = [(t, rr_.frame(t)) for t in render.event_times(tr, res).values()]
             finally:
                 rr_.close()
-        record.write_recording(
-            tmp / "separation.rrd", res, eng.vehicle, sc, frames=frames, sinks=sinks
-        )
+        record.write_recording(tmp / "separation.rrd", res, vehicle, sc, frames=frames, sinks=sinks)
         plots.relative_distance(tr, tmp / "relative_distance.png", sc.analysis.safe_distance_m)
         plots.inertial_positions(tr, tmp / "inertial_positions.png")
     # a run that diverged says so instead (its last steps query anything)
@@ -138,11 +136,12 @@ def _run_vehicle(args: argparse.Namespace, sc, out: Path, ov=None, k=None) -> in
     """A vehicle scenario: summary.json, trajectory.csv, vehicle.xml, the recording
     and the figures (`sepmj.views.vsummary`, `trajectory`, `vehicle_record`,
     `vehicle_plots`). ov: a campaign sample's or design point's inputs (--from)."""
-    from sepmj.sim.nbody.engine import VehicleEngine
+    from sepmj.api.simulation import run_simulation
     from sepmj.views import trajectory, vsummary
 
-    res = VehicleEngine(sc, 1, ov or {}).run(trace=True)
-    s = vsummary.summarize(res)
+    sim = run_simulation(sc, ov)  # what sepmj.simulate() runs
+    res = sim.run
+    s = dict(sim.summary)
     inputs = {path: float(v[0]) for path, v in (ov or {}).items()}
     if getattr(args, "design_point", False):
         s["design_point"] = {"from": str(args.from_dir), "inputs": inputs}

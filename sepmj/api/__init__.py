@@ -1,0 +1,53 @@
+"""sepmj's Python API: a small, stable facade for notebooks and scripts.
+
+    import sepmj
+
+    sc = sepmj.load("paper", {"spring.stiffness_n_m": 25000.0})
+    run = sepmj.simulate(sc)           # summary, trajectories as arrays, plot()
+    run.summary["at"][0]["d_rel_m"]
+    run.bodies["payload"].pos_m        # (T, 3), m
+    sepmj.fosm(sc).table["std"]        # sigma per output and analysis time
+    sepmj.monte_carlo(sc, runs=200).p_unsafe
+    sepmj.reliability(sc, "d_rel@3<safe", method="form").beta
+    sepmj.sensitivity(sc, runs=256).total_order
+
+Every function takes a scenario object, or a packaged scenario's name or a
+file's path. An object changed in Python (`dataclasses.replace`) is validated
+as `--set` would validate the change (`check`), with the same message. The
+command line (`sepmj simulate`, `fosm`, `mc`, `reliability`, `sensitivity`)
+runs these same functions and writes their results to files.
+"""
+
+from __future__ import annotations
+
+from sepmj.api.scenarios import AnyScenario, check, load, override_strings, to_raw
+from sepmj.api.simulation import BodyTrajectory, SimulationResult, simulate
+from sepmj.api.studies import (
+    FosmResult,
+    MonteCarloResult,
+    ReliabilityResult,
+    SensitivityResult,
+    fosm,
+    monte_carlo,
+    reliability,
+    sensitivity,
+)
+
+__all__ = [
+    "AnyScenario",
+    "BodyTrajectory",
+    "FosmResult",
+    "MonteCarloResult",
+    "ReliabilityResult",
+    "SensitivityResult",
+    "SimulationResult",
+    "check",
+    "fosm",
+    "load",
+    "monte_carlo",
+    "override_strings",
+    "reliability",
+    "sensitivity",
+    "simulate",
+    "to_raw",
+]

@@ -1,0 +1,474 @@
+"""The studies of the Python API: `fosm`, `monte_carlo`, `reliability`, `sensitivity`.
+
+Each runs what its command runs (`sepmj fosm`, `mc`, `reliability`,
+`sensitivity`; the commands call these functions) and returns a frozen result
+whose JSON document (stats.json, reliability.json, sensitivity.json: the file
+the command writes) is one attribute, and whose tables and statistics are
+others, as numpy arrays and plain dicts.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sepmj.api.scenarios import AnyScenario, resolve_scenario, source
+from sepmj.core.errors import SepmjError
+
+# Replicates of a randomized-QMC design when none is given: enough degrees of
+# freedom (15) for a Student t interval within 6% of the normal one.
+DEFAULT_REPLICATES = 16
+# Importance-sampling worlds of reliability's "is" method when none is given.
+DEFAULT_IS_RUNS = 2000
+RARE = ("subset", "nais")
+
+ScenarioArg = AnyScenario | str | Path | None
+
+
+def stats_table(stats: dict) -> dict[str, np.ndarray]:
+    """The "outputs" of a stats.json (FOSM or Monte Carlo) as columns, one row
+    per output and analysis time: output (str), t_s (s), mean, std,
+    minus3sigma, plus3sigma (in the output's unit: its name's suffix, e.g. m)."""
+    rows = [
+        (name, float(t), o) for name, per_t in stats["outputs"].items() for t, o in per_t.items()
+    ]
+    cols: dict[str, np.ndarray] = {
+        "output": np.array([r[0] for r in rows], dtype=str),
+        "t_s": np.array([r[1] for r in rows], dtype=float),
+    }
+    for k in ("mean", "std", "minus3sigma", "plus3sigma"):
+        cols[k] = np.array([np.nan if r[2][k] is None else r[2][k] for r in rows], dtype=float)
+    return cols
+
+
+def _p_unsafe(stats: dict) -> dict[float, float | None]:
+    return {float(t): p.get("p") for t, p in stats.get("p_unsafe", {}).items()}
+
+
+@dataclass(frozen=True)
+class FosmResult:
+    """First-order second-moment statistics (`sepmj fosm`, paper Eq. 7.1).
+
+    Attributes:
+        stats: the stats.json document.
+        parameters: (P,) the dispersed parameters' dotted paths.
+        table: columns of E, sigma and E +- 3 sigma per output and analysis
+            time (`stats_table`): output, t_s, mean, std, minus3sigma, plus3sigma.
+        importance: output -> analysis time (s) -> parameter path -> alpha^2,
+            the share of the output's first-order variance.
+        p_unsafe: analysis time, s -> P(d_rel < safe distance), normal approximation.
+    """
+
+    stats: dict[str, Any]
+    parameters: tuple[str, ...]
+    table: dict[str, np.ndarray]
+    importance: dict[str, dict[float, dict[str, float]]]
+    p_unsafe: dict[float, float | None]
+
+    def plot(self, path: str | Path | None = None):
+        """E and E +- 3 sigma of each output at the analysis times; the Figure."""
+        from sepmj.views import notebook
+
+        return notebook.stats_figure(
+            self.table, title=f"FOSM of {self.stats['scenario']}", path=path
+        )
+
+
+def fosm(scenario: ScenarioArg = None, *, threads: int = 0) -> FosmResult:
+    """FOSM of the scenario's [[dispersions]] in 2P + 1 runs (`sepmj fosm`).
+
+    Args:
+        scenario: a scenario object (validated as `--set` would be: `check`),
+            or a packaged name or file (None: "paper").
+        threads: batch threads (0: all CPUs); results do not depend on it.
+
+    Returns:
+        A `FosmResult`.
+
+    Raises:
+        SepmjError: bad input, e.g. a scenario without [[dispersions]].
+    """
+    from sepmj.uq import fosm as fosm_method
+
+    sc = resolve_scenario(scenario)
+    st = fosm_method.run_fosm(sc, nthread=threads)
+    importance = {
+        name: {float(t): dict(o.get("importance") or {}) for t, o in per_t.items()}
+        for name, per_t in st["outputs"].items()
+    }
+    return FosmResult(
+        stats=st,
+        parameters=tuple(p["path"] for p in st["parameters"]),
+        table=stats_table(st),
+        importance=importance,
+        p_unsafe=_p_unsafe(st),
+    )
+
+
+@dataclass(frozen=True)
+class MonteCarloResult:
+    """A Monte Carlo campaign (`sepmj mc`).
+
+    Attributes:
+        stats: the stats.json document.
+        parameters: (P,) the dispersed parameters' dotted paths.
+        inputs: (N, P) each sample's parameter values, in their paths' units.
+        samples: the samples table (samples.npz): column -> (N, ...) array, e.g.
+            "d_rel_m" (N, A) at the analysis times, m; "failed" (N,).
+        table: E, sigma and E +- 3 sigma per output and analysis time
+            (`stats_table`).
+        p_unsafe: analysis time, s -> P(d_rel < safe distance).
+        out: the campaign directory, or None when it was a temporary one.
+    """
+
+    stats: dict[str, Any]
+    parameters: tuple[str, ...]
+    inputs: np.ndarray
+    samples: dict[str, np.ndarray] = field(repr=False)
+    table: dict[str, np.ndarray]
+    p_unsafe: dict[float, float | None]
+    out: Path | None
+
+    def plot(self, path: str | Path | None = None):
+        """E and E +- 3 sigma of each output at the analysis times; the Figure."""
+        from sepmj.views import notebook
+
+        return notebook.stats_figure(
+            self.table, title=f"Monte Carlo of {self.stats['scenario']}", path=path
+        )
+
+
+def monte_carlo(
+    scenario: ScenarioArg = None,
+    runs: int | None = None,
+    *,
+    seed: int | None = None,
+    chunk_size: int | None = None,
+    sampler: str = "random",
+    replicates: int | None = None,
+    until: Sequence[str] = (),
+    min_runs: int | None = None,
+    out: str | Path | None = None,
+    threads: int = 0,
+    progress: bool = False,
+    client: Any = None,
+    on_complete: Callable | None = None,
+) -> MonteCarloResult:
+    """A Monte Carlo campaign of the scenario's [[dispersions]] (`sepmj mc`).
+
+    Sample i is seeded by (seed, i): the results do not depend on threads,
+    chunk size or cluster.
+
+    Args:
+        scenario: a scenario object (validated as `--set` would be: `check`),
+            or a packaged name or file (None: "paper"). A scenario object must
+            come from a file (`load`), which the campaign keeps a copy of.
+        runs: samples, or with `until` the most to run (default: the
+            scenario's uncertainty.mc_runs).
+        seed, chunk_size: default the scenario's uncertainty.seed and .chunk_size.
+        sampler: "random", "sobol" or "lhs"; replicates: the independent
+            scramblings of sobol and lhs (default 16).
+        until: sequential-stopping targets, e.g. ["mean:d_rel@3=1%"].
+        min_runs: with `until`, the first look (default 1000).
+        out: the campaign directory (resumable with `sepmj mc --resume`); None:
+            a temporary directory, removed once the result is read.
+        threads: local worker processes (0: one per CPU, 1: in this process).
+        progress: draw a progress bar on stderr.
+        client: a `distributed.Client` to run the chunks on instead.
+        on_complete: called once the campaign completes (the command's figures).
+
+    Returns:
+        A `MonteCarloResult`.
+
+    Raises:
+        SepmjError: bad input (the message `sepmj mc` prints for it).
+    """
+    from sepmj.uq import runner, store
+
+    sc = resolve_scenario(scenario)
+    path, sets = source(sc)
+    u = sc.uncertainty
+    runs = u.mc_runs if runs is None else runs
+    seed = u.seed if seed is None else seed
+    chunk = u.chunk_size if chunk_size is None else chunk_size
+    if sampler != "random" and replicates is None:
+        replicates = DEFAULT_REPLICATES
+    temporary = out is None
+    d = Path(tempfile.mkdtemp(prefix="sepmj-mc-")) if temporary else Path(out)
+    try:
+        store.prepare(
+            d, path, list(sets), "mc", runs, seed, chunk,
+            until=tuple(until), min_runs=min_runs, sampler=sampler, replicates=replicates,
+        )  # fmt: skip
+        complete = runner.run_mc(
+            d, threads=threads, progress=progress, client=client, on_complete=on_complete
+        )
+        if not complete:  # every chunk was handed out, so this is a defect, said plainly
+            raise SepmjError(f"campaign {d} ended incomplete; resume it: sepmj mc --resume {d}")
+        st = json.loads((d / store.STATS).read_text())
+        with np.load(d / store.SAMPLES_NPZ) as z:
+            samples = {k: z[k] for k in z.files}
+    finally:
+        if temporary:
+            shutil.rmtree(d, ignore_errors=True)
+    params = tuple(str(p) for p in samples.pop("input_paths"))
+    return MonteCarloResult(
+        stats=st,
+        parameters=params,
+        inputs=samples["inputs"],
+        samples=samples,
+        table=stats_table(st),
+        p_unsafe=_p_unsafe(st),
+        out=None if temporary else d,
+    )
+
+
+@dataclass(frozen=True)
+class ReliabilityResult:
+    """P(event) by FORM, SORM, importance sampling, subset simulation or NAIS
+    (`sepmj reliability`).
+
+    Attributes:
+        data: the reliability.json document (without "overrides", which the
+            command adds beside its scenario copy).
+        event, method: as given.
+        p: the probability estimate (IS, subset, NAIS; FORM's Phi(-beta) for
+            form and sorm).
+        ci95: (lo, hi) its 95% interval, or None (form, sorm).
+        cov: the estimate's coefficient of variation, or None.
+        beta: FORM's reliability index, or None (subset, nais).
+        design_point: parameter path -> value at the most probable failure, in
+            the path's units; empty for subset and nais.
+        importance: parameter path -> alpha^2 at the design point; empty for
+            subset and nais.
+        runs, failed: worlds run, and those that diverged.
+    """
+
+    data: dict[str, Any]
+    event: str
+    method: str
+    p: float | None
+    ci95: tuple[float, float] | None
+    cov: float | None
+    beta: float | None
+    design_point: dict[str, float]
+    importance: dict[str, float]
+    runs: int
+    failed: int
+
+
+def rare_options(
+    method: str,
+    *,
+    runs: int | None,
+    level_probability: float | None,
+    runs_per_level: int | None,
+    seed: int,
+    distributed: bool,
+):
+    """The subset/NAIS options (a `rare.RareOptions`), or None for FORM, SORM and IS.
+
+    Raises:
+        SepmjError: an option the method does not use, or values that estimate
+            nothing (the messages name the command's options, which are the
+            keyword arguments of `reliability` with "--" and "-" for "_").
+    """
+    from sepmj.uq.reliability import rare
+
+    if seed < 0:
+        raise SepmjError(f"--seed must be >= 0, got {seed}")
+    if method in RARE:
+        if runs is not None:
+            raise SepmjError(
+                f"--runs is the importance-sampling world count of FORM + IS (a design-point "
+                f"method for smooth events); --method {method} takes its budget from "
+                "--runs-per-level (worlds per level) and stops when it reaches the event"
+            )
+        opts = rare.RareOptions(
+            level_probability=rare.DEFAULT_LEVEL_PROBABILITY
+            if level_probability is None
+            else level_probability,
+            runs_per_level=runs_per_level,
+        )
+        rare.check_options(method, opts)
+        return opts
+    given = [
+        f for f, v in (("--level-probability", level_probability),
+                       ("--runs-per-level", runs_per_level)) if v is not None
+    ]  # fmt: skip
+    if given:
+        raise SepmjError(
+            f"{' and '.join(given)} set the levels of --method subset or nais; --method "
+            f"{method} searches a design point and uses none"
+        )
+    if distributed:
+        raise SepmjError(
+            f"--method {method} runs its FORM batches in process; --scheduler and "
+            "--workers run the batches of --method subset or nais"
+        )
+    return None
+
+
+def reliability(
+    scenario: ScenarioArg = None,
+    event: str = "d_rel@3<safe",
+    *,
+    method: str = "is",
+    runs: int | None = None,
+    seed: int = 0,
+    level_probability: float | None = None,
+    runs_per_level: int | None = None,
+    threads: int = 0,
+    client: Any = None,
+) -> ReliabilityResult:
+    """The probability of a failure event over the [[dispersions]] (`sepmj reliability`).
+
+    Args:
+        scenario: a scenario object (validated as `--set` would be: `check`),
+            or a packaged name or file (None: "paper").
+        event: EVENT, e.g. "d_rel@3<safe", "clearance@0.6<0.5",
+            "min_clearance@0.1..3<0.05", "recontact"; on a vehicle, a pair's:
+            "payload-fairing_left:recontact", "any:recontact".
+        method: "form", "sorm", "is" (FORM then importance sampling), "subset"
+            (subset simulation) or "nais" (the last two through OpenTURNS).
+        runs: importance-sampling worlds ("is" only; default 2000).
+        seed: importance-sampling seed, or the OpenTURNS seed (>= 0).
+        level_probability, runs_per_level: the levels of subset and NAIS
+            (defaults 0.1, and 2000 for subset, 1000 for nais).
+        threads: batch threads (0: all CPUs).
+        client: a `distributed.Client` for subset and nais batches.
+
+    Returns:
+        A `ReliabilityResult`.
+
+    Raises:
+        SepmjError: bad input (the message `sepmj reliability` prints).
+    """
+    from sepmj.uq.reliability import study
+
+    opts = rare_options(
+        method, runs=runs, level_probability=level_probability,
+        runs_per_level=runs_per_level, seed=seed, distributed=client is not None,
+    )  # fmt: skip
+    sc = resolve_scenario(scenario)
+    res = study.run_reliability(
+        sc,
+        event,
+        method=method,
+        runs=DEFAULT_IS_RUNS if runs is None else runs,
+        seed=seed,
+        nthread=threads,
+        rare_options=opts,
+        client=client,
+    )
+    ci = res.get("ci95")
+    return ReliabilityResult(
+        data=res,
+        event=event,
+        method=method,
+        p=res.get("p"),
+        ci95=None if ci is None else (float(ci[0]), float(ci[1])),
+        cov=res.get("cov"),
+        beta=res.get("beta"),
+        design_point=dict(res.get("design_point") or {}),
+        importance=dict(res.get("importance") or {}),
+        runs=int(res["runs"]),
+        failed=int(res["failed"]),
+    )
+
+
+@dataclass(frozen=True)
+class SensitivityResult:
+    """Sobol' indices beside FOSM importance (`sepmj sensitivity`).
+
+    Attributes:
+        data: the sensitivity.json document.
+        parameters: (P,) the dispersed parameters' dotted paths.
+        outputs: the quantities analysed, e.g. "d_rel@0.6".
+        first_order, total_order: output -> parameter -> S1, ST (shares of the
+            output's variance, about 0..1).
+        first_order_ci95, total_order_ci95: output -> parameter -> (lo, hi),
+            bootstrap 95% intervals.
+        fosm_importance: output -> parameter -> FOSM's alpha^2, where FOSM has
+            the output (else the output is absent).
+        runs, n_base: worlds run, and the base size n of the n (P + 2) design.
+    """
+
+    data: dict[str, Any]
+    parameters: tuple[str, ...]
+    outputs: tuple[str, ...]
+    first_order: dict[str, dict[str, float]]
+    total_order: dict[str, dict[str, float]]
+    first_order_ci95: dict[str, dict[str, tuple[float, float]]]
+    total_order_ci95: dict[str, dict[str, tuple[float, float]]]
+    fosm_importance: dict[str, dict[str, float]]
+    runs: int
+    n_base: int
+
+    def plot(self, path: str | Path | None = None):
+        """S1 and ST of each parameter, one panel per output; the Figure."""
+        from sepmj.views import notebook
+
+        return notebook.sobol_bars(
+            list(self.parameters), self.first_order, self.total_order,
+            title=f"Sobol' indices of {self.data['scenario']}", path=path,
+        )  # fmt: skip
+
+
+def sensitivity(
+    scenario: ScenarioArg = None,
+    runs: int = 2048,
+    *,
+    seed: int = 0,
+    outputs: Sequence[str] = (),
+    threads: int = 0,
+) -> SensitivityResult:
+    """First-order and total Sobol' indices with bootstrap 95% intervals, beside
+    FOSM's importance factors (`sepmj sensitivity`).
+
+    Args:
+        scenario: a scenario object (validated as `--set` would be: `check`),
+            or a packaged name or file (None: "paper").
+        runs: world budget: the base size is the largest power of 2 n with
+            n (P + 2) <= runs (FOSM's 2P + 1 worlds come on top).
+        seed: design and bootstrap seed.
+        outputs: quantities, e.g. ["d_rel@3", "clearance@0.6"] (default: d_rel
+            at every analysis time and the minimum clearance after the stroke;
+            on a vehicle each pair's min_clearance).
+        threads: batch threads (0: all CPUs).
+
+    Returns:
+        A `SensitivityResult`.
+    """
+    from sepmj.uq import sensitivity as sobol
+
+    sc = resolve_scenario(scenario)
+    res = sobol.run_sensitivity(sc, runs=runs, seed=seed, nthread=threads, outputs=tuple(outputs))
+    outs = res["outputs"]
+
+    def ci(key: str) -> dict[str, dict[str, tuple[float, float]]]:
+        return {
+            o: {p: (float(v[0]), float(v[1])) for p, v in e[key].items()} for o, e in outs.items()
+        }
+
+    return SensitivityResult(
+        data=res,
+        parameters=tuple(res["parameters"]),
+        outputs=tuple(outs),
+        first_order={o: dict(e["first_order"]) for o, e in outs.items()},
+        total_order={o: dict(e["total_order"]) for o, e in outs.items()},
+        first_order_ci95=ci("first_order_ci95"),
+        total_order_ci95=ci("total_order_ci95"),
+        fosm_importance={
+            o: dict(e["fosm_importance"]) for o, e in outs.items() if e["fosm_importance"]
+        },
+        runs=int(res["runs"]),
+        n_base=int(res["n_base"]),
+    )
