@@ -143,6 +143,18 @@ def test_check_keeps_a_valid_change_as_an_override(short):
         sepmj.check(heavy)
 
 
+def test_check_names_the_change_not_the_override_it_replaces():
+    sc = sepmj.load("paper", {"payload.mass_kg": 400.0, "spring.stiffness_n_m": 21e3})
+    bad, _ = _negative_mass(sc)
+    with pytest.raises(ScenarioError, match=r"--set payload.mass_kg=-1.0 \(on"):
+        sepmj.check(bad)
+    ok = dataclasses.replace(bad, payload=dataclasses.replace(bad.payload, mass_kg=300.0))
+    assert sepmj.check(ok).origin.overrides == (
+        "spring.stiffness_n_m=21000.0",
+        "payload.mass_kg=300.0",
+    )
+
+
 def test_check_of_a_change_no_override_can_say_and_of_a_scenario_without_file(short):
     from sepmj.core.schema import Origin
 

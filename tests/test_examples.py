@@ -39,6 +39,18 @@ def test_there_are_three_to_five_notebooks_in_percent_format():
         assert text.count("# %% [markdown]") >= 2 and re.search(r"^# %%$", text, re.M), p.name
 
 
+def test_jupytext_reads_each_as_a_notebook():
+    """Where jupytext is installed (the docs build uses it): each file is a
+    notebook of markdown and code cells, and its code is the file's code."""
+    jupytext = pytest.importorskip("jupytext")
+    for p in EXAMPLES:
+        nb = jupytext.read(p)
+        kinds = [c.cell_type for c in nb.cells]
+        assert kinds[0] == "markdown" and kinds.count("code") >= 3, p.name
+        code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
+        assert "import sepmj" in code and compile(code, p.name, "exec")
+
+
 def test_every_facade_function_is_used_in_an_example():
     text = "".join(p.read_text() for p in EXAMPLES)
     for name in FACADE:

@@ -90,7 +90,9 @@ def override_strings(overrides: Overrides = None, **kw: Any) -> list[str]:
     return items
 
 
-def load(name_or_path: str | Path | None = None, overrides: Overrides = None, **kw: Any):
+def load(
+    name_or_path: str | Path | None = None, overrides: Overrides = None, **kw: Any
+) -> AnyScenario:
     """Load a scenario: a packaged one by name, or a TOML file, with overrides.
 
     Args:
@@ -174,6 +176,10 @@ def _diff(base: Any, new: Any, key: str, out: list[tuple[str, Any]]) -> None:
     out.append((key, new))
 
 
+def _key(item: str) -> str:
+    return item.partition("=")[0].strip()
+
+
 def check(scenario: AnyScenario) -> AnyScenario:
     """Validate a scenario object exactly as `--set` validates an override.
 
@@ -206,8 +212,15 @@ def check(scenario: AnyScenario) -> AnyScenario:
         else:
             if not changes:
                 return base
+            # an earlier override of a changed key says what the change replaces:
+            # drop it, so that an error names the change
+            keep = [
+                o
+                for o in origin.overrides
+                if not any(_key(o) == k or _key(o).startswith(k + ".") for k, _ in changes)
+            ]
             extra = [f"{k}={toml_value(v, k)}" for k, v in changes]
-            return scn.load(origin.file, [*origin.overrides, *extra])
+            return scn.load(origin.file, [*keep, *extra])
     try:
         sc = scn.from_dict(new, origin.file)
     except ScenarioError as e:

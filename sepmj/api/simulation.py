@@ -9,11 +9,14 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from sepmj.api.scenarios import AnyScenario, resolve_scenario
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 # The paper case's trace (`sepmj.sim.outputs`) by the API's names, which carry
 # their units: trace key -> (API key, unit).
@@ -122,7 +125,7 @@ class SimulationResult:
     run: Any = field(repr=False)
     model: Any = field(repr=False)
 
-    def plot(self, path: str | Path | None = None):
+    def plot(self, path: str | Path | None = None) -> Figure:
         """Distances of each pair against time, with the safe distance, and the
         bodies' paths relative to the first body (x against z, m).
 
@@ -147,7 +150,8 @@ class SimulationResult:
 
     @property
     def scenario_format(self) -> str:
-        """ "paper" (booster/payload/parachute) or "vehicle" ([[bodies]])."""
+        """The scenario's format: "paper" (booster, payload, parachute) or
+        "vehicle" ([[bodies]])."""
         return "vehicle" if hasattr(self.scenario, "bodies") else "paper"
 
 
@@ -171,7 +175,9 @@ def simulate(scenario: AnyScenario | str | Path | None = None) -> SimulationResu
     return run_simulation(resolve_scenario(scenario))
 
 
-def run_simulation(sc: AnyScenario, inputs: Mapping[str, np.ndarray] | None = None):
+def run_simulation(
+    sc: AnyScenario, inputs: Mapping[str, np.ndarray] | None = None
+) -> SimulationResult:
     """`simulate` of a validated scenario; inputs: dotted path -> (1,) values of
     numeric leaves for this run (a campaign sample or a design point, as
     `sepmj simulate --from` replays them)."""

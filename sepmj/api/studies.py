@@ -15,12 +15,17 @@ import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from sepmj.api.scenarios import AnyScenario, resolve_scenario, source
 from sepmj.core.errors import SepmjError
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from sepmj.uq.reliability.rare import RareOptions
 
 # Replicates of a randomized-QMC design when none is given: enough degrees of
 # freedom (15) for a Student t interval within 6% of the normal one.
@@ -72,7 +77,7 @@ class FosmResult:
     importance: dict[str, dict[float, dict[str, float]]]
     p_unsafe: dict[float, float | None]
 
-    def plot(self, path: str | Path | None = None):
+    def plot(self, path: str | Path | None = None) -> Figure:
         """E and E +- 3 sigma of each output at the analysis times; the Figure."""
         from sepmj.views import notebook
 
@@ -136,7 +141,7 @@ class MonteCarloResult:
     p_unsafe: dict[float, float | None]
     out: Path | None
 
-    def plot(self, path: str | Path | None = None):
+    def plot(self, path: str | Path | None = None) -> Figure:
         """E and E +- 3 sigma of each output at the analysis times; the Figure."""
         from sepmj.views import notebook
 
@@ -272,7 +277,7 @@ def rare_options(
     runs_per_level: int | None,
     seed: int,
     distributed: bool,
-):
+) -> RareOptions | None:
     """The subset/NAIS options (a `rare.RareOptions`), or None for FORM, SORM and IS.
 
     Raises:
@@ -412,7 +417,7 @@ class SensitivityResult:
     runs: int
     n_base: int
 
-    def plot(self, path: str | Path | None = None):
+    def plot(self, path: str | Path | None = None) -> Figure:
         """S1 and ST of each parameter, one panel per output; the Figure."""
         from sepmj.views import notebook
 

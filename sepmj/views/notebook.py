@@ -8,11 +8,15 @@ shows them inline; each returns its Figure and saves it only when given a path.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
-def _finish(fig, path: str | Path | None):
+
+def _finish(fig: Figure, path: str | Path | None) -> Figure:
     fig.tight_layout()
     if path is not None:
         fig.savefig(path)
@@ -28,7 +32,7 @@ def simulation_figure(
     title: str,
     time_label: str,
     path: str | Path | None = None,
-):
+) -> Figure:
     """Left: each pair's d_rel (solid) and clearance (dashed) against time, m,
     with the safe distance; right: each body's (T, 3) path relative to the first
     body's, x against z, m."""
@@ -57,7 +61,9 @@ def simulation_figure(
     return _finish(fig, path)
 
 
-def stats_figure(table: dict[str, np.ndarray], *, title: str, path: str | Path | None = None):
+def stats_figure(
+    table: dict[str, np.ndarray], *, title: str, path: str | Path | None = None
+) -> Figure:
     """E and E +- 3 sigma of each output against its analysis time, one panel
     per output (a `table` of `sepmj.api` FOSM and Monte Carlo results)."""
     import matplotlib.pyplot as plt
@@ -84,7 +90,7 @@ def sobol_bars(
     *,
     title: str,
     path: str | Path | None = None,
-):
+) -> Figure:
     """First-order and total Sobol' indices of each parameter, one panel per output."""
     import matplotlib.pyplot as plt
 
