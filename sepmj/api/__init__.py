@@ -4,7 +4,7 @@
 
     sc = sepmj.load("paper", {"spring.stiffness_n_m": 25000.0})
     run = sepmj.simulate(sc)           # summary, trajectories as arrays, plot()
-    run.summary["at"][0]["d_rel_m"]
+    run.summary["analysis_times"][0]["d_rel_m"]
     run.bodies["payload"].pos_m        # (T, 3), m
     sepmj.fosm(sc).table["std"]        # sigma per output and analysis time
     sepmj.monte_carlo(sc, runs=200).p_unsafe

@@ -195,28 +195,17 @@ def monte_carlo(
     Raises:
         SepmjError: bad input (the message `sepmj mc` prints for it).
     """
-    from sepmj.uq import runner, store
+    from sepmj.uq import store
 
     sc = resolve_scenario(scenario)
-    path, sets = source(sc)
-    u = sc.uncertainty
-    runs = u.mc_runs if runs is None else runs
-    seed = u.seed if seed is None else seed
-    chunk = u.chunk_size if chunk_size is None else chunk_size
-    if sampler != "random" and replicates is None:
-        replicates = DEFAULT_REPLICATES
     temporary = out is None
     d = Path(tempfile.mkdtemp(prefix="sepmj-mc-")) if temporary else Path(out)
     try:
-        store.prepare(
-            d, path, list(sets), "mc", runs, seed, chunk,
-            until=tuple(until), min_runs=min_runs, sampler=sampler, replicates=replicates,
+        run_campaign(
+            sc, d, runs=runs, seed=seed, chunk_size=chunk_size, sampler=sampler,
+            replicates=replicates, until=until, min_runs=min_runs, threads=threads,
+            progress=progress, client=client, on_complete=on_complete,
         )  # fmt: skip
-        complete = runner.run_mc(
-            d, threads=threads, progress=progress, client=client, on_complete=on_complete
-        )
-        if not complete:  # every chunk was handed out, so this is a defect, said plainly
-            raise SepmjError(f"campaign {d} ended incomplete; resume it: sepmj mc --resume {d}")
         st = json.loads((d / store.STATS).read_text())
         with np.load(d / store.SAMPLES_NPZ) as z:
             samples = {k: z[k] for k in z.files}
@@ -233,6 +222,45 @@ def monte_carlo(
         p_unsafe=_p_unsafe(st),
         out=None if temporary else d,
     )
+
+
+def run_campaign(
+    sc: AnyScenario,
+    out: Path,
+    *,
+    runs: int | None = None,
+    seed: int | None = None,
+    chunk_size: int | None = None,
+    sampler: str = "random",
+    replicates: int | None = None,
+    until: Sequence[str] = (),
+    min_runs: int | None = None,
+    threads: int = 0,
+    progress: bool = False,
+    client: Any = None,
+    on_complete: Callable | None = None,
+) -> None:
+    """`monte_carlo` of a validated scenario into the campaign directory out,
+    without reading its results back (what `sepmj mc` runs); the arguments
+    are `monte_carlo`'s."""
+    from sepmj.uq import runner, store
+
+    path, sets = source(sc)
+    u = sc.uncertainty
+    runs = u.mc_runs if runs is None else runs
+    seed = u.seed if seed is None else seed
+    chunk = u.chunk_size if chunk_size is None else chunk_size
+    if sampler != "random" and replicates is None:
+        replicates = DEFAULT_REPLICATES
+    store.prepare(
+        out, path, list(sets), "mc", runs, seed, chunk,
+        until=tuple(until), min_runs=min_runs, sampler=sampler, replicates=replicates,
+    )  # fmt: skip
+    complete = runner.run_mc(
+        out, threads=threads, progress=progress, client=client, on_complete=on_complete
+    )
+    if not complete:  # every chunk was handed out, so this is a defect, said plainly
+        raise SepmjError(f"campaign {out} ended incomplete; resume it: sepmj mc --resume {out}")
 
 
 @dataclass(frozen=True)

@@ -102,7 +102,7 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from sepmj import api
+    from sepmj.api.studies import run_campaign
     from sepmj.core import scenario
     from sepmj.sim.tablerange import TablesOutsideGrid
     from sepmj.uq import runner, store, vehicle
@@ -159,16 +159,16 @@ def run(args: argparse.Namespace) -> int:
                         f"campaign {out} ended incomplete; resume it: sepmj mc --resume {out}"
                     )
             else:  # a new campaign: what sepmj.monte_carlo() runs
-                api.monte_carlo(
+                run_campaign(
                     base,
-                    runs,
+                    out,
+                    runs=runs,
                     seed=seed,
                     chunk_size=chunk,
                     sampler=args.sampler,
                     replicates=replicates,
                     until=tuple(args.until),
                     min_runs=args.min_runs,
-                    out=out,
                     threads=args.threads,
                     progress=progress,
                     client=client,
