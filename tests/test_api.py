@@ -14,9 +14,11 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import subprocess
 import sys
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,6 +26,8 @@ import pytest
 import sepmj
 from sepmj.cli.main import main
 from sepmj.core.errors import ScenarioError, SepmjError
+
+ROOT = Path(__file__).resolve().parents[1]
 
 SHORT = {"analysis.end_after_release_s": 0.6, "analysis.times_after_release_s": [0.3, 0.6]}
 SHORT_SET = [f"{k}={v}" for k, v in SHORT.items()]
@@ -223,6 +227,30 @@ def test_simulate_gives_each_body_its_trajectory_with_units(short_run, tmp_path)
     np.testing.assert_allclose(q, 1.0, atol=1e-9)
     fig = r.plot(tmp_path / "run.png")
     assert (tmp_path / "run.png").stat().st_size > 1000 and len(fig.axes) == 2
+
+
+def test_a_diverging_run_is_a_result_and_leaves_no_mujoco_log(tmp_path):
+    """As on the command line, MuJoCo's warnings are data: a run that diverges
+    returns failed, and writes no MUJOCO_LOG.TXT into the working directory."""
+    code = (
+        "import sepmj; r = sepmj.simulate(sepmj.load('paper', {'analysis.end_after_release_s': "
+        "0.6, 'analysis.times_after_release_s': [0.6], 'spring.stiffness_n_m': 1e13})); "
+        "print(r.failed, r.summary['fail_reason'])"
+    )
+    env = dict(
+        os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
+    )
+    r = subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("True diverged") and "WARNING" not in r.stdout + r.stderr
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
 
 
 def test_simulate_takes_a_name(short):

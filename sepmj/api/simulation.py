@@ -98,7 +98,7 @@ class SimulationResult:
     Attributes:
         scenario: the validated scenario that ran.
         summary: the summary, exactly summary.json of `sepmj simulate`.
-        failed: whether the run diverged (then the series stop there).
+        failed: whether the run diverged (summary["fail_reason"] says how).
         t_s: (T,) sample times, s: after clamp release in the paper format, on
             the run's clock in the vehicle format.
         bodies: body name -> its `BodyTrajectory`.
@@ -181,6 +181,9 @@ def run_simulation(
     """`simulate` of a validated scenario; inputs: dotted path -> (1,) values of
     numeric leaves for this run (a campaign sample or a design point, as
     `sepmj simulate --from` replays them)."""
+    from sepmj.sim.mjlog import quiet_mujoco
+
+    quiet_mujoco()  # MuJoCo's warnings are data of the result, as on the command line
     if hasattr(sc, "bodies"):
         return _vehicle(sc, inputs)
     from sepmj.sim import engine

@@ -37,6 +37,14 @@ RARE = ("subset", "nais")
 ScenarioArg = AnyScenario | str | Path | None
 
 
+def quiet_mujoco() -> None:
+    """MuJoCo's warnings are counted per world and reported in the results, as
+    on the command line: off the console, and no MUJOCO_LOG.TXT in the cwd."""
+    from sepmj.sim.mjlog import quiet_mujoco as quiet
+
+    quiet()
+
+
 def stats_table(stats: dict) -> dict[str, np.ndarray]:
     """The "outputs" of a stats.json (FOSM or Monte Carlo) as columns, one row
     per output and analysis time: output (str), t_s (s), mean, std,
@@ -103,6 +111,7 @@ def fosm(scenario: ScenarioArg = None, *, threads: int = 0) -> FosmResult:
     from sepmj.uq import fosm as fosm_method
 
     sc = resolve_scenario(scenario)
+    quiet_mujoco()
     st = fosm_method.run_fosm(sc, nthread=threads)
     importance = {
         name: {float(t): dict(o.get("importance") or {}) for t, o in per_t.items()}
@@ -245,6 +254,7 @@ def run_campaign(
     are `monte_carlo`'s."""
     from sepmj.uq import runner, store
 
+    quiet_mujoco()
     path, sets = source(sc)
     u = sc.uncertainty
     runs = u.mc_runs if runs is None else runs
@@ -391,6 +401,7 @@ def reliability(
         runs_per_level=runs_per_level, seed=seed, distributed=client is not None,
     )  # fmt: skip
     sc = resolve_scenario(scenario)
+    quiet_mujoco()
     res = study.run_reliability(
         sc,
         event,
@@ -483,6 +494,7 @@ def sensitivity(
     from sepmj.uq import sensitivity as sobol
 
     sc = resolve_scenario(scenario)
+    quiet_mujoco()
     res = sobol.run_sensitivity(sc, runs=runs, seed=seed, nthread=threads, outputs=tuple(outputs))
     outs = res["outputs"]
 
