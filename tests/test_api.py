@@ -43,6 +43,12 @@ def short_run(short):
     return sepmj.simulate(short)
 
 
+def _env() -> dict[str, str]:
+    """The environment of a fresh interpreter that imports this checkout's sepmj."""
+    path = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
+    return dict(os.environ, PYTHONPATH=path)
+
+
 def _cli_error(capsys, argv: list[str]) -> str:
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
@@ -60,7 +66,9 @@ def test_the_package_exports_the_facade():
 
 def test_importing_the_api_leaves_mujoco_unimported():
     code = "import sys, sepmj; sepmj.load; sepmj.simulate; print('mujoco' in sys.modules)"
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-c", code], env=_env(), capture_output=True, text=True, timeout=120
+    )
     assert r.stdout.strip() == "False", r.stderr
 
 
@@ -237,13 +245,10 @@ def test_a_diverging_run_is_a_result_and_leaves_no_mujoco_log(tmp_path):
         "0.6, 'analysis.times_after_release_s': [0.6], 'spring.stiffness_n_m': 1e13})); "
         "print(r.failed, r.summary['fail_reason'])"
     )
-    env = dict(
-        os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
-    )
     r = subprocess.run(
         [sys.executable, "-c", code],
         cwd=tmp_path,
-        env=env,
+        env=_env(),
         capture_output=True,
         text=True,
         timeout=300,
