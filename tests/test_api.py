@@ -258,9 +258,25 @@ def test_a_diverging_run_is_a_result_and_leaves_no_mujoco_log(tmp_path):
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
 
 
-def test_simulate_takes_a_name(short):
-    r = sepmj.simulate("single")
-    assert r.scenario.name == "single" and not r.failed
+def test_simulate_takes_a_name_or_a_path(tmp_path):
+    f = tmp_path / "mine.toml"
+    from sepmj.core.scenario import packaged_scenario_path
+
+    text = packaged_scenario_path("paper").read_text()
+    short = text.replace("end_after_release_s = 3.0", "end_after_release_s = 0.6")
+    f.write_text(
+        short.replace("times_after_release_s = [0.6, 3.0]", "times_after_release_s = [0.6]")
+    )
+    r = sepmj.simulate(f)
+    assert r.scenario.origin.file == str(f) and r.t_s[-1] == pytest.approx(0.6)
+    assert r.scenario == sepmj.load(
+        "paper", SHORT_SET[:1] + ["analysis.times_after_release_s=[0.6]"]
+    )
+    # what a name or None stands for
+    from sepmj.api.scenarios import resolve_scenario
+
+    assert resolve_scenario("paper") == resolve_scenario(None) == sepmj.load()
+    assert resolve_scenario("fairing").name == "fairing"
 
 
 def test_fosm_tables_are_its_statistics(short, tmp_path):
