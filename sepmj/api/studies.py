@@ -360,8 +360,8 @@ def rare_options(
 
 
 def reliability(
-    scenario: ScenarioArg = None,
-    event: str = "d_rel@3<safe",
+    scenario: ScenarioArg,
+    event: str,
     *,
     method: str = "is",
     runs: int | None = None,
