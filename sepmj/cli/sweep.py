@@ -26,7 +26,10 @@ def add_parser(sub) -> None:
         "a Dask cluster. Writes DIR/sweep.json and sweep.csv (per point: E and E +- 3 sigma "
         "of d_rel at the critical times, P(d_rel < safe distance) and P(recontact), with "
         "Clopper-Pearson 95%% intervals for Monte Carlo), p_unsafe.png, and each point's "
-        "results under DIR/points/. --resume DIR finishes an interrupted sweep.",
+        "results under DIR/points/. On a vehicle scenario the grid keys are its named paths "
+        "(bodies.NAME.FIELD, springs.NAME.FIELD, ...) and the table is per pair: columns "
+        "PAIR:OUTPUT, P(unsafe) against each pair's safe distance, P(recontact) per pair and "
+        "of any pair. --resume DIR finishes an interrupted sweep.",
     )
     p.add_argument(
         "--grid",
@@ -34,7 +37,8 @@ def add_parser(sub) -> None:
         default=[],
         metavar="KEY=V1,V2,...",
         help="one grid axis: a numeric scenario key and its values, e.g. "
-        "--grid spring.stiffness_n_m=15000,20000,25000 (repeatable)",
+        "--grid spring.stiffness_n_m=15000,20000,25000, on a vehicle "
+        "--grid joints.hinge_left.torque_n_m=1200,1500 (repeatable)",
     )
     p.add_argument(
         "--event",
@@ -42,7 +46,9 @@ def add_parser(sub) -> None:
         default=[],
         metavar="EVENT",
         help="also report P(EVENT) at every point, e.g. 'clearance@0.6<0.5' or "
-        "'t_reach@safe>0.5' (repeatable; grammar: README 'Quantities and events')",
+        "'t_reach@safe>0.5', on a vehicle qualified by a pair: "
+        "'payload-fairing_left:clearance@2<1', 'any:recontact' (repeatable; grammar: README "
+        "'Quantities and events')",
     )
     p.add_argument(
         "--method",
@@ -95,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
                 "--resume DIR continues a sweep: give no --method, --runs, --seed or --chunk-size"
             )
         out = Path(args.resume)
-        sweep.SweepConfig.load(out)
+        base = sweep.point_scenario(out, sweep.SweepConfig.load(out), 0)
         cfg = None
     else:
         from sepmj.core import scenario
@@ -103,19 +109,13 @@ def run(args: argparse.Namespace) -> int:
         method = args.method or "fosm"
         if method == "fosm" and any(v is not None for v in (args.runs, args.seed, args.chunk_size)):
             raise SepmjError("--runs, --seed and --chunk-size apply to --method mc only")
-        from sepmj.core.vschema import VehicleScenario
-
-        if isinstance(scenario.load(args.scenario, args.set), VehicleScenario):
-            raise SepmjError(
-                f"{args.scenario}: sepmj sweep runs scenarios of the booster/payload format only "
-                "for now; for a vehicle scenario, run sepmj mc or fosm at each design with --set"
-            )
-        axes = sweep.parse_grid(args.grid)
+        base = scenario.load(args.scenario, args.set)
+        axes = sweep.parse_grid(args.grid, base)  # a vehicle's keys by name: bodies.NAME.FIELD
         out = Path(args.out)
         check_writable(out)
         runs = seed = chunk = None
         if method == "mc":
-            u = scenario.load(args.scenario, args.set).uncertainty
+            u = base.uncertainty
             runs = args.runs if args.runs is not None else u.mc_runs
             seed = args.seed if args.seed is not None else u.seed
             chunk = args.chunk_size if args.chunk_size is not None else u.chunk_size
@@ -124,6 +124,9 @@ def run(args: argparse.Namespace) -> int:
         )
         sweep.check_new(out, args.scenario, cfg)
     progress = not (args.no_progress or args.quiet)
+    from sepmj.uq import vehicle
+
+    is_vehicle = vehicle.is_vehicle(base)
     try:
         # Connect first: an unreachable scheduler must leave nothing behind.
         with open_cluster(args) as client:
@@ -134,7 +137,8 @@ def run(args: argparse.Namespace) -> int:
                 client=client,
                 threads=args.threads,
                 progress=progress,
-                on_complete=uqplots.mc_figures,
+                # a vehicle's campaigns write stats.json per pair, no paper figures
+                on_complete=None if is_vehicle else uqplots.mc_figures,
             )
     except KeyboardInterrupt:
         if not (out / sweep.CONFIG).exists():
@@ -149,7 +153,7 @@ def run(args: argparse.Namespace) -> int:
     sweeptable.write_outputs(out, result)
     sweepplots.write_p_unsafe(out / sweep.FIGURE, result)
     if not args.quiet:
-        _print_sweep(result)
+        (_print_vehicle_sweep if result.get("format") == "vehicle" else _print_sweep)(result)
         print(f"  wrote {out}/: sweep.json, sweep.csv, p_unsafe.png (points in {out}/points/)")
     return 0
 
@@ -177,6 +181,42 @@ def _print_sweep(result: dict) -> None:
         if r["meets_target"] is not None:
             line += "  meets target" if r["meets_target"] else ""
         print(line)
+    tg = result["target"]
+    if tg is not None:
+        ok = tg["meeting"]
+        print(f"  target P <= {tg['p']:g} ({tg['criterion']}):")
+        print(f"  {len(ok)} of {n} points meet it" + (f": {ok}" if ok else ""))
+
+
+def _p_text(p: dict) -> str:
+    return "-" if p is None or p["p"] is None else f"{p['p']:.3g}"
+
+
+def _print_vehicle_sweep(result: dict) -> None:
+    """A vehicle's sweep: per point its grid values, P(recontact of any pair) and
+    the --event probabilities, then per pair P(unsafe) at each time and P(recontact)."""
+    keys = [a["key"] for a in result["grid"]]
+    times = [f"{t:g}" for t in result["analysis_times_s"] or []]
+    n = len(result["points"])
+    print(f"sweep ({result['method'].upper()}) of vehicle {result['scenario']}: {n} grid points")
+    for r in result["points"]:
+        where = ", ".join(f"{k}={r['values'][k]:g}" for k in keys)
+        if not r["ok"]:
+            print(f"  point {r['point']} ({where}): failed: {r['error']}")
+            continue
+        line = f"  point {r['point']} ({where}): P(recontact of any pair) "
+        line += _p_text(r["p_recontact"])
+        for ev, pe in r["p_events"].items():
+            line += f", P({ev}) {_p_text(pe)}"
+        if r["meets_target"]:
+            line += ", meets target"
+        print(line)
+        for pair, e in r["pairs"].items():
+            unsafe = " ".join(f"@{t} {_p_text(e['p_unsafe'][t])}" for t in times)
+            print(
+                f"    {pair}: P({e['safe_measure']} < {e['safe_distance_m']:g} m) {unsafe}; "
+                f"P(recontact) {_p_text(e['p_recontact'])}"
+            )
     tg = result["target"]
     if tg is not None:
         ok = tg["meeting"]

@@ -117,8 +117,14 @@ class SweepConfig:
 # The grid
 
 
-def parse_grid(items: Sequence[str]) -> tuple[Axis, ...]:
+def parse_grid(items: Sequence[str], sc=None) -> tuple[Axis, ...]:
     """Parse --grid KEY=V1,V2,... items into axes.
+
+    Args:
+        items: the --grid texts.
+        sc: the scenario swept; a vehicle's keys are its named paths
+            (`sepmj.core.vpaths`, e.g. bodies.fairing_left.mass_kg). None or a
+            paper scenario: the paper format's numeric keys.
 
     Raises:
         SepmjError: no grid, an unknown or non-numeric key (with a did-you-mean),
@@ -127,7 +133,14 @@ def parse_grid(items: Sequence[str]) -> tuple[Axis, ...]:
     """
     if not items:
         raise SepmjError("a sweep needs at least one --grid KEY=V1,V2,...")
-    numeric = scn.scalar_paths()
+    from sepmj.uq.vehicle import is_vehicle
+
+    if is_vehicle(sc):
+        from sepmj.core import vpaths
+
+        numeric = vpaths.scalar_paths(sc)
+    else:
+        numeric = scn.scalar_paths()
     axes: list[Axis] = []
     for item in items:
         key, eq, text = item.partition("=")
@@ -137,7 +150,10 @@ def parse_grid(items: Sequence[str]) -> tuple[Axis, ...]:
         if key not in numeric:
             near = difflib.get_close_matches(key, numeric, n=1)
             hint = f" (did you mean {near[0]}?)" if near else ""
-            raise SepmjError(f"--grid {item}: '{key}' is not a numeric scenario key{hint}")
+            what = "a numeric scenario key"
+            if is_vehicle(sc):
+                what = f"a numeric key of vehicle '{sc.name}'"
+            raise SepmjError(f"--grid {item}: '{key}' is not {what}{hint}")
         if any(a.key == key for a in axes):
             raise SepmjError(f"--grid {item}: '{key}' is given twice")
         words = [w.strip() for w in text.split(",")]
@@ -179,6 +195,15 @@ def check_new(
     if (out / CONFIG).exists():
         raise SepmjError(f"{out} already holds a sweep: use --resume {out}, or another --out")
     base = scn.load(scenario_path, cfg.overrides)
+    from sepmj.uq.vehicle import is_vehicle
+
+    if is_vehicle(base):  # each dispersion must be one the engine can vary per world
+        from sepmj.sim.nbody.build import build
+        from sepmj.sim.nbody.engine import check_per_world
+
+        check_per_world([d.path for d in base.dispersions])
+    else:
+        from sepmj.sim.model import build
     if not base.dispersions:
         raise SepmjError("the scenario has no [[dispersions]]: nothing to disperse")
     from sepmj.uq import sweepevents
@@ -197,12 +222,10 @@ def check_new(
                 f"--grid {a.key}: that key is dispersed with an explicit nominal, which "
                 "overrides the grid value in every run; remove the nominal to sweep it"
             )
-    from sepmj.sim.model import build
-
     for values in cfg.points():
         ov = cfg.point_overrides(values)
         try:
-            # the MJCF has every element the engine needs, each CG lies in its stage
+            # the model has every element the engine needs, each CG lies in its body
             build(scn.load(scenario_path, ov))
         except SepmjError as e:
             where = ", ".join(f"{a.key}={v:g}" for a, v in zip(cfg.axes, values, strict=True))

@@ -6,6 +6,10 @@
 * FOSM: the normal law of the quantity's FOSM mean and standard deviation,
   with a dispersed safe distance as a second independent normal (as FOSM's
   P(d_rel < safe)).
+
+On a vehicle the events are a pair's (PAIR:EVENT, any:recontact; see
+`sepmj.uq.pairquantities`): FOSM reads the moments of the PAIR:QUANTITY from
+its stats.json "quantities", Monte Carlo its samples column "PAIR.FIELD".
 """
 
 from __future__ import annotations
@@ -26,7 +30,9 @@ def parse_events(texts: tuple[str, ...], sc: Scenario) -> list[quantities.Event]
 
 
 def _fosm_moments(st: dict, q: quantities.Quantity) -> tuple[float | None, float | None]:
-    if q.name in ("d_rel", "rel_x", "rel_y", "rel_z"):
+    if q.pair is not None:  # a vehicle's PAIR:QUANTITY: its stats.json "quantities" row
+        o = st["quantities"][q.text]
+    elif q.name in ("d_rel", "rel_x", "rel_y", "rel_z"):
         o = st["outputs"][q.stats_name][f"{q.time_s:g}"]
     elif q.name == "min_clearance":
         o = st["min_clearance_m"]
@@ -57,11 +63,19 @@ def fosm_probability(st: dict, ev: quantities.Event) -> dict:
     return {"p": p, "ci95": None, "basis": "normal law of the FOSM mean and std"}
 
 
-def mc_probability(point_dir: Path, sc: Scenario, ev: quantities.Event) -> dict:
-    """P(EVENT) of a Monte Carlo point from its samples (Clopper-Pearson 95%)."""
+def mc_probability(
+    point_dir: Path, sc: Scenario, ev: quantities.Event, table: dict | None = None
+) -> dict:
+    """P(EVENT) of a Monte Carlo point from its samples (Clopper-Pearson 95%).
+
+    Args:
+        table: the point's samples table when the caller has it loaded
+            (`store.load_samples(point_dir)`), else read here.
+    """
     from sepmj.uq import mcstats, store
 
-    table = store.load_samples(point_dir)
+    if table is None:
+        table = store.load_samples(point_dir)
     params = uncertainty.resolve(sc)
     safe = mcstats.safe_distance(table, params, sc) if ev.threshold_param is not None else None
     with np.errstate(invalid="ignore"):

@@ -1,4 +1,5 @@
-"""Figure of a design sweep (a consumer of results only): P(unsafe) over the grid."""
+"""Figure of a design sweep (a consumer of results only): P(unsafe) over the grid
+(a vehicle's: per pair)."""
 
 from __future__ import annotations
 
@@ -18,10 +19,20 @@ def p_unsafe(path: Path, result: dict) -> Path:
     the other keys; Monte Carlo points
     carry their 95% interval, and a target is drawn as a dashed line.
 
+    On a vehicle (result "format" "vehicle") each panel has one line per pair
+    and combination: the pair's P(MEASURE < its safe distance).
+
     Args:
         path: the PNG to write.
         result: sweep.json content (`sweep.summarize`).
     """
+    vehicle = result.get("format") == "vehicle"
+    # (label, the row's P(unsafe) per time key): one series, or one per pair
+    series = (
+        [(pair, lambda r, pair=pair: r["pairs"][pair]["p_unsafe"]) for pair in result["pairs"]]
+        if vehicle
+        else [("", lambda r: r["p_unsafe"])]
+    )
     grid = result["grid"]
     times = [f"{t:g}" for t in result["analysis_times_s"] or []]
     rows = result["points"]
@@ -33,7 +44,7 @@ def p_unsafe(path: Path, result: dict) -> Path:
     axes = np.atleast_1d(axes)
     target = (result.get("target") or {}).get("p")
     for ax, t in zip(axes, times, strict=False):
-        for combo in combos:
+        for (name, p_of), combo in itertools.product(series, combos):
             sel = [
                 r
                 for r in rows
@@ -41,14 +52,17 @@ def p_unsafe(path: Path, result: dict) -> Path:
             ]
             xs, ps, lo, hi = [], [], [], []
             for r in sel:
-                p = r["p_unsafe"][t] if r["ok"] else None
+                p = p_of(r)[t] if r["ok"] else None
                 xs.append(r["values"][x_key])
                 ps.append(np.nan if p is None or p["p"] is None else p["p"])
                 ci = (p or {}).get("ci95") or [np.nan, np.nan]
                 lo.append(ci[0])
                 hi.append(ci[1])
             xs, ps, lo, hi = map(np.asarray, (xs, ps, lo, hi))
-            label = ", ".join(f"{a['key']}={v:g}" for a, v in zip(others, combo, strict=True))
+            label = ", ".join(
+                [name] * bool(name)
+                + [f"{a['key']}={v:g}" for a, v in zip(others, combo, strict=True)]
+            )
             line = ax.plot(xs, ps, "o-", label=label or None)[0]
             if np.isfinite(lo).any():
                 err = np.vstack([np.maximum(ps - lo, 0.0), np.maximum(hi - ps, 0.0)])
@@ -56,10 +70,10 @@ def p_unsafe(path: Path, result: dict) -> Path:
         if target is not None:
             ax.axhline(target, color="r", ls="--", lw=1, label=f"target {target:g}")
         ax.set_xlabel(x_key)
-        ax.set_ylabel("P(d_rel < safe distance)")
+        ax.set_ylabel("P(safe measure < safe distance)" if vehicle else "P(d_rel < safe distance)")
         ax.set_title(f"+{t} s after separation ({result['method'].upper()})")
         ax.grid(alpha=0.3)
-        if others or target is not None:
+        if others or target is not None or vehicle:
             ax.legend(fontsize=7)
     return _save(fig, path)
 
