@@ -3,7 +3,8 @@
 A scenario that declares a `[reference]` (the packaged paper case: the paper's
 Tables 3, 4 and 5) gets its values beside ours, labelled with its label and
 tables; any other scenario gets the same report under its own name, with no
-reference rows. The dispersion table (each parameter's law, nominal, sigma or
+reference rows (a vehicle's report, pair by pair, is `sepmj.views.vreport`).
+The dispersion table (each parameter's law, nominal, sigma or
 bounds and source) comes first: a review needs the inputs too. Both the
 reference and the dispersions come from the campaigns' stats.json.
 """
@@ -85,6 +86,10 @@ def compare(fosm: dict, mc: dict) -> dict:
     """
     if fosm.get("method") != "fosm" or mc.get("method") != "mc":
         raise SepmjError("compare needs a FOSM directory then a Monte Carlo directory")
+    if "vehicle" in (fosm.get("format"), mc.get("format")):  # per pair, the pairs' names
+        from sepmj.views import vreport
+
+        return vreport.compare(fosm, mc, dispersions(fosm, mc))
     ref = _reference(fosm, mc)
     out = {
         "scenario": mc["scenario"],
@@ -198,7 +203,13 @@ def dispersion_rows(rows: list[dict]) -> list[str]:
 def markdown(
     c: dict, fosm: dict, mc: dict, figures: list[str], reliability: list[dict] = ()
 ) -> str:
-    """report.md text: reference rows and captions only where c["reference"] is set."""
+    """report.md text: reference rows and captions only where c["reference"] is set
+    (a vehicle's comparison: `sepmj.views.vreport.markdown`, per pair)."""
+    if c.get("format") == "vehicle":
+        from sepmj.views import vreport
+
+        rows = reliability_rows(list(reliability)) if reliability else []
+        return vreport.markdown(c, fosm, mc, figures, rows)
     ref = c.get("reference")
     lab = ref["label"] if ref else ""
     ours = " (ours)" if ref else ""

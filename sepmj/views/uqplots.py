@@ -80,6 +80,49 @@ def envelope(
     return _finish_envelope(fig, ax, path, safe_m, title)
 
 
+def pair_envelopes(path: Path, c: dict) -> Path:
+    """A vehicle's envelope comparison: one panel per pair, E and E +- 3 sigma of
+    the measure its safe distance applies to (d_rel or clearance) at the
+    analysis times, Monte Carlo as the band and FOSM dashed, the pair's safe
+    distance as the red line.
+
+    Args:
+        path: the PNG to write.
+        c: a vehicle's comparison (`sepmj.views.vreport.compare`), m and s.
+    """
+    pairs = c["pairs"]
+    times = [f"{t:g}" for t in c["analysis_times_s"]]
+    t_s = np.asarray(c["analysis_times_s"], dtype=float)
+    n = max(len(pairs), 1)
+    ncol = min(n, 2)
+    nrow = -(-n // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5.6 * ncol, 3.8 * nrow), dpi=110, squeeze=False)
+    for ax in axes.flat[len(pairs) :]:
+        ax.set_visible(False)
+    for ax, (name, e) in zip(axes.flat, pairs.items(), strict=False):
+        key = "d_rel_m" if e["safe_measure"] == "d_rel" else "clearance_m"
+        rows = [e["outputs"].get(f"{key}@{t}") for t in times]
+
+        def col(method: str, i: int, rows=rows) -> np.ndarray:
+            return np.array([np.nan if r is None or r[method][i] is None else r[method][i]
+                             for r in rows], dtype=float)  # fmt: skip
+
+        ax.fill_between(t_s, col("mc", 0), col("mc", 2), alpha=0.25, label="MC E ± 3σ")
+        ax.plot(t_s, col("mc", 1), "o-", lw=2, label="MC E")
+        ax.plot(t_s, col("fosm", 1), "s--", lw=1.5, color="C3", label="FOSM E")
+        ax.plot(t_s, col("fosm", 0), ":", lw=1, color="C3", label="FOSM E ± 3σ")
+        ax.plot(t_s, col("fosm", 2), ":", lw=1, color="C3")
+        safe = e["safe_distance_m"]
+        ax.axhline(safe, color="r", lw=1, label=f"safe distance {safe:g} m")
+        ax.set_xlabel("time after separation [s]")
+        ax.set_ylabel(f"{e['safe_measure']} [m]")
+        ax.set_title(name)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left")
+    fig.suptitle(f"E and E ± 3σ per pair, Monte Carlo (band) and FOSM: {c['scenario']}")
+    return _save(fig, path)
+
+
 def caption(title: str, sc, figure: str) -> str:
     """title, with "(<label> <figure>)" where sc's reference declares the figure
     (field `figure` of `[reference.figures]`), else with the scenario's name."""
