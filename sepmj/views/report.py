@@ -209,7 +209,7 @@ def markdown(
         from sepmj.views import vreport
 
         rows = reliability_rows(list(reliability)) if reliability else []
-        return vreport.markdown(c, fosm, mc, figures, rows)
+        return vreport.markdown(c, fosm, mc, figures, dispersion_rows(c["dispersions"]), rows)
     ref = c.get("reference")
     lab = ref["label"] if ref else ""
     ours = " (ours)" if ref else ""

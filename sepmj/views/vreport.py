@@ -134,14 +134,21 @@ def _p_mc(p: dict) -> str:
     return f"{p['p']:.3g} {_ci(p)}{count}"
 
 
-def markdown(c: dict, fosm: dict, mc: dict, figures: list[str], reliability_rows: list[str]) -> str:
+def markdown(
+    c: dict,
+    fosm: dict,
+    mc: dict,
+    figures: list[str],
+    dispersion_rows: list[str],
+    reliability_rows: list[str],
+) -> str:
     """report.md of a vehicle: per pair, the methods side by side (`compare`).
 
     Args:
+        dispersion_rows: markdown of the dispersion table
+            (`sepmj.views.report.dispersion_rows`).
         reliability_rows: markdown rows of `sepmj reliability` results (may be empty).
     """
-    from sepmj.views.report import dispersion_rows
-
     L = [
         "# sepmj uncertainty report: FOSM (Eq. 7.1) against Monte Carlo, "
         f"vehicle `{c['scenario']}`",
@@ -155,7 +162,7 @@ def markdown(c: dict, fosm: dict, mc: dict, figures: list[str], reliability_rows
     if ref:
         L += ["", f"The scenario declares a reference ({ref['label']}: {ref['source']}); its "
               "values name no pair, so they are not set beside these rows."]  # fmt: skip
-    L += [""] + dispersion_rows(c["dispersions"])
+    L += [""] + list(dispersion_rows)
     times = [f"{t:g}" for t in c["analysis_times_s"]]
     for name, e in c["pairs"].items():
         L += [
