@@ -176,3 +176,17 @@ def test_compare_a_vehicle_pair_by_pair(fosm_sweep, mc_sweep, tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "same vehicle" in err
     assert not bad.exists()
+
+
+def test_an_interrupted_vehicle_sweep_resumes_to_the_same_table(mc_sweep, tmp_path):
+    import shutil
+
+    out = tmp_path / "resumed"
+    shutil.copytree(mc_sweep, out)
+    last = out / "points" / "001"
+    for f in (last / "stats.json", last / "samples.npz", out / "sweep.json", out / "sweep.csv"):
+        f.unlink()
+    sorted((last / "chunks").glob("[0-9]*.npz"))[-1].unlink()
+    assert main(["sweep", "--resume", str(out), "--target", "0.5", "--quiet"]) == 0
+    assert (out / "sweep.csv").read_text() == (mc_sweep / "sweep.csv").read_text()
+    assert not (last / "envelope.png").exists()  # a vehicle's campaign: no paper figures
