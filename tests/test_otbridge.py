@@ -17,7 +17,8 @@ from sepmj.uq import events, otbridge, quantities, sensitivity, uncertainty
 from sepmj.uq.reliability.form import form
 
 SHORT = ["analysis.times_after_release_s=[0.6]", "analysis.end_after_release_s=0.6"]
-README = Path(__file__).resolve().parents[1] / "README.md"
+# The example lives in the documentation page the README's statistics section moved to.
+DOC_PAGE = Path(__file__).resolve().parents[1] / "docs" / "explanation" / "statistics.md"
 
 
 @pytest.fixture(scope="module")
@@ -151,23 +152,23 @@ def test_openturns_sobol_inside_our_bootstrap_intervals():
     assert acting >= 2  # (C_A)1 and (C_A)2 drive d_rel at +0.6 s
 
 
-def readme_example() -> str:
-    text = README.read_text()
+def doc_example() -> str:
+    text = DOC_PAGE.read_text()
     m = re.search(r"<!-- otbridge-example -->\s*```python\n(.*?)```", text, re.S)
-    assert m, "README has no <!-- otbridge-example --> python block"
+    assert m, f"{DOC_PAGE} has no <!-- otbridge-example --> python block"
     return m.group(1)
 
 
 @pytest.mark.slow
-def test_readme_example_runs(capsys):
-    """The README's example, verbatim but for the scenario cut to +0.6 s and an event
-    there with P ~ 0.1 (one level)."""
-    code = readme_example()
+def test_doc_example_runs(capsys):
+    """The documentation's example (docs/explanation/statistics.md), verbatim but for
+    the scenario cut to +0.6 s and an event there with P ~ 0.1 (one level)."""
+    code = doc_example()
     short = code.replace('scenario.load("paper")', f'scenario.load("paper", {SHORT!r})')
     short = short.replace('"d_rel@3<safe"', '"d_rel@0.6<30"')
     assert short.count("d_rel@0.6<30") == 1 and short.count("SHORT") == 0
     assert short != code and "0.6" in short
     ns: dict = {}
-    exec(compile(short, "README example", "exec"), ns)
+    exec(compile(short, "docs example", "exec"), ns)
     p, cov = (float(v) for v in capsys.readouterr().out.split()[-2:])
     assert 0.05 < p < 0.25 and 0 < cov < 0.2

@@ -68,7 +68,13 @@ class RefAgreement:
 @dataclass(frozen=True, kw_only=True)
 class RefFigures:
     """The source's figure each of the Monte Carlo figures is the analogue of
-    ("" where none): captions say "(<label> <figure>)"."""
+    ("" where none): captions say "(<label> <figure>)".
+
+    Attributes:
+        convergence: the source's figure of Monte Carlo convergence (e.g. "Fig. 3").
+        histograms: the source's figure of the d_rel histograms.
+        payload_drag: the source's figure of the payload drag's distribution.
+    """
 
     convergence: str = ""
     histograms: str = ""

@@ -40,6 +40,14 @@ class Stage:
     x_cg_m is measured aft from the stage's forward end (its nose, or for the
     booster its forward face at the separation plane). Inertias are about the CG
     in body axes (x along the vehicle axis).
+
+    Attributes:
+        mass_kg: the stage's mass after separation.
+        x_cg_m: the CG's station aft of the stage's forward end (the booster's: its
+            forward face at the separation plane); it must lie inside the stage drawn in
+            the MJCF.
+        ixx_kg_m2, iyy_kg_m2, izz_kg_m2: moments of inertia about the CG in body axes (x
+            along the axis).
     """
 
     mass_kg: float = _pos()
@@ -51,7 +59,13 @@ class Stage:
 
 @dataclass(frozen=True, kw_only=True)
 class Spring:
-    """Separation spring, pushing only while compressed."""
+    """Separation spring, pushing only while compressed.
+
+    Attributes:
+        stiffness_n_m: the spring rate k.
+        compression_m: how far the spring is compressed in the clamped stack: it pushes
+            over this stroke, then stops.
+    """
 
     stiffness_n_m: float = _pos()
     compression_m: float = _pos()
@@ -59,7 +73,13 @@ class Spring:
 
 @dataclass(frozen=True, kw_only=True)
 class Clamp:
-    """Clamp band (weld) holding the stack until release."""
+    """Clamp band (weld) holding the stack until release.
+
+    Attributes:
+        release_time_s: when the clamp band lets go, s after the run's start.
+        booster_ca_factor_clamped: the fraction of the booster's separated C_A that acts
+            while its forward face is covered by the payload.
+    """
 
     release_time_s: float = _nonneg(default=0.0)
     # Fraction of the booster's separated C_A that acts while its forward face is
@@ -73,6 +93,16 @@ class Separation:
 
     Position is in the launch-site frame (x downrange, y cross-range, z up); the
     stack axis is along the flight path unless an incidence is given.
+
+    Attributes:
+        altitude_m: altitude of the stack's CG at the start.
+        mach: flight Mach number at the start.
+        flight_path_angle_deg: angle of the velocity above the horizontal.
+        heading_deg: direction of the velocity from the x (downrange) axis towards y.
+        downrange_m, crossrange_m: the start's position in the launch-site frame.
+        angle_of_attack_deg, sideslip_deg: the stack axis' incidence to the flight path.
+        roll_rate_deg_s, pitch_rate_deg_s, yaw_rate_deg_s: body rates of the stack at
+            the start.
     """
 
     altitude_m: float = _range(-1000.0, 80000.0)
@@ -95,6 +125,12 @@ class Thrust:
     T(t) = level_n while t < tail_off_start_s, then
     level_n * exp(-(t - tail_off_start_s) / tail_off_time_constant_s);
     t is simulation time. Zero once t >= cutoff_time_s.
+
+    Attributes:
+        level_n: the residual thrust before its tail-off.
+        tail_off_start_s: when the exponential tail-off starts (simulation time).
+        tail_off_time_constant_s: the tail-off's time constant.
+        cutoff_time_s: thrust is zero from this time on.
     """
 
     level_n: float = _nonneg()
@@ -110,6 +146,26 @@ class Parachute:
     Times on the paper's launch clock are converted with
     launch_clock_at_release_s: ejection at reefed_start_launch_s, disreef at
     full_start_launch_s.
+
+    Attributes:
+        mass_kg: mass of the bag and canopy, carried in the payload's mass until bag
+            ejection.
+        mortar_speed_m_s: the mortar's ejection speed, relative to the payload.
+        bag_cd_s_m2: drag area S·C_D of the deployment bag, until line stretch.
+        reefed_cd_s_m2: drag area S·C_D of the reefed canopy.
+        full_cd_s_m2: drag area S·C_D of the full canopy, after disreef.
+        cd_s_scale: factor on every drag area (a dispersion handle).
+        launch_clock_at_release_s: the paper's launch clock at clamp release.
+        reefed_start_launch_s: bag ejection and the reefed stage, on the launch clock.
+        full_start_launch_s: disreef (full inflation), on the launch clock.
+        reefed_fill_time_s, full_fill_time_s: fill times of the reefed and the full
+            stage.
+        fill_exponent: the drag area grows as (t / t_fill)^fill_exponent while a stage
+            fills.
+        riser_length_m: the unstretched length of the riser and suspension lines; the
+            riser pulls only beyond it.
+        riser_stiffness_n_m: the riser's tension per metre of stretch.
+        riser_damping_ratio: the riser's damping, as a fraction of critical.
     """
 
     mass_kg: float = _pos()
@@ -139,6 +195,24 @@ class Aero:
     restoring). cmq and clp are damping derivatives per rad against Mach; cl0 a
     roll-driving coefficient (fin cant) against Mach. The moment reference point
     is moment_ref_m aft of the stage's forward end.
+
+    Attributes:
+        ref_area_m2: the coefficients' reference area.
+        ref_length_m: the reference length of moments and damping derivatives.
+        moment_ref_m: the moment reference point's station, aft of the stage's forward
+            end.
+        mach: the tables' Mach grid (rows), strictly increasing.
+        alpha_deg: the tables' total-incidence grid (columns), strictly increasing.
+        ca: axial force coefficient C_A, one row per Mach, one column per incidence.
+        cn: normal force coefficient C_N in the incidence plane, same grid.
+        cm: moment coefficient C_m about the reference point in the incidence plane,
+            same grid; negative is restoring.
+        cmq: pitch-damping derivative C_mq per rad, against mach.
+        clp: roll-damping derivative C_lp per rad, against mach.
+        cl0: roll-driving coefficient (fin cant), against mach.
+        ca_scale: factor on C_A (a dispersion handle).
+        table_csv: read the tables from this long-format CSV file instead, relative to
+            the scenario file (`sepmj.core.aerocsv`).
     """
 
     ref_area_m2: float = _pos()
@@ -170,6 +244,21 @@ class Wake:
     the wake's origin behind the base, in the leading body's base diameters;
     min_q_ratio floors the ratio; spread_factor (against mach) multiplies the
     wake's half-width, 1 for the incompressible wake.
+
+    Attributes:
+        enabled: turn proximity aerodynamics on.
+        booster_behind_payload: the booster's loads in the payload's wake, after clamp
+            release.
+        booster_behind_chute: the booster's loads in the canopy's wake, after line
+            stretch.
+        chute_behind_payload: the parachute's drag in the payload's wake.
+        beta: the mixing-length ratio l/b (Schlichting: 0.18).
+        virtual_origin_diameters: the wake's origin behind the leading body's base, in
+            base diameters.
+        min_q_ratio: the floor of q_wake / q_inf.
+        mach: the Mach grid of spread_factor.
+        spread_factor: factor on the wake's half-width, against mach (1: the
+            incompressible wake).
     """
 
     enabled: bool = False
@@ -195,6 +284,11 @@ class Wind:
     """Horizontal wind against altitude; direction is where it blows FROM.
 
     direction_from_deg is a compass bearing (0 = north, 90 = east).
+
+    Attributes:
+        altitude_m: the profile's altitude grid, strictly increasing.
+        speed_m_s: horizontal wind speed at each altitude.
+        direction_from_deg: the compass bearing the wind blows from, at each altitude.
     """
 
     altitude_m: Table1 = (0.0, 20000.0)
@@ -213,6 +307,19 @@ class Environment:
     On the WGS-84 Earth latitude_deg and azimuth_deg are not used (the start's
     place is `[geodetic]`), the air is still (wind must be false) and the Earth
     always turns (earth_rotation must be true); gravity switches J2 gravity.
+
+    Attributes:
+        earth: the Earth model: "flat" or "wgs84" (above).
+        atmosphere: false: no air, so no aerodynamic loads.
+        atmosphere_model: "us76" (US Standard Atmosphere 1976) or "constant".
+        constant_density_kg_m3: the air density of the "constant" atmosphere.
+        constant_temperature_k: the air temperature of the "constant" atmosphere (its
+            speed of sound).
+        gravity: gravity on.
+        earth_rotation: the Coriolis and centrifugal terms of the turning Earth on.
+        wind: the wind profile on.
+        latitude_deg: the launch site's latitude.
+        azimuth_deg: the compass bearing of the launch-site frame's x axis (downrange).
     """
 
     earth: str = "flat"
@@ -232,13 +339,36 @@ class Environment:
 
 @dataclass(frozen=True, kw_only=True)
 class Integration:
+    """How the equations of motion are stepped.
+
+    Attributes:
+        timestep_s: MuJoCo's time step.
+        integrator: MuJoCo's integrator: one of euler, implicitfast, implicit, rk4.
+    """
+
     timestep_s: float = _range(1e-5, 0.01, default=0.001)
     integrator: str = "euler"
 
 
 @dataclass(frozen=True, kw_only=True)
 class Analysis:
-    """Critical times (after clamp release), recording settings, and how strict a run is."""
+    """Critical times (after clamp release), recording settings, and how strict a run is.
+
+    Attributes:
+        times_after_release_s: the critical times at which outputs are reported and
+            statistics taken, s after clamp release.
+        end_after_release_s: when the run ends, s after clamp release.
+        safe_distance_m: the distance the stages must reach (d_rel, CG to CG).
+        trace_interval_s: the sampling interval of recordings, plots and trajectories.
+        recontact_threshold_m: clearance at or below this, after the stages first
+            opened, is recontact.
+        clearance_windows_s: windows [t0, t1] after release over which the minimum
+            clearance is measured.
+        reach_distances_m: distances whose first-reach time is measured (the safe
+            distance always is).
+        strict_tables: true: a run that queried a table outside its grid is an error,
+            not a warning.
+    """
 
     times_after_release_s: Table1 = (0.6, 3.0)
     end_after_release_s: float = _pos(default=3.0)
@@ -269,6 +399,19 @@ class Dispersion:
     +-truncate_sigma sigma. nominal defaults to the scenario's value at path.
     source says where the law and spread come from (shown in the compare
     report's dispersion table).
+
+    Attributes:
+        path: the dotted path of the numeric scenario key dispersed.
+        law: "normal", "truncnormal" or "uniform".
+        label: its name in tables and figures (default: the path).
+        nominal: the law's centre (default: the scenario's value at path).
+        three_sigma: normal laws: the ±3σ range, in the key's unit.
+        three_sigma_pct: normal laws: the ±3σ range, in % of the nominal.
+        half_width: uniform: the half-width, in the key's unit.
+        half_width_pct: uniform: the half-width, in % of the nominal.
+        truncate_sigma: truncnormal: cut at ± this many σ.
+        source: where the law and spread come from (the compare report's dispersion
+            table).
     """
 
     path: str
@@ -285,7 +428,12 @@ class Dispersion:
 
 @dataclass(frozen=True, kw_only=True)
 class Correlation:
-    """Correlation coefficient between two dispersed parameters (Gaussian copula)."""
+    """Correlation coefficient between two dispersed parameters (Gaussian copula).
+
+    Attributes:
+        a, b: the paths of two dispersed parameters.
+        rho: their correlation coefficient, through a Gaussian copula.
+    """
 
     a: str
     b: str
@@ -294,7 +442,14 @@ class Correlation:
 
 @dataclass(frozen=True, kw_only=True)
 class Uncertainty:
-    """The dispersions of a campaign, and its Monte Carlo defaults."""
+    """The dispersions of a campaign, and its Monte Carlo defaults.
+
+    Attributes:
+        mc_runs: Monte Carlo samples when `sepmj mc` is given no --runs; at least 1.
+        seed: the campaign seed when none is given (sample i draws from
+            Philox(seed, i)); at least 0.
+        chunk_size: samples per batch, one task each; at least 1.
+    """
 
     mc_runs: int = 20000
     seed: int = 20261213
@@ -317,6 +472,16 @@ class Origin:
 
 @dataclass(frozen=True, kw_only=True)
 class Scenario:
+    """The booster / payload / parachute format of the paper case: two 6-DOF stages
+    and a 3-DOF parachute on an elastic riser.
+
+    Attributes:
+        name: the scenario's name, shown in outputs, reports and recordings.
+        description: one line saying what the scenario is.
+        mjcf: the MJCF model: the packaged "scene.xml", or a file relative to the
+            scenario file.
+    """
+
     name: str
     description: str
     booster: Stage

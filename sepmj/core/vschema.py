@@ -69,6 +69,22 @@ class Geometry:
     diameter), spanning arc_deg about the body's +y axis, in `segments` flat
     panels of thickness_m: a fairing half. "sphere": diameter_m (length_m is
     the diameter too). "box": length_m along x, diameter_m across.
+
+    Attributes:
+        shape: "cylinder", "shell", "sphere" or "box".
+        length_m: overall length (nose included); a sphere's diameter.
+        diameter_m: diameter (a shell's outer diameter; a box's width).
+        nose: "flat", "ellipsoid" or "cone".
+        nose_length_m: length of the nose.
+        fins: number of fins at the aft end.
+        fin_span_m: fin span beyond the body radius.
+        fin_chord_m: fin chord.
+        thickness_m: a shell's wall thickness.
+        arc_deg: the arc a shell spans about the body's +y axis.
+        segments: the flat panels a shell is made of.
+        rgba: colour: red, green, blue, alpha in [0, 1].
+        collision: false: drawn only (a parachute's canopy), no contact and no
+            clearance.
     """
 
     shape: str = "cylinder"
@@ -90,7 +106,12 @@ class Geometry:
 @dataclass(frozen=True, kw_only=True)
 class Placement:
     """Where the body's forward end sits in the stack frame at the start, m, and
-    its roll about its own axis, deg."""
+    its roll about its own axis, deg.
+
+    Attributes:
+        x_m, y_m, z_m: the forward end's position in the stack frame at the start.
+        roll_deg: roll about the body's own axis.
+    """
 
     x_m: float = 0.0
     y_m: float = 0.0
@@ -110,6 +131,16 @@ class BodyAero(Aero):
     the tables (a sphere needs only it). clp, cmq, cnr_const are constant damping
     derivatives per rad of p b / 2V, q c / 2V, r b / 2V, with b = ref_span_m and
     c = ref_chord_m (both default to ref_length_m), added to the tables' ones.
+
+    Attributes:
+        ref_area_m2: reference area (0: the body's section).
+        ref_length_m: reference length (0: the body's diameter).
+        moment_ref_m: the moment reference point's station, aft of the forward end.
+        ref_span_m: b of the roll and yaw damping (0: ref_length_m).
+        ref_chord_m: c of the pitch damping (0: ref_length_m).
+        cd: drag coefficient along the air-relative velocity, on top of the tables.
+        clp_const, cmq_const, cnr_const: constant damping derivatives per rad of p b /
+            2V, q c / 2V, r b / 2V, added to the tables'.
     """
 
     ref_area_m2: float = _nonneg(default=0.0)
@@ -130,6 +161,15 @@ class Body:
     Mass properties are about the CG in body axes; the CG is at station x_cg_m
     on the axis, offset (y_cg_m, z_cg_m) across it. A body without geometry has
     no collision geometry (it cannot be in a pair).
+
+    Attributes:
+        name: the body's name, unique: mechanisms, pairs, dispersions and --set use it.
+        dof: 6: a rigid body (a freejoint); 3: a point mass.
+        mass_kg: the body's mass.
+        x_cg_m: the CG's station aft of the forward end.
+        y_cg_m, z_cg_m: the CG's offset across the axis.
+        ixx_kg_m2, iyy_kg_m2, izz_kg_m2: moments of inertia about the CG in body axes
+            (6-DOF bodies).
     """
 
     name: str
@@ -149,7 +189,14 @@ class Body:
 @dataclass(frozen=True, kw_only=True)
 class Site:
     """A named point of a body: station x_m aft of its forward end, (y_m, z_m)
-    across its axis, body frame, m."""
+    across its axis, body frame, m.
+
+    Attributes:
+        name: the site's name, unique: mechanisms name it.
+        body: the body it belongs to.
+        x_m: its station, aft of the body's forward end.
+        y_m, z_m: its offset across the body's axis.
+    """
 
     name: str
     body: str
@@ -160,7 +207,13 @@ class Site:
 
 @dataclass(frozen=True, kw_only=True)
 class Weld:
-    """A clamp: body_a and body_b held as built until release_time_s."""
+    """A clamp: body_a and body_b held as built until release_time_s.
+
+    Attributes:
+        name: the weld's name (dispersions: welds.NAME.release_time_s).
+        body_a, body_b: the two bodies held together.
+        release_time_s: when it lets go.
+    """
 
     name: str
     body_a: str
@@ -178,6 +231,20 @@ class Joint:
     engaged, torque_n_m acts about the axis on body (and its reaction on the
     parent): a hinge spring or actuator. Engaged from t = 0 (engage_time_s: a
     weld usually holds it closed until then, and the torque waits for it).
+
+    Attributes:
+        name: the joint's name.
+        kind: "hinge" or "ball".
+        body: the body pinned.
+        parent: the body it is pinned to.
+        site: the pin's site, a site of body.
+        axis: the hinge axis in body's frame (normalised); a hinge needs one.
+        engage_time_s: when the joint starts to act (and its torque with it).
+        release_time_s: when it lets go (default: never).
+        release_angle_deg: it lets go once the hinge angle reaches this (0: no angle
+            release).
+        torque_n_m: torque about the axis on body while engaged (its reaction on the
+            parent).
     """
 
     name: str
@@ -196,7 +263,14 @@ class Joint:
 class Spring:
     """A separation spring or pusher between two sites: a dead-band spring that
     pushes while shorter than its free length (its length at the start plus
-    compression_m) and never pulls."""
+    compression_m) and never pulls.
+
+    Attributes:
+        name: the spring's name.
+        site_a, site_b: the two sites it pushes apart.
+        stiffness_n_m: the spring rate.
+        compression_m: its free length is its length at the start plus this.
+    """
 
     name: str
     site_a: str
@@ -212,6 +286,16 @@ class Thruster:
     thrust(t) = scale * interp(t - start_time_s, time_s, thrust_n), zero before
     the table's first time and after its last. Retro-rockets, ullage and
     separation motors, and a stage's residual thrust, are thrusters.
+
+    Attributes:
+        name: the thruster's name.
+        body: the body it pushes.
+        site: where the force acts, a site of body.
+        direction: the force's direction in body's frame.
+        time_s: the thrust table's times, s after start_time_s, increasing.
+        thrust_n: the thrust at each time.
+        start_time_s: when the table starts.
+        scale: factor on the thrust (a dispersion handle; 0 turns it off).
     """
 
     name: str
@@ -238,6 +322,27 @@ class Parachute:
     the drag area follows `sepmj.physics.parachute.drag_area_at`: the bag until
     line stretch (the riser first taut), then reefed, then full from
     disreef_time_s, each filling as (t / t_fill)^fill_exponent.
+
+    Attributes:
+        name: the parachute's name.
+        body: the 3-DOF body that is the bag and canopy.
+        carrier: the body it is stowed in and thrown from.
+        stowage_site: where it rides, a site of carrier.
+        attach_site: where the riser is attached, a site of carrier.
+        eject_time_s: when the mortar fires.
+        mortar_speed_m_s: the ejection speed relative to the carrier.
+        mortar_direction: the ejection direction in the carrier's frame.
+        bag_cd_s_m2: drag area S·C_D of the bag, until line stretch.
+        reefed_cd_s_m2: drag area of the reefed canopy.
+        full_cd_s_m2: drag area of the full canopy.
+        disreef_time_s: when the canopy is disreefed.
+        reefed_fill_time_s, full_fill_time_s: fill times of the reefed and the full
+            stage.
+        fill_exponent: the drag area grows as (t / t_fill)^fill_exponent.
+        cd_s_scale: factor on every drag area (a dispersion handle).
+        riser_length_m: the riser's unstretched length; it pulls only beyond it.
+        riser_stiffness_n_m: the riser's tension per metre of stretch.
+        riser_damping_ratio: its damping, as a fraction of critical.
     """
 
     name: str
@@ -266,7 +371,14 @@ class Pair:
     """Two bodies whose separation is sensed and gated: d_rel between their
     CGs, the clearance between their collision geometry, recontact and the safe
     distance (0: the analysis' safe_distance_m), reached when safe_measure
-    reaches it. Its name is "a-b"."""
+    reaches it. Its name is "a-b".
+
+    Attributes:
+        a, b: the two bodies' names.
+        safe_distance_m: the distance to reach (0: the analysis' safe_distance_m).
+        safe_measure: what the safe distance applies to: "d_rel" (CG to CG) or
+            "clearance" (surface to surface).
+    """
 
     a: str
     b: str
@@ -295,6 +407,15 @@ class Geodetic:
     stack turns at rates_deg_s = (p, q, r) in its own axes, relative to inertial
     space or, with rates_wrt = "earth", to the Earth (the Earth's rate is then
     added).
+
+    Attributes:
+        lat_deg: geodetic latitude of the stack's CG.
+        lon_deg: longitude of the stack's CG.
+        alt_m: height above the ellipsoid, along its normal.
+        v_ned_m_s: velocity relative to the Earth, in local north-east-down.
+        euler_deg: the stack axes' (yaw, pitch, roll), 3-2-1 from local NED.
+        rates_deg_s: the stack's rates (p, q, r) in its own axes.
+        rates_wrt: "inertial" or "earth": what the rates are relative to.
     """
 
     lat_deg: float = _range(-90.0, 90.0)
@@ -309,7 +430,12 @@ class Geodetic:
 @dataclass(frozen=True, kw_only=True)
 class VehicleScenario:
     """A vehicle of any number of bodies (module docstring). Analysis times
-    (`Analysis.times_after_release_s`, ...) are on the run's clock."""
+    (`Analysis.times_after_release_s`, ...) are on the run's clock.
+
+    Attributes:
+        name: the scenario's name, shown in outputs, reports and recordings.
+        description: one line saying what the scenario is.
+    """
 
     name: str
     description: str

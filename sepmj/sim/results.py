@@ -63,7 +63,7 @@ class RunResult:
             clearance over each `analysis.clearance_windows_s` window, and when.
         t_reach_s: (N, 1 + R) first time after release d_rel reaches the safe
             distance, then each `analysis.reach_distances_m`, s (inf: never).
-        (see `sepmj.sim.measures`)
+            (see `sepmj.sim.measures`)
         table_outside_fraction: table axis key (`sepmj.sim.tablerange.axes`) ->
             (N,) fraction of the world's steps that queried it outside its grid,
             in [0, 1] (the steps a world ran: none after it failed).
