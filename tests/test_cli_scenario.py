@@ -97,7 +97,7 @@ COMMANDS = {
 }
 ORDERS = ("first", "last", "between")
 # FORM has no design point in the wake scenario (recontact makes its limit state
-# discontinuous: README "Proximity aerodynamics"), so reliability skips it.
+# discontinuous: docs/explanation/proximity-aero.md), so reliability skips it.
 NO_WAKE = {"reliability"}
 
 

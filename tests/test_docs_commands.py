@@ -106,8 +106,8 @@ def run_page(page: Path, tmp_path_factory) -> Path:
         return _RUNS[page]
     work = tmp_path_factory.mktemp(page.stem)
     env = dict(os.environ)
-    env["PATH"] = f"{_bin_dir(work)}{os.pathsep}{Path(sys.executable).parent}{os.pathsep}"
-    env["PATH"] += env.get("PATH", "")
+    path = [str(_bin_dir(work)), str(Path(sys.executable).parent), os.environ.get("PATH", "")]
+    env["PATH"] = os.pathsep.join(path)
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
     env.setdefault("MPLBACKEND", "Agg")
     for b in blocks(page):

@@ -12,6 +12,7 @@ the code.
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -106,9 +107,10 @@ def test_site_builds_strict(tmp_path):
         capture_output=True,
         text=True,
         timeout=300,
+        env={**os.environ, "NO_MKDOCS_2_WARNING": "1"},  # Material's banner about MkDocs 2
     )
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "WARNING" not in r.stderr, r.stderr
+    assert "WARNING -" not in r.stderr, r.stderr
     for page in ("tutorial", "reference/cli", "reference/scenario", "reference/outputs"):
         assert (site / page / "index.html").exists(), page
     assert (site / "paper_case_line_stretch.png").exists()

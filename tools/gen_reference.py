@@ -111,8 +111,8 @@ def cli_page() -> str:
     subs = _subparsers(ap)
     lines.append("| command | what it does |\n|---|---|\n")
     for name, sp in subs.items():
-        first = _cell(sp.description or "").split(". ")[0].rstrip(".")
-        lines.append(f"| [`sepmj {name}`](#sepmj-{name}) | {first}. |\n")
+        first = re.split(r"(?<=[a-z)\]])\. (?=[A-Z])", _cell(sp.description or ""))[0]
+        lines.append(f"| [`sepmj {name}`](#sepmj-{name}) | {first.rstrip('.')}. |\n")
     lines.append("\n")
     for name, sp in subs.items():
         lines.append(f"## `sepmj {name}` {{#sepmj-{name}}}\n\n")

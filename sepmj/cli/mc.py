@@ -51,8 +51,8 @@ def add_parser(sub) -> None:
         "them): mean:QUANTITY=REL, std:QUANTITY=REL, p:EVENT=REL, p_unsafe@T=REL or "
         "p_recontact=REL, e.g. mean:d_rel@3=1%%, std:clearance@0.6=5%%, "
         "p:t_reach@safe>0.4=10%% (on a vehicle, qualified by a pair: "
-        "mean:payload-fairing_left:min_clearance=1%%; grammar: README 'Quantities and "
-        "events'), REL "
+        "mean:payload-fairing_left:min_clearance=1%%; grammar: docs/explanation/statistics.md, "
+        "'Quantities and events'), REL "
         "e.g. 1%% or 0.01. Looked at after --min-runs samples, then at each doubling, and at "
         "--runs; the same seed stops at the same count whatever the workers or chunking",
     )

@@ -43,7 +43,8 @@ def add_parser(sub) -> None:
         metavar="EVENT",
         help="the failure event, e.g. 'd_rel@3<safe', 'clearance@0.6<0.5', "
         "'min_clearance@0.1..3<0.05', 'rel_angle@0.6>5', 't_reach@safe>0.5' or 'recontact' "
-        "(grammar: README 'Quantities and events'); on a vehicle, an event of a pair: "
+        "(grammar: docs/explanation/statistics.md, 'Quantities and events'); on a vehicle, "
+        "an event of a pair: "
         "'payload-fairing_left:clearance@1<2.5', 'payload-fairing_left:recontact' or "
         "'any:recontact'",
     )

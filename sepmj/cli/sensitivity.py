@@ -42,7 +42,7 @@ def add_parser(sub) -> None:
         "t_reach@safe (repeatable; default: d_rel at every analysis time and "
         "min_clearance_after_stroke; on a vehicle, a quantity of a pair, e.g. "
         "payload-fairing_left:clearance@1, default each pair's min_clearance; grammar: "
-        "README 'Quantities and events')",
+        "docs/explanation/statistics.md, 'Quantities and events')",
     )
     p.set_defaults(func=run)
 

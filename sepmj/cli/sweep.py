@@ -42,7 +42,8 @@ def add_parser(sub) -> None:
         default=[],
         metavar="EVENT",
         help="also report P(EVENT) at every point, e.g. 'clearance@0.6<0.5' or "
-        "'t_reach@safe>0.5' (repeatable; grammar: README 'Quantities and events')",
+        "'t_reach@safe>0.5' (repeatable; grammar: docs/explanation/statistics.md, "
+        "'Quantities and events')",
     )
     p.add_argument(
         "--method",

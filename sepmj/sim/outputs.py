@@ -265,8 +265,8 @@ def _record(
         d = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
         c = clear[w]
         tr_rel = t - t_release[w]
-        # recontact (README "Recontact"): the clearance falls to the threshold
-        # after it has first opened beyond it; min_clear is the smallest since
+        # recontact (docs/explanation/statistics.md, "Recontact"): the clearance falls to
+        # the threshold after it has first opened beyond it; min_clear is the smallest since
         # then, from the release instant on (before opening: since release)
         if released[w] and tr_rel > -1e-12:
             if not opened[w] and threshold < c < np.inf:

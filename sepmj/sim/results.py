@@ -40,7 +40,8 @@ class RunResult:
         rel_pos_m: (N, A, 3) payload CG minus booster CG, launch-site frame, m.
         min_clearance_m, min_clearance_time_s: (N,) smallest surface-to-surface
             distance from release on, once it has first opened beyond the
-            recontact threshold (README "Recontact"), and when (after release);
+            recontact threshold (docs/explanation/statistics.md, "Recontact"), and when
+            (after release);
             minima are refined between steps (`sepmj.sim.minima`).
         min_clearance_after_stroke_m, min_clearance_after_stroke_time_s: (N,)
             the same, from the spring stroke's end on, and when.

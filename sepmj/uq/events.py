@@ -1,7 +1,7 @@
 """Failure events as limit states on the engine's outputs.
 
 The EVENT grammar, and the QUANTITY grammar it is built on, live in one place:
-`sepmj.uq.quantities` (README "Quantities and events"). Examples:
+`sepmj.uq.quantities` (docs/explanation/statistics.md, "Quantities and events"). Examples:
 
 * ``d_rel@3<safe``: d_rel at +3 s below the safe distance (the dispersed one
   when `analysis.safe_distance_m` is a dispersion);

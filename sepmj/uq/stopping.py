@@ -55,8 +55,8 @@ RULE = (
 
 _SYNTAX = (
     "mean:QUANTITY=REL, std:QUANTITY=REL, p:EVENT=REL, p_unsafe@T=REL or p_recontact=REL "
-    "(QUANTITY e.g. d_rel@3 or clearance@0.6, EVENT e.g. t_reach@safe>0.5: README "
-    "'Quantities and events'; REL e.g. 0.01 or 1%)"
+    "(QUANTITY e.g. d_rel@3 or clearance@0.6, EVENT e.g. t_reach@safe>0.5: "
+    "docs/explanation/statistics.md, 'Quantities and events'; REL e.g. 0.01 or 1%)"
 )
 
 
@@ -109,7 +109,8 @@ def parse_target(text: str, times_s: tuple[float, ...], sc: Scenario | None = No
             raise SepmjError(
                 f"{where}: a vehicle's targets are mean:PAIR:QUANTITY=REL, std:PAIR:QUANTITY=REL, "
                 "p:PAIR:EVENT=REL or p_recontact=REL (any pair), e.g. "
-                "mean:payload-fairing_left:min_clearance=2% (README 'Quantities and events')"
+                "mean:payload-fairing_left:min_clearance=2% "
+                "(docs/explanation/statistics.md, 'Quantities and events')"
             )
     m = re.fullmatch(r"(mean|std)\s*:\s*(\w+)\s*@\s*(\S+)|(p_unsafe)\s*@\s*(\S+)", lhs)
     if m is None:

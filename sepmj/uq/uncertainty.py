@@ -34,7 +34,7 @@ from sepmj.core.vschema import VehicleScenario
 # FOSM step: +-1 sigma. Central differences are exact for quadratics at any
 # step, and a step of one sigma measures the curvature over the bulk of the
 # distribution rather than a local derivative, which keeps the ~1e-6 relative
-# integration noise of a run out of the second differences (see README).
+# integration noise of a run out of the second differences (see docs/explanation/uncertainty.md).
 FOSM_STEP_SIGMA = 1.0
 
 

@@ -1,7 +1,7 @@
 """Each listed pair's measurements, step by step: d_rel, clearance and their events.
 
-Recontact, for any pair, is the paper case's definition (README "Recontact"):
-the clearance falls to the threshold after it has first opened beyond it. The
+Recontact, for any pair, is the paper case's definition (docs/explanation/statistics.md,
+"Recontact"): the clearance falls to the threshold after it has first opened beyond it. The
 minimum is refined between steps by the parabola through the three samples
 around a sampled local minimum, so it does not move with where steps fall.
 """
