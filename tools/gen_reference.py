@@ -24,6 +24,7 @@ import dataclasses
 import inspect
 import re
 import sys
+import textwrap
 import typing
 from pathlib import Path
 
@@ -70,10 +71,29 @@ def cli_options() -> dict[str, list[argparse.Action]]:
     return out
 
 
-def _usage(sp: argparse.ArgumentParser) -> str:
-    fmt = argparse.HelpFormatter(sp.prog, width=88)
-    fmt.add_usage(sp.usage, sp._actions, sp._mutually_exclusive_groups, prefix="")
-    return fmt.format_help().strip()
+def _usage(name: str, actions: list[argparse.Action]) -> str:
+    """A usage line built from the actions (argparse's own formatter changes
+    between Python versions, and the page must not)."""
+    parts = []
+    for a in actions:
+        if a.option_strings:
+            flag = a.option_strings[-1]
+            if a.nargs == 0:
+                parts.append(f"[{flag}]")
+            else:
+                parts.append(f"[{flag} {_meta(a)}]")
+    for a in actions:
+        if not a.option_strings:
+            meta = a.metavar or a.dest
+            parts.append(f"[{meta}]" if a.nargs in ("?", "*") else meta)
+    return textwrap.fill(
+        " ".join(parts),
+        width=88,
+        initial_indent=f"sepmj {name} ",
+        subsequent_indent=" " * (len(name) + 7),
+        break_on_hyphens=False,
+        break_long_words=False,
+    )
 
 
 def _arg(a: argparse.Action) -> str:
@@ -82,10 +102,13 @@ def _arg(a: argparse.Action) -> str:
     flags = ", ".join(a.option_strings)
     if a.nargs == 0:
         return f"`{flags}`"
+    return f"`{flags} {_meta(a)}`"
+
+
+def _meta(a: argparse.Action) -> str:
+    """An option's value placeholder: its metavar, its choices, or its name."""
     meta = a.metavar or (("{" + ",".join(map(str, a.choices)) + "}") if a.choices else a.dest)
-    if isinstance(meta, tuple):
-        meta = " ".join(meta)
-    return f"`{flags} {meta}`"
+    return " ".join(meta) if isinstance(meta, tuple) else meta
 
 
 def _default(a: argparse.Action) -> str:
@@ -117,13 +140,16 @@ def cli_page() -> str:
     for name, sp in subs.items():
         lines.append(f"## `sepmj {name}` {{#sepmj-{name}}}\n\n")
         lines.append(f"{_cell(sp.description or '')}\n\n")
-        lines.append(f"```text\n{_usage(sp)}\n```\n\n")
+        lines.append(f"```text\n{_usage(name, cli_options()[name])}\n```\n\n")
         lines.append("| argument | default | meaning |\n|---|---|---|\n")
         for a in cli_options()[name]:
             choices = ""
             if a.choices and a.option_strings:
                 choices = " One of: " + ", ".join(f"`{c}`" for c in a.choices) + "."
-            lines.append(f"| {_arg(a)} | {_default(a)} | {_cell(_help(a))}{choices} |\n")
+            h = _cell(_help(a))
+            if choices and not h.endswith("."):
+                h += "."
+            lines.append(f"| {_arg(a)} | {_default(a)} | {h}{choices} |\n")
         lines.append("\n")
     return "".join(lines)
 
@@ -274,6 +300,15 @@ def sections(root: type) -> list[tuple[str, type]]:
     return out
 
 
+def _doc(cls: type) -> str:
+    """A class docstring without its Attributes (none for dataclasses' generated
+    signature docstrings)."""
+    doc = inspect.cleandoc(cls.__dict__.get("__doc__") or "")
+    if doc.startswith(cls.__name__ + "("):
+        return ""
+    return doc.split("\n\nAttributes:")[0]
+
+
 def _anchor(header: str, fmt: str) -> str:
     core = re.sub(r"[^a-z0-9]+", "-", header.lower()).strip("-") or "top-level"
     return f"{fmt}-{core}"
@@ -318,11 +353,12 @@ def scenario_page() -> str:
         ("Vehicle", "vehicle", VehicleScenario),
     ):
         lines.append(f"## {title}\n\n")
-        doc = inspect.cleandoc(root.__doc__ or "").split("\n\nAttributes:")[0]
-        lines.append(f"{_cell(doc)}\n\n")
+        lines.append(f"{_cell(_doc(root))}\n\n")
         for header, cls in sections(root):
             anchor = _anchor(header, fmt)
             name = f"`{header}`" if header else "Top level"
+            if not key_fields(cls) and not _doc(cls):
+                continue  # a section of sections only: its subsections follow
             lines.append(f"### {name} {{#{anchor}}}\n\n")
             if cls in seen and header:
                 first, where = seen[cls]
@@ -330,7 +366,7 @@ def scenario_page() -> str:
                 continue
             if header:
                 seen.setdefault(cls, (header, anchor))
-            doc = inspect.cleandoc(cls.__doc__ or "").split("\n\nAttributes:")[0]
+            doc = _doc(cls)
             if header and doc:
                 lines.append(f"{_cell(doc)}\n\n")
             rows = key_fields(cls)

@@ -274,6 +274,8 @@ class Wake:
 
 @dataclass(frozen=True, kw_only=True)
 class AeroSet:
+    """The aerodynamics: each stage's tables, and the proximity (wake) model."""
+
     booster: Aero
     payload: Aero
     wake: Wake = field(default_factory=Wake)
