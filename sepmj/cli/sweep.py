@@ -47,7 +47,8 @@ def add_parser(sub) -> None:
         metavar="EVENT",
         help="also report P(EVENT) at every point, e.g. 'clearance@0.6<0.5' or "
         "'t_reach@safe>0.5', on a vehicle qualified by a pair: "
-        "'payload-fairing_left:clearance@2<1', 'any:recontact' (repeatable; grammar: README "
+        "'payload-fairing_left:clearance@2<1', 'any:recontact' (repeatable; grammar: "
+        "docs/explanation/statistics.md, "
         "'Quantities and events')",
     )
     p.add_argument(

@@ -40,7 +40,8 @@ class RunResult:
         rel_pos_m: (N, A, 3) payload CG minus booster CG, launch-site frame, m.
         min_clearance_m, min_clearance_time_s: (N,) smallest surface-to-surface
             distance from release on, once it has first opened beyond the
-            recontact threshold (README "Recontact"), and when (after release);
+            recontact threshold (docs/explanation/statistics.md, "Recontact"), and when
+            (after release);
             minima are refined between steps (`sepmj.sim.minima`).
         min_clearance_after_stroke_m, min_clearance_after_stroke_time_s: (N,)
             the same, from the spring stroke's end on, and when.
@@ -63,7 +64,7 @@ class RunResult:
             clearance over each `analysis.clearance_windows_s` window, and when.
         t_reach_s: (N, 1 + R) first time after release d_rel reaches the safe
             distance, then each `analysis.reach_distances_m`, s (inf: never).
-        (see `sepmj.sim.measures`)
+            (see `sepmj.sim.measures`)
         table_outside_fraction: table axis key (`sepmj.sim.tablerange.axes`) ->
             (N,) fraction of the world's steps that queried it outside its grid,
             in [0, 1] (the steps a world ran: none after it failed).
