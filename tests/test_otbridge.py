@@ -116,6 +116,26 @@ def test_openturns_form_gives_our_beta():
     assert model.runs < 2 * ours.runs
 
 
+@pytest.mark.slow
+def test_openturns_multistart_form_gives_our_beta_at_3s():
+    """The full case, d_rel@3<safe: two points of g = 0 pass the optimality test
+    (beta 2.05 and 3.27), and AbdoRackwitz from the origin lands on the farther.
+    Started also along the descent direction of the two inputs with the largest
+    |dg/du| (OpenTURNS' own gradient), the smallest beta is ours within 0.01. The
+    step is 8 ms for both, to halve the cost: the check is OpenTURNS against ours
+    on the same model."""
+    sc = scenario.load(None, ["integration.timestep_s=0.008"])
+    params = uncertainty.resolve(sc)
+    g = events.EngineLimitState(events.parse_event("d_rel@3<safe", sc, params), sc, params)
+    ours = form(g, len(params))
+    ev, model = otbridge.threshold_event(sc, "d_rel@3<safe")
+    starts = otbridge.descent_starts(ev, n_axes=2)
+    res, _ = otbridge.form_multistart(ev, starts)
+    assert ours.converged and res is not None
+    assert abs(res.getHasoferReliabilityIndex() - ours.beta) < 0.01, (
+        res.getHasoferReliabilityIndex(), ours.beta)
+
+
 NEGLIGIBLE = 0.01
 
 

@@ -248,3 +248,54 @@ def form_algorithm(event: ot.ThresholdEvent, solver: ot.OptimizationAlgorithm | 
         return ot.FORM(solver, event)
     except TypeError:
         return ot.FORM(solver, event, event.getAntecedent().getDistribution().getMedian())
+
+
+def descent_starts(event: ot.ThresholdEvent, n_axes: int | None = None,
+                   radius: float = 2.0) -> list[list[float]]:
+    """Starting points for a multi-start FORM, in standard space: the origin, and a
+    point at `radius` along the descent direction of g on each of the n_axes inputs
+    with the largest |dg/du| at the origin (all inputs by default).
+
+    The gradient is OpenTURNS' own (the bridge's central differences, one batch of
+    2P worlds), of g composed with the inverse iso-probabilistic transform. A limit
+    state with several points of g = 0 that satisfy the optimality test (the paper
+    case at +3 s has two, beta 2.05 and 3.27) sends a local search from the origin
+    to either; starts along the most important descent directions find the nearer.
+
+    Returns:
+        (1 + n_axes) points, each a list of P floats.
+    """
+    dist = event.getAntecedent().getDistribution()
+    dim = dist.getDimension()
+    g = ot.ComposedFunction(event.getFunction(), dist.getInverseIsoProbabilisticTransformation())
+    grad = np.array(g.gradient([0.0] * dim)).ravel()
+    order = np.argsort(-np.abs(grad), kind="stable")[: dim if n_axes is None else n_axes]
+    starts = [[0.0] * dim]
+    for i in order:
+        u = [0.0] * dim
+        u[int(i)] = -radius * float(np.sign(grad[i]) or 1.0)
+        starts.append(u)
+    return starts
+
+
+def form_multistart(event: ot.ThresholdEvent, starts: list[list[float]]):
+    """`ot.FORM` (AbdoRackwitz) from each start; the result of smallest beta among the
+    runs that end on the limit state, with the number of starts that failed.
+
+    Returns:
+        (the `ot.FORMResult`, or None if every start failed; failures, int).
+    """
+    best, failed = None, 0
+    for u0 in starts:
+        solver = ot.AbdoRackwitz()
+        solver.setStartingPoint(list(u0))
+        algo = ot.FORM(solver, event)
+        try:
+            algo.run()
+        except Exception:  # noqa: BLE001 - OpenTURNS raises its own on a failed search
+            failed += 1
+            continue
+        res = algo.getResult()
+        if best is None or res.getHasoferReliabilityIndex() < best.getHasoferReliabilityIndex():
+            best = res
+    return best, failed
