@@ -108,6 +108,20 @@ def test_unreachable_event_is_said():
     assert r.p == 0.0 and "p = 0 is no estimate" in r.message
 
 
+def test_ties_that_stop_openturns_short_of_the_event_are_said():
+    """g >= 0.7 everywhere, held at 0.7 beyond x1 = 2 (23% of the first level's
+    seeds): the second level's quantile is 0.7 and no run lies below it, where
+    OpenTURNS ends and reports p0 = 0.1; that is no estimate of P = 0."""
+
+    def g(x):
+        return np.where(x[:, 0] >= 2.0, 0.7, 1.0 - 0.1 * x[:, 0])
+
+    for seed in (1, 2):
+        with pytest.raises(SepmjError, match="stopped at a level threshold of 0.8"):
+            rare.estimate("subset", g, ot.Normal(2), rare.RareOptions(runs_per_level=500),
+                          seed=seed)  # fmt: skip
+
+
 @pytest.mark.parametrize(
     ("p0", "n", "msg"),
     [

@@ -219,6 +219,19 @@ def subset_simulation(
     se = cov * p if p > 0 else math.inf
     levels = int(algo.getStepsNumber())
     thresholds = tuple(float(t) for t in algo.getThresholdPerStep())
+    if p > 0.0 and thresholds[-1] > 0.0:
+        # OpenTURNS ends the levels, keeping the product so far as its estimate,
+        # when no run of a new level lies strictly below that level's quantile
+        # (its indicator has no variance): ties, a margin held at one value
+        raise SepmjError(
+            f"subset simulation stopped at a level threshold of {thresholds[-1]:.6g}, "
+            f"above the event's 0, after {steered.runs} runs: no run of the next level "
+            "fell below its p0 quantile (ties in the margin: it holds one value over a "
+            "region, as a minimum held at its start does), so the "
+            f"{p:.3g} it would report is no estimate of P; give an event whose margin "
+            "varies where it is safe (a clearance window starting after the spring "
+            "stroke, min_clearance@T0..T1<0, for recontact)"
+        )
     ratio, note = 1.0, ""
     if steered.failed:
         y = np.array(algo.getOutputSample(levels - 1, ot.SubsetSampling.BOTH)).ravel()
