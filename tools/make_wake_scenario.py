@@ -92,26 +92,38 @@ RARE_NOTE = """\
 # 75 kN/m over a 0.30 m stroke, 3.4 kJ, 22.5 kN at release (250 m/s2 on the
 # spent booster); the stroke ends at +0.05 s.
 #
-# What is left. Nominally the booster then falls back to ~16 m by +1.2 s.
-# Once the reefed drogue opens (+0.6 s) the payload decelerates harder than
-# the booster, which flies in the canopy's and the payload's wakes, so the
-# booster closes again and passes the payload about +1.5-2.5 s, tens of
-# centimetres to metres to one side. A world recontacts when that pass, or an
-# early return onto the spring in the high-drag tail, closes the clearance
-# to zero: high (C_A)stage2 (a payload that decelerates harder) with low
-# (C_A)stage1, the paper's Table 1 dispersions, unchanged. The failure set is
-# thin in the inputs (the pass's miss distance goes through zero in a band of
-# (C_A)stage2, and the booster misses again beyond it), which is why the
-# methods must need no design point.
+# What is left. Nominally the stages are 18.4 m apart at +0.6 s and the
+# clearance peaks at 62 m at +2.0 s. With the reefed drogue open (+0.6 s) the
+# payload then decelerates harder than the booster, which flies in the
+# canopy's and the payload's wakes, so the booster closes in again: 43 m at
+# +3 s nominally, and within the run for a payload of higher drag, passing it
+# tens of centimetres to metres to one side. A world recontacts when that
+# pass, or an early return onto the spring in the high-drag tail, closes the
+# clearance to zero: high (C_A)stage2 (a payload that decelerates harder)
+# with low (C_A)stage1, the paper's Table 1 dispersions, unchanged. The
+# failure set is thin in the inputs (the pass's miss distance goes through
+# zero in a band of (C_A)stage2, and the booster misses again beyond it),
+# which is why the method must need no design point. Recontact is counted to
+# +3 s, the paper's last critical time: a pass after it is outside this
+# analysis, as in the paper case.
 #
 # The recontact event's margin (min_clearance, from release) is the clamped
-# gap, 2 mm, in every world that separates: the rare-event methods cannot
-# steer by it (subset reports no run reaching the event, NAIS fails). The
-# window [0.1 s, 3 s] below starts after the stroke, whose spring pushes the
-# stages apart in every world, so its minimum is below zero exactly where the
-# world recontacts (tests/test_scenario_rare.py checks this world by world),
-# and it varies where the world is safe: run
-#     sepmj reliability wake-spring --event "min_clearance@0.1..3<0" --method subset
+# gap, 2 mm, in every world that separates, so the rare-event methods cannot
+# steer by it (subset simulation ends at its first level, every run tied;
+# NAIS's kernel has no spread to fit). The window [0.1 s, 3 s] below opens
+# after the stroke, during which the spring pushes the stages apart in every
+# world, and its minimum varies where the world is safe: it is below zero
+# wherever the engine's recontact flag is set (tests/test_scenario_rare.py,
+# world by world). It also counts some near misses the flag does not: at a
+# fast pass the clearance has a kink, and the parabola refinement of its
+# minimum (sepmj/sim/minima.py) can go a few mm below zero while every step's
+# reading stays above it (in a 3,000-run importance-sampling check, 23 of 507
+# window hits; P = 1.36e-4 for the window against 1.15e-4 for the flag).
+#     sepmj reliability wake-spring --event "min_clearance@0.1..3<0" --method nais
+# gives P = 1.12e-4 [9.4e-5, 1.31e-4], CoV 0.085, from 4,000 runs (README
+# "Recontact"). Subset simulation does poorly on a set this thin: its chains
+# stick (OpenTURNS then stops short of the event, which sepmj reports), and
+# with smaller steps it stays in part of the set.
 #
 """
 RARE_SPRING = """\
