@@ -12,9 +12,10 @@ Two questions of the paper case, each answered by two methods in this run:
    FORM design point (`sepmj reliability --method is`), whose runs double
    from 250 until its interval is that narrow; its count includes FORM's.
 3. P(recontact) of the packaged rare-recontact case `wake-spring` (P ~ 1e-4)
-   to a CoV of 0.3: subset simulation (or NAIS, `--rare-method`) on its
-   recontact window event, `sepmj reliability --method subset`, run here, its
-   runs and CoV measured; plain Monte Carlo against it needs
+   to a CoV of 0.3: NAIS (or subset simulation, `--rare-method`; it does
+   poorly on this thin failure set, the scenario's header says why) on its
+   recontact window event, as `sepmj reliability --method nais` runs it,
+   run here, its runs and CoV measured; plain Monte Carlo against it needs
    n = (1 - p) / (p 0.3^2) runs for that CoV, computed from the p measured
    (at p ~ 1e-4 that is ~1e5 runs, longer than this bench should take), and
    its wall time is that n at the seconds per run of a plain Monte Carlo
@@ -22,7 +23,8 @@ Two questions of the paper case, each answered by two methods in this run:
 
 Prints a table (and --json writes it) with the runs, wall time and ratio of
 each pair. Usage: python tools/bench_answer.py [--cap 65536] [--json FILE]
-[--only moments,p_unsafe,rare] [--rare-method subset|nais] [--rare-seed S]
+[--only moments,p_unsafe,rare] [--rare-method nais|subset] [--rare-seed S]
+[--rare-runs-per-level N] [--rare-mc-runs N]
 """
 
 from __future__ import annotations
@@ -56,7 +58,6 @@ MIN_RUNS = 1024
 RARE_SCENARIO = "wake-spring"
 RARE_EVENT = "min_clearance@0.1..3<0"  # its recontact (the scenario's header says why)
 RARE_COV = 0.3
-RARE_RUNS_PER_LEVEL = 2000
 QUESTIONS = ("moments", "p_unsafe", "rare")
 
 
@@ -103,18 +104,20 @@ def importance(cap: int, threads: int) -> dict:
         n *= 2
 
 
-def rare_event(method: str, seed: int, mc_runs: int, tmp: Path, threads: int) -> tuple:
-    """Question 3: the rare-event method run, and plain Monte Carlo's runs for the
-    same CoV from the p it measured, at the seconds per run measured here."""
+def rare_event(method: str, seed: int, n: int | None, mc_runs: int, tmp: Path,
+               threads: int) -> tuple:  # fmt: skip
+    """Question 3: the rare-event method run (n runs per level, None: the method's
+    default, as the command's), and plain Monte Carlo's runs for the same CoV
+    from the p it measured, at the seconds per run measured here."""
     sc = scenario.load(RARE_SCENARIO)
-    opts = rare.RareOptions(runs_per_level=RARE_RUNS_PER_LEVEL)
+    opts = rare.RareOptions(runs_per_level=n)
     t0 = time.perf_counter()
     r = study.run_reliability(sc, RARE_EVENT, method=method, runs=0, seed=seed,
                               nthread=threads, rare_options=opts)  # fmt: skip
     wall = time.perf_counter() - t0
     p = r["p"]
     m = {
-        "method": f"{method} ({r[method]['levels']} levels x {RARE_RUNS_PER_LEVEL})",
+        "method": f"{method} ({r[method]['levels']} x {r[method]['runs_per_level']})",
         "runs": r["runs"],
         "wall_s": wall,
         "all_met": r["cov"] <= RARE_COV,
@@ -154,6 +157,12 @@ def main() -> int:
     ap.add_argument("--rare-method", choices=rare.METHODS, default="nais")
     ap.add_argument("--rare-seed", type=int, default=1, help="OpenTURNS seed of question 3")
     ap.add_argument(
+        "--rare-runs-per-level",
+        type=int,
+        default=None,
+        help="question 3's runs per level (default: the method's, 1,000 for NAIS)",
+    )
+    ap.add_argument(
         "--rare-mc-runs",
         type=int,
         default=2048,
@@ -175,8 +184,8 @@ def main() -> int:
             isr = importance(args.cap, args.threads)
             rows.append(("P(d_rel(+3 s) < safe) to +-10%", mcp, isr))
         if "rare" in only:
-            b, m = rare_event(args.rare_method, args.rare_seed, args.rare_mc_runs, tmp,
-                              args.threads)  # fmt: skip
+            b, m = rare_event(args.rare_method, args.rare_seed, args.rare_runs_per_level,
+                              args.rare_mc_runs, tmp, args.threads)  # fmt: skip
             rows.append((f"P(recontact), {RARE_SCENARIO}, CoV {RARE_COV}", b, m))
     print(f"bench_answer: {time.strftime('%Y-%m-%d')}, {platform.machine()}, "
           f"{os.cpu_count()} CPUs, threads={args.threads}")  # fmt: skip
