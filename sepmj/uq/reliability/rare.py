@@ -177,6 +177,21 @@ def _run(algo, steered: _Steered, budget: int, what: str) -> None:
         raise SepmjError(f"{what} failed in OpenTURNS: {str(e).strip()}") from None
 
 
+def _stopped_short(algo, levels: int, threshold: float) -> bool:
+    """Whether OpenTURNS ended its levels short of the event.
+
+    It ends them, keeping the product so far as its estimate, when a new level's
+    indicator has no variance: no run strictly below the new quantile (ties, a
+    margin held at one value, or chains stuck in a thin set), or every run in
+    the event (then the estimate stands). The last completed level's runs below
+    its threshold seeded that new level: if one of them is outside the event,
+    the new level was not all in it, and the stop was short.
+    """
+    y = np.array(algo.getOutputSample(levels - 1, ot.SubsetSampling.BOTH)).ravel()
+    seeds = y[y < threshold]
+    return seeds.size == 0 or bool(np.any(seeds >= 0.0))
+
+
 def subset_simulation(
     g: Callable[[np.ndarray], np.ndarray],
     distribution: ot.Distribution,
@@ -219,10 +234,7 @@ def subset_simulation(
     se = cov * p if p > 0 else math.inf
     levels = int(algo.getStepsNumber())
     thresholds = tuple(float(t) for t in algo.getThresholdPerStep())
-    if p > 0.0 and thresholds[-1] > 0.0:
-        # OpenTURNS ends the levels, keeping the product so far as its estimate,
-        # when no run of a new level lies strictly below that level's quantile
-        # (its indicator has no variance): ties, a margin held at one value
+    if p > 0.0 and thresholds[-1] > 0.0 and _stopped_short(algo, levels, thresholds[-1]):
         raise SepmjError(
             f"subset simulation stopped at a level threshold of {thresholds[-1]:.6g}, "
             f"above the event's 0, after {steered.runs} runs: no run of the next level "
