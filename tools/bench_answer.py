@@ -12,8 +12,8 @@ Two questions of the paper case, each answered by two methods in this run:
    FORM design point (`sepmj reliability --method is`), whose runs double
    from 250 until its interval is that narrow; its count includes FORM's.
 3. P(recontact) of the packaged rare-recontact case `wake-spring` (P ~ 1e-4)
-   to a CoV of 0.3: NAIS (or subset simulation, `--rare-method`; it does
-   poorly on this thin failure set, the scenario's header says why) on its
+   to a CoV of 0.3: NAIS (or subset simulation, `--rare-method`, which
+   needs its 2,000 runs per level on this thin failure set) on its
    recontact window event, as `sepmj reliability --method nais` runs it,
    run here, its runs and CoV measured; plain Monte Carlo against it needs
    n = (1 - p) / (p 0.3^2) runs for that CoV, computed from the p measured

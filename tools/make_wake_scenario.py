@@ -121,9 +121,10 @@ RARE_NOTE = """\
 # window hits; P = 1.36e-4 for the window against 1.15e-4 for the flag).
 #     sepmj reliability wake-spring --event "min_clearance@0.1..3<0" --method nais
 # gives P = 1.12e-4 [9.4e-5, 1.31e-4], CoV 0.085, from 4,000 runs (README
-# "Recontact"). Subset simulation does poorly on a set this thin: its chains
-# stick (OpenTURNS then stops short of the event, which sepmj reports), and
-# with smaller steps it stays in part of the set.
+# "Recontact"); `--method subset`, at its 2,000 runs per level, 8.5e-5
+# [5.0e-5, 1.2e-4], CoV 0.21, from 10,000 runs. With 500 per level subset's
+# chains stick in a set this thin and OpenTURNS stops short of the event
+# (sepmj says so); tools/check_rare_is.py is an independent check.
 #
 """
 RARE_SPRING = """\
