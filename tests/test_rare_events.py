@@ -106,6 +106,10 @@ def test_unreachable_event_is_said():
             rare.estimate(method, lambda x: 1.0 + (x**2).sum(1), ot.Normal(2), opts, seed=1)
     r = rare.estimate("subset", lambda x: 1.0 + 0 * x[:, 0], ot.Normal(2), opts, seed=1)
     assert r.p == 0.0 and "p = 0 is no estimate" in r.message
+    # a margin held at one value (recontact's, where every world separates) is said
+    assert "every run's margin was 1: a margin held at one value" in r.message
+    with pytest.raises(SepmjError, match="NAIS failed: every run's margin was 1: a margin held"):
+        rare.estimate("nais", lambda x: 1.0 + 0 * x[:, 0], ot.Normal(2), opts, seed=1)
 
 
 def test_ties_that_stop_openturns_short_of_the_event_are_said():

@@ -148,17 +148,33 @@ def _ci(p: float, se: float) -> tuple[float, float]:
 
 
 class _Steered:
-    """g with NaN margins replaced by FAILED_MARGIN; counts runs and failures."""
+    """g with NaN margins replaced by FAILED_MARGIN; counts runs and failures, and
+    keeps the range of the margins seen (lo, hi)."""
 
     def __init__(self, g: Callable[[np.ndarray], np.ndarray]) -> None:
         self.g, self.runs, self.failed = g, 0, 0
+        self.lo, self.hi = math.inf, -math.inf
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         y = np.asarray(self.g(x), dtype=float).reshape(-1)
         bad = np.isnan(y)
         self.runs += len(y)
         self.failed += int(np.count_nonzero(bad))
+        if not bad.all():
+            self.lo = min(self.lo, float(np.min(y[~bad])))
+            self.hi = max(self.hi, float(np.max(y[~bad])))
         return np.where(bad, FAILED_MARGIN, y)
+
+    def held(self) -> str:
+        """A sentence when every margin seen was one value ("" otherwise)."""
+        if self.lo != self.hi:
+            return ""
+        return (
+            f"every run's margin was {self.lo:.6g}: a margin held at one value gives the "
+            "levels nothing to steer by (recontact's is the clamped gap in every world "
+            "that separates; give a clearance window opening after the spring stroke, "
+            "min_clearance@T0..T1<0)"
+        )
 
 
 def _run(algo, steered: _Steered, budget: int, what: str) -> None:
@@ -174,6 +190,8 @@ def _run(algo, steered: _Steered, budget: int, what: str) -> None:
                 "unreachable, or rarer than the levels allowed (raise --runs-per-level "
                 "or --level-probability)"
             ) from None
+        if steered.held():
+            raise SepmjError(f"{what} failed: {steered.held()}") from None
         raise SepmjError(f"{what} failed in OpenTURNS: {str(e).strip()}") from None
 
 
@@ -259,6 +277,8 @@ def subset_simulation(
     )
     if p == 0.0:
         msg += "; no run reached the event: p = 0 is no estimate"
+        if steered.held():
+            msg += "; " + steered.held()
     return RareResult(
         "subset", p, _ci(p, se), cov, se, ps, _ci(ps, se * ratio) if ratio == ratio else
         (math.nan, math.nan), steered.runs, steered.failed, levels, n, thresholds,
@@ -315,6 +335,8 @@ def nais(
     )
     if p == 0.0:
         msg += "; no run reached the event: p = 0 is no estimate"
+        if steered.held():
+            msg += "; " + steered.held()
     return RareResult(
         "nais", p, _ci(p, se), cov, se, ps, _ci(ps, se_s), steered.runs, steered.failed,
         levels, n, tuple(float(t) for t in algo.getThresholdPerStep()), int(seed), msg,
