@@ -56,7 +56,7 @@ P_UNSAFE = "p_unsafe@3=10%"
 REPLICATES = 16
 MIN_RUNS = 1024
 RARE_SCENARIO = "wake-spring"
-RARE_EVENT = "min_clearance@0.1..3<0"  # its recontact (the scenario's header says why)
+RARE_EVENT = "min_clearance@0.1..3<1e-6"  # its recontact (the scenario's header says why)
 RARE_COV = 0.3
 QUESTIONS = ("moments", "p_unsafe", "rare")
 

@@ -6,7 +6,7 @@ Gaussian in standard normal space, fixed before any run (mean +4 sigma in
 (C_A)stage2 and -1 sigma in (C_A)stage1, where the booster comes back; widths
 1.3 there and 1.2 for the spring, 1 elsewhere), weighs each by the ratio of
 the inputs' density to the proposal's, and reports the unbiased estimate of
-P for the scenario's window event (`min_clearance@0.1..3<0`) and for the
+P for the scenario's window event (`min_clearance@0.1..3<1e-6`) and for the
 engine's recontact flag, on the same worlds, with their 95% intervals.
 
     python tools/check_rare_is.py [--runs 3000] [--seed 11] [--out FILE.npz]
@@ -35,7 +35,7 @@ from sepmj.core import scenario  # noqa: E402
 from sepmj.uq import mc, quantities, uncertainty  # noqa: E402
 
 SCENARIO = "wake-spring"
-WINDOW_EVENT = "min_clearance@0.1..3<0"
+WINDOW_EVENT = "min_clearance@0.1..3<1e-6"
 # Proposal in standard space, by input path: (mean, width); others (0, 1).
 PROPOSAL = {
     "aero.booster.ca_scale": (-1.0, 1.3),

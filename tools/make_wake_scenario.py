@@ -112,14 +112,17 @@ RARE_NOTE = """\
 # steer by it (subset simulation ends at its first level, every run tied;
 # NAIS's kernel has no spread to fit). The window [0.1 s, 3 s] below opens
 # after the stroke, during which the spring pushes the stages apart in every
-# world, and its minimum varies where the world is safe: it is below zero
-# wherever the engine's recontact flag is set (tests/test_scenario_rare.py,
-# world by world). It also counts some near misses the flag does not: at a
-# fast pass the clearance has a kink, and the parabola refinement of its
-# minimum (sepmj/sim/minima.py) can go a few mm below zero while every step's
-# reading stays above it (in a 3,000-run importance-sampling check, 23 of 507
-# window hits; P = 1.36e-4 for the window against 1.15e-4 for the flag).
-#     sepmj reliability wake-spring --event "min_clearance@0.1..3<0" --method nais
+# world, and its minimum varies where the world is safe. A clearance minimum
+# is 0 at contact and never below (sepmj/sim/minima.py), so the event is
+# "below 1 micrometre": touched. It holds wherever the engine's recontact flag
+# is set (tests/test_scenario_rare.py, world by world). It also counts some
+# near misses the flag does not: at a fast pass the clearance has a kink, and
+# the parabola through the three readings around the window's smallest has
+# its vertex below zero, taken as a touch between steps, while every reading
+# stays above zero and the flag's minimum, held at the 2 mm of release, is not
+# refined there (in a 3,000-run importance-sampling check, 23 of 507 window
+# hits; P = 1.36e-4 for the window against 1.15e-4 for the flag).
+#     sepmj reliability wake-spring --event "min_clearance@0.1..3<1e-6" --method nais
 # gives P = 1.12e-4 [9.4e-5, 1.31e-4], CoV 0.085, from 4,000 runs (README
 # "Recontact"); `--method subset`, at its 2,000 runs per level, 8.5e-5
 # [5.0e-5, 1.2e-4], CoV 0.21, from 10,000 runs. With 500 per level subset's
