@@ -99,7 +99,7 @@ def test_window_event_is_the_recontact_flag_world_by_world():
 @pytest.mark.slow
 def test_reduced_nais_finds_a_rare_recontact():
     """NAIS at 300 runs per iteration (a third of the default the acceptance run
-    uses, README "Recontact"): the estimate lies in the issue's band [1e-5, 1e-3],
+    uses, docs/explanation/statistics.md): the estimate lies in the issue's band [1e-5, 1e-3],
     the last threshold is the event's, and its 95% interval covers the full-size
     run's P = 1.12e-4 (CoV 0.085; a fixed-proposal importance-sampling check of
     3,000 runs gives 1.36e-4, CoV 0.14). Seeded, so the same every time: it fails
