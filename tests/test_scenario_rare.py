@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,6 +28,7 @@ from tests.conftest import load_tool
 
 NAME = "wake-spring"
 EVENT = "min_clearance@0.1..3<1e-6"
+DATA = Path(__file__).parent / "data"
 PAPER_TEXT = scenario.packaged_scenario_path().read_text()
 WAKE_TEXT = scenario.packaged_scenario_path("wake").read_text()
 RARE_TEXT = scenario.packaged_scenario_path(NAME).read_text()
@@ -94,6 +96,25 @@ def test_window_event_is_the_recontact_flag_world_by_world():
     assert (res.stroke_end_s < 0.1).all()
     # beyond the band the booster misses again: the failure set is thin in (C_A)stage2
     assert not flag[len(pca) - 1 :: len(pca)].any()  # (C_A)stage2 = 1.6, +6 sigma
+
+
+def test_near_misses_are_counted_alike_by_the_window_and_the_flag():
+    """23 worlds of an importance-sampling check (tools/check_rare_is.py, seed 11)
+    where the window's minimum and the flag's disagreed: a fast pass dips below zero
+    between two readings that both stay above the running minimum (the clamped
+    2 mm gap), so only the window, whose minimum starts fresh, took the parabola's
+    vertex. Every local minimum of the readings is refined now (sepmj.sim.minima),
+    and the two count the same worlds."""
+    sc = scenario.load(NAME)
+    params = uncertainty.resolve(sc)
+    u = np.load(DATA / "wake_spring_near_misses_u.npy")
+    x = uncertainty.normal_to_physical(params, uncertainty.correlation_matrix(sc), u)
+    res = mc.run_samples(sc, params, x, nthread=0)
+    paths = [q.path for q in params]
+    g = quantities.parse_event(EVENT, sc, paths).margin(res, None)
+    assert not res.failed.any()
+    assert np.array_equal(g < 0, res.recontact.astype(bool))
+    assert 0 < res.recontact.sum() < len(u)  # they are near misses: both outcomes
 
 
 @pytest.mark.slow

@@ -115,13 +115,9 @@ RARE_NOTE = """\
 # world, and its minimum varies where the world is safe. A clearance minimum
 # is 0 at contact and never below (sepmj/sim/minima.py), so the event is
 # "below 1 micrometre": touched. It holds wherever the engine's recontact flag
-# is set (tests/test_scenario_rare.py, world by world). It also counts some
-# near misses the flag does not: at a fast pass the clearance has a kink, and
-# the parabola through the three readings around the window's smallest has
-# its vertex below zero, taken as a touch between steps, while every reading
-# stays above zero and the flag's minimum, held at the 2 mm of release, is not
-# refined there (in a 3,000-run importance-sampling check, 23 of 507 window
-# hits; P = 1.36e-4 for the window against 1.15e-4 for the flag).
+# is set, and only there (tests/test_scenario_rare.py, world by world, near
+# misses included: every local minimum of the readings is refined by its
+# parabola, for the flag as for the window, sepmj/sim/minima.py).
 #     sepmj reliability wake-spring --event "min_clearance@0.1..3<1e-6" --method nais
 # gives P = 1.12e-4 [9.4e-5, 1.31e-4], CoV 0.085, from 4,000 runs
 # (docs/explanation/statistics.md); `--method subset`, at its 2,000 runs per level, 8.5e-5

@@ -3,8 +3,10 @@
 A clearance is sensed at the steps; its minimum between two steps is missed by
 up to |c''| dt^2 / 8, and its time by up to dt / 2. Each minimum here is kept
 as the smallest reading, refined by the vertex of the parabola through the
-three consecutive readings around it once the reading after it arrives: an
-O(dt^3) estimate of the value and O(dt^2) of the time. A minimum at the edge of
+three consecutive readings around every local minimum of the readings once the
+reading after it arrives: an O(dt^3) estimate of the value and O(dt^2) of the
+time. Every local minimum, not only a new running minimum: in a fast pass the
+curve dips between two readings that both stay above the minimum so far. A minimum at the edge of
 its span, or one whose neighbours were not sensed (inf), stays the reading.
 
 A clearance is never below zero. A reading <= 0 is a contact: the geoms touch
@@ -25,9 +27,12 @@ import numpy as np
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def refine(m, mt, at_prev, w, c, c1, c2, t1, dt, t_lo, t_hi):
     """Refine m[w] by the parabola through the readings c2, c1, c at t1 - dt, t1,
-    t1 + dt (s) when the minimum is c1 (at_prev[w]); a vertex outside [t_lo, t_hi]
-    is not taken. Clears at_prev[w]."""
-    if at_prev[w] and c >= c1 and c < np.inf and c1 < np.inf and c2 < np.inf:
+    t1 + dt (s) when c1 is the minimum (at_prev[w]) or any local minimum of the
+    readings (c2 >= c1 <= c): a fast pass can dip below the running minimum between
+    two readings that stay above it. A vertex outside [t_lo, t_hi] is not taken.
+    Clears at_prev[w]."""
+    local = at_prev[w] or c1 <= c2
+    if local and c >= c1 and c < np.inf and c1 < np.inf and c2 < np.inf:
         a = 0.5 * (c - 2.0 * c1 + c2)
         b = 0.5 * (c - c2)
         if a > 0.0:
