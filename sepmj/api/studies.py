@@ -186,9 +186,11 @@ def monte_carlo(
             come from a file (`load`), which the campaign keeps a copy of.
         runs: samples, or with `until` the most to run (default: the
             scenario's uncertainty.mc_runs).
-        seed, chunk_size: default the scenario's uncertainty.seed and .chunk_size.
-        sampler: "random", "sobol" or "lhs"; replicates: the independent
-            scramblings of sobol and lhs (default 16).
+        seed: the campaign seed (default: the scenario's uncertainty.seed).
+        chunk_size: samples per chunk (default: the scenario's
+            uncertainty.chunk_size).
+        sampler: "random", "sobol" or "lhs".
+        replicates: the independent scramblings of sobol and lhs (default 16).
         until: sequential-stopping targets, e.g. ["mean:d_rel@3=1%"].
         min_runs: with `until`, the first look (default 1000).
         out: the campaign directory (resumable with `sepmj mc --resume`); None:
@@ -281,7 +283,8 @@ class ReliabilityResult:
     Attributes:
         data: the reliability.json document (without "overrides", which the
             command adds beside its scenario copy).
-        event, method: as given.
+        event: the event, as given.
+        method: the method, as given.
         p: the probability estimate (IS, subset, NAIS; FORM's Phi(-beta) for
             form and sorm).
         ci95: (lo, hi) its 95% interval, or None (form, sorm).
@@ -291,7 +294,8 @@ class ReliabilityResult:
             the path's units; empty for subset and nais.
         importance: parameter path -> alpha^2 at the design point; empty for
             subset and nais.
-        runs, failed: worlds run, and those that diverged.
+        runs: worlds run.
+        failed: the worlds that diverged.
     """
 
     data: dict[str, Any]
@@ -383,8 +387,10 @@ def reliability(
             (subset simulation) or "nais" (the last two through OpenTURNS).
         runs: importance-sampling worlds ("is" only; default 2000).
         seed: importance-sampling seed, or the OpenTURNS seed (>= 0).
-        level_probability, runs_per_level: the levels of subset and NAIS
-            (defaults 0.1, and 2000 for subset, 1000 for nais).
+        level_probability: the conditional probability of each level of
+            subset and NAIS (default 0.1).
+        runs_per_level: worlds per level of subset and NAIS (default 2000
+            for subset, 1000 for nais).
         threads: batch threads (0: all CPUs).
         client: a `distributed.Client` for subset and nais batches.
 
@@ -436,13 +442,17 @@ class SensitivityResult:
         data: the sensitivity.json document.
         parameters: (P,) the dispersed parameters' dotted paths.
         outputs: the quantities analysed, e.g. "d_rel@0.6".
-        first_order, total_order: output -> parameter -> S1, ST (shares of the
-            output's variance, about 0..1).
-        first_order_ci95, total_order_ci95: output -> parameter -> (lo, hi),
-            bootstrap 95% intervals.
+        first_order: output -> parameter -> S1, the first-order index (a share
+            of the output's variance, about 0..1).
+        total_order: output -> parameter -> ST, the total index.
+        first_order_ci95: output -> parameter -> (lo, hi), S1's bootstrap 95%
+            interval.
+        total_order_ci95: output -> parameter -> (lo, hi), ST's bootstrap 95%
+            interval.
         fosm_importance: output -> parameter -> FOSM's alpha^2, where FOSM has
             the output (else the output is absent).
-        runs, n_base: worlds run, and the base size n of the n (P + 2) design.
+        runs: worlds run.
+        n_base: the base size n of the n (P + 2) design.
     """
 
     data: dict[str, Any]
