@@ -56,9 +56,12 @@ plugins:
             show_root_heading: true
             members_order: source
             heading_level: 2
-  # Examples slot: jupytext notebooks (examples/*.py) rendered by mkdocs-jupyter.
-  # Wire them in by adding `- mkdocs-jupyter: {include: ["examples/*.py"], execute: false}`
-  # here and their pages under "Examples" in nav (the files must sit under docs/).
+  # The example notebooks, executed by tools/build_examples.py and committed
+  # with their outputs (docs/examples/*.ipynb); rendered as they are.
+  - mkdocs-jupyter:
+      include: ["examples/*.ipynb"]
+      execute: false
+      include_source: true
 
 not_in_nav: |
   /nesc_step_study.txt
@@ -75,6 +78,11 @@ nav:
       - Run on a Dask cluster: how-to/dask.md
       - Replay one sample: how-to/replay.md
       - Make a trade study: how-to/trade-study.md
+  - Examples:
+      - The paper case, end to end: examples/01_paper_case.ipynb
+      - Your own vehicle: examples/02_your_vehicle.ipynb
+      - A rare event: examples/03_rare_event.ipynb
+      - Which inputs matter?: examples/04_sensitivity.ipynb
   - Reference:
       - reference/index.md
       - Commands and options: reference/cli.md
