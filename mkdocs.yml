@@ -52,6 +52,7 @@ plugins:
             docstring_style: google
             docstring_options:
               warn_missing_types: false
+              returns_multiple_items: false   # a Returns: paragraph is one item
             show_source: false
             show_root_heading: true
             members_order: source
@@ -78,6 +79,7 @@ nav:
       - Run on a Dask cluster: how-to/dask.md
       - Replay one sample: how-to/replay.md
       - Make a trade study: how-to/trade-study.md
+      - Use sepmj from Python: how-to/python.md
   - Examples:
       - The paper case, end to end: examples/01_paper_case.ipynb
       - Your own vehicle: examples/02_your_vehicle.ipynb
