@@ -37,14 +37,16 @@ T = sc.analysis.times_after_release_s[-1]
 # %% [markdown]
 # ## The event
 #
-# FOSM gives d_rel's mean and sigma at T: take a distance 2.5 sigma below the
-# mean, so that P is a few in a thousand.
+# FOSM gives d_rel's mean and sigma at T: take a distance 2 sigma below the
+# mean, so that P is a few in a hundred. (Much further below, at +3 s, the
+# distance approaches contact, where d_rel is not smooth in the inputs and FORM
+# finds no design point; subset simulation or NAIS are the methods there.)
 
 # %%
 f = sepmj.fosm(sc)
 row = (f.table["output"] == "d_rel_m") & (f.table["t_s"] == T)
 mean, sigma = float(f.table["mean"][row][0]), float(f.table["std"][row][0])
-threshold = round(mean - 2.5 * sigma, 2)
+threshold = round(mean - 2.0 * sigma, 2)
 event = f"d_rel@{T:g}<{threshold:g}"
 print(f"d_rel at {T:g} s: E = {mean:.2f} m, sigma = {sigma:.2f} m; event {event}")
 
