@@ -15,12 +15,16 @@ column that is not documented fails the test, and so does a file whose name is n
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import json
 import os
 import re
+import shlex
 import subprocess
 import sys
+import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -97,7 +101,203 @@ def _bin_dir(tmp: Path) -> Path:
     return d
 
 
+# ----------------------------------------------------------------------------
+# Running a block: its `sepmj` commands in this process where that is the same
+
+
+# Programs that leave no state in the shell (no variable, directory, trap or job):
+# a block made only of these can run one command at a time.
+STATELESS = {"sepmj", "python", "head", "tail", "ls", "cat", "sed", "grep", "echo", "cut", "tr",
+             "wc", "sort", "test", "true", "false"}  # fmt: skip
+OPERATORS = {"|", "||", "&&", ";", "!"}
+
+
+def _tokens(cmd: str) -> list[str]:
+    """Shell words and operators of one command (ValueError: a quote left open)."""
+    lex = shlex.shlex(cmd, posix=True, punctuation_chars=True)
+    lex.whitespace_split = True
+    return list(lex)
+
+
+def commands(script: str) -> list[str] | None:
+    """A block's top-level commands, each with its continuation lines, multi-line
+    quotes and here-document; None where running them one by one, each in its own
+    shell, could differ from running the block in one shell: a variable, `cd`,
+    `trap`, a background job, a subshell or any program not in STATELESS."""
+    lines = script.splitlines()
+    out: list[str] = []
+    i = 0
+    while i < len(lines):
+        cmd = lines[i]
+        i += 1
+        while True:
+            if cmd.endswith("\\") and i < len(lines):
+                cmd += "\n" + lines[i]
+                i += 1
+                continue
+            try:
+                toks = _tokens(cmd)
+            except ValueError:  # a quoted string goes on on the next line
+                if i >= len(lines):
+                    return None
+                cmd += "\n" + lines[i]
+                i += 1
+                continue
+            break
+        if not toks:
+            continue  # blank or comment
+        here = re.search(r"<<-?\s*(['\"]?)(\w+)\1", cmd)
+        if here:
+            while i < len(lines) and lines[i].strip() != here.group(2):
+                cmd += "\n" + lines[i]
+                i += 1
+            if i >= len(lines):
+                return None
+            cmd += "\n" + lines[i]
+            i += 1
+            toks = _tokens(cmd.split("\n", 1)[0])
+        program = True  # the next word names a program
+        for t in toks:
+            if program and t not in STATELESS:
+                return None
+            if set(t) <= set("();<>|&!") and t not in OPERATORS and not set(t) <= set("<>"):
+                return None  # &, a subshell, ...
+            program = t in OPERATORS
+        out.append(cmd)
+    return out
+
+
+def in_process(cmd: str) -> bool:
+    """Whether a command is one plain `sepmj` call (no pipe, redirection or
+    operator), which `run_sepmj` runs here as the shell would have run it."""
+    toks = _tokens(cmd.split("\n", 1)[0] if "<<" in cmd else cmd)
+    return toks[0] == "sepmj" and not any(set(t) <= set("();<>|&!") for t in toks)
+
+
+def shell_argv(cmd: str, work: Path, env: dict) -> list[str]:
+    """The arguments the shell passes to `sepmj` in cmd: bash itself expands the
+    quotes, escapes and continuation lines (a function in place of the program)."""
+    r = subprocess.run(
+        ["bash", "-e", "-c", 'sepmj() { printf "%s\\0" "$@"; }\n' + cmd],
+        cwd=work, env=env, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert r.returncode == 0, f"{cmd!r}: {r.stderr}"
+    return r.stdout.split("\0")[:-1]
+
+
+# Commands that stay in a fresh process: rendering binds OpenGL when MuJoCo is
+# imported, and this process imported it without (sepmj.cli.main, tests/test_render.py).
+NEEDS_PROCESS = ("render",)
+
+
+def run_sepmj(argv: list[str], work: Path, env: dict) -> tuple[int, str, str]:
+    """`sepmj ARGV` in this process, in directory work with environment env:
+    its exit status (as `python -m sepmj` would exit), stdout and stderr.
+    The directory and the environment are put back afterwards."""
+    from sepmj.cli.main import main
+
+    saved_env, saved_cwd = dict(os.environ), os.getcwd()
+    out, err = io.StringIO(), io.StringIO()
+    try:
+        os.environ.clear()
+        os.environ.update(env)
+        os.chdir(work)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                rc = main(argv)
+            except SystemExit as e:  # argparse
+                rc = e.code
+            except Exception:
+                traceback.print_exc()
+                rc = 1
+    finally:
+        os.chdir(saved_cwd)
+        os.environ.clear()
+        os.environ.update(saved_env)
+    if rc is None:
+        rc = 0
+    elif not isinstance(rc, int):  # sys.exit("message")
+        print(rc, file=err)
+        rc = 1
+    return rc, out.getvalue(), err.getvalue()
+
+
+def _bash(script: str, work: Path, env: dict) -> tuple[int, str, str]:
+    r = subprocess.run(
+        ["bash", "-e", "-o", "pipefail", "-c", script],
+        cwd=work,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=BLOCK_TIMEOUT_S,
+    )
+    return r.returncode, r.stdout, r.stderr
+
+
+def run_block(script: str, work: Path, env: dict) -> tuple[int, str, str, str]:
+    """Run one block as `bash -e -o pipefail` would: exit status, stdout, stderr
+    and the command that failed ('' when none did, or the whole block ran in one
+    shell). A plain `sepmj` call runs in this process (`run_sepmj`); the other
+    commands in bash, a run of them in one shell; a block that keeps state in
+    its shell (`commands` None) runs whole in one shell."""
+    cmds = commands(script)
+    if cmds is None:
+        return (*_bash(script, work, env), "")
+    outs, errs = [], []
+    pending: list[str] = []
+
+    def flush() -> tuple[int, str]:
+        if not pending:
+            return 0, ""
+        text = "\n".join(pending) + "\n"
+        pending.clear()
+        rc, o, e = _bash(text, work, env)
+        outs.append(o)
+        errs.append(e)
+        return rc, text
+
+    for cmd in cmds:
+        argv = shell_argv(cmd, work, env) if in_process(cmd) else None
+        if argv is None or (argv and argv[0] in NEEDS_PROCESS) or "--frames" in argv:
+            pending.append(cmd)
+            continue
+        rc, text = flush()
+        if rc:
+            return rc, "".join(outs), "".join(errs), text
+        rc, o, e = run_sepmj(argv, work, env)
+        outs.append(o)
+        errs.append(e)
+        if rc:
+            return rc, "".join(outs), "".join(errs), cmd
+    rc, text = flush()
+    return rc, "".join(outs), "".join(errs), text if rc else ""
+
+
 _RUNS: dict[Path, Path] = {}
+
+
+def page_env(work: Path) -> dict:
+    env = dict(os.environ)
+    path = [str(_bin_dir(work)), str(Path(sys.executable).parent), os.environ.get("PATH", "")]
+    env["PATH"] = os.pathsep.join(path)
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    env.setdefault("MPLBACKEND", "Agg")
+    return env
+
+
+def run_blocks(page: Path, work: Path) -> None:
+    """Run a page's blocks in order in work; AssertionError at the first that fails."""
+    env = page_env(work)
+    for b in blocks(page):
+        if b.skip:
+            continue
+        rc, out, err, failed = run_block(b.script(), work, env)
+        where = page.relative_to(ROOT) if page.is_relative_to(ROOT) else page
+        assert rc == 0, (
+            f"{where}:{b.line}: block failed (exit {rc})\n"
+            f"{b.script()}\n--- failed command\n{failed}\n"
+            f"--- stdout\n{out[-3000:]}\n--- stderr\n{err[-3000:]}"
+        )
 
 
 def run_page(page: Path, tmp_path_factory) -> Path:
@@ -105,26 +305,7 @@ def run_page(page: Path, tmp_path_factory) -> Path:
     if page in _RUNS:
         return _RUNS[page]
     work = tmp_path_factory.mktemp(page.stem)
-    env = dict(os.environ)
-    path = [str(_bin_dir(work)), str(Path(sys.executable).parent), os.environ.get("PATH", "")]
-    env["PATH"] = os.pathsep.join(path)
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    env.setdefault("MPLBACKEND", "Agg")
-    for b in blocks(page):
-        if b.skip:
-            continue
-        r = subprocess.run(
-            ["bash", "-e", "-o", "pipefail", "-c", b.script()],
-            cwd=work,
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=BLOCK_TIMEOUT_S,
-        )
-        assert r.returncode == 0, (
-            f"{page.relative_to(ROOT)}:{b.line}: block failed (exit {r.returncode})\n"
-            f"{b.script()}\n--- stdout\n{r.stdout[-3000:]}\n--- stderr\n{r.stderr[-3000:]}"
-        )
+    run_blocks(page, work)
     _RUNS[page] = work
     return work
 
@@ -153,6 +334,64 @@ def test_markers_are_applied(tmp_path):
     page.write_text("<!-- test: --nope => x -->\n```bash\nsepmj mc\n```\n")
     with pytest.raises(AssertionError, match="not in the block"):
         blocks(page)[0].script()
+
+
+def test_blocks_split_into_commands_only_without_shell_state():
+    b = (
+        "sepmj init a.toml \\\n  --scenario paper\n"
+        "cat >> a.toml <<'T'\nx = 1\nT\n"
+        'python -c "\nprint(1)\n"\n'
+    )
+    assert commands(b) == [
+        "sepmj init a.toml \\\n  --scenario paper",
+        "cat >> a.toml <<'T'\nx = 1\nT",
+        'python -c "\nprint(1)\n"',
+    ]
+    assert [in_process(c) for c in commands(b)] == [True, False, False]
+    assert commands("head -1 a.csv | tr ',' '\\n' | grep x  # a comment\n") is not None
+    assert not in_process("sepmj simulate --out broken || echo $?")
+    assert not in_process("sepmj simulate --out s > log.txt")
+    for stateful in ("PORT=1\nsepmj mc\n", "cd x\nsepmj mc\n", "sepmj mc &\n", "trap 'x' EXIT\n",
+                     "(sepmj mc)\n", "true && cd x\n", "export A=1\n"):  # fmt: skip
+        assert commands(stateful) is None, stateful
+
+
+def test_a_command_gets_the_shells_arguments(tmp_path):
+    env = page_env(tmp_path)
+    cmd = "sepmj reliability --event 'd_rel@3<safe' \\\n    --out \"a b\" --set x=$((1 + 1))"
+    assert shell_argv(cmd, tmp_path, env) == [
+        "reliability", "--event", "d_rel@3<safe", "--out", "a b", "--set", "x=2"
+    ]  # fmt: skip
+
+
+def test_in_process_exit_codes_are_the_programs(tmp_path):
+    env = page_env(tmp_path)
+    cwd, environ = os.getcwd(), dict(os.environ)
+    assert run_sepmj(["init", "--list"], tmp_path, env)[0] == 0
+    rc, _, err = run_sepmj(["simulate", "--set", "nosuch.key=1"], tmp_path, env)
+    assert rc == 2 and "nosuch" in err and "Traceback" not in err
+    assert run_sepmj(["nosuchcommand"], tmp_path, env)[0] == 2  # argparse
+    assert os.getcwd() == cwd and dict(os.environ) == environ  # both put back
+
+
+@pytest.mark.parametrize(
+    "block",
+    [
+        "sepmj init a.toml\nsepmj simulate a.toml --set nosuch.key=1 --out s\nsepmj init b.toml\n",
+        "sepmj init a.toml\nsepmj nosuchcommand\nsepmj init b.toml\n",
+        "sepmj init a.toml\nls nosuch_dir\nsepmj init b.toml\n",
+        "sepmj init a.toml\nsepmj init a.toml\nsepmj init b.toml\n",  # refuses to overwrite
+        "sepmj init a.toml\nhead -1 nosuch.csv | tr , '\\n'\nsepmj init b.toml\n",  # pipefail
+    ],
+)
+def test_a_broken_command_fails_its_page_and_stops_it(tmp_path, block):
+    page = tmp_path / "page.md"
+    page.write_text(f"```bash\n{block}```\n")
+    work = tmp_path / "work"
+    work.mkdir()
+    with pytest.raises(AssertionError, match=r"page.md:1: block failed \(exit [12]\)"):
+        run_blocks(page, work)
+    assert (work / "a.toml").is_file() and not (work / "b.toml").exists()
 
 
 @pytest.mark.slow
