@@ -50,3 +50,43 @@ def quiet_mujoco():
 @pytest.fixture(scope="session")
 def paper():
     return scenario.load()
+
+
+_CALLS = r"""
+import contextlib, io, json, sys, traceback
+from sepmj.cli.main import main
+results = []
+for argv in json.load(sys.stdin):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            rc = main(argv)
+        except SystemExit as e:
+            rc = e.code
+        except Exception:
+            traceback.print_exc()
+            rc = 1
+    rc = 0 if rc is None else rc if isinstance(rc, int) else 1
+    results.append([rc, out.getvalue(), err.getvalue()])
+sys.stdout.write(json.dumps(results))
+"""
+
+
+def sepmj_calls(argvs: list[list[str]], env: dict | None = None, timeout: float = 600):
+    """`sepmj ARGV` for each ARGV, one after another in ONE fresh interpreter (for
+    commands that must bind OpenGL before MuJoCo is imported, which this process
+    did without): [(exit status, stdout, stderr)] as `python -m sepmj` gives them,
+    its `main` run once per call. Saves an interpreter start per call."""
+    import json
+    import subprocess
+
+    r = subprocess.run(
+        [sys.executable, "-c", _CALLS],
+        input=json.dumps(argvs),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=env,
+    )
+    assert r.returncode == 0, r.stderr
+    return [tuple(x) for x in json.loads(r.stdout)]

@@ -16,14 +16,13 @@ from __future__ import annotations
 
 import json
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from sepmj.cli.main import main
 from sepmj.core import scenario
+from tests.conftest import sepmj_calls
 
 pytestmark = pytest.mark.slow
 
@@ -161,8 +160,7 @@ def test_command_runs_the_scenario_it_is_given(cmd, files, tmp_path):
     assert name == "wake" and r != r0, "the wake scenario by name ran the paper case"
 
 
-def _render(scen: str, out: Path, order: str, sets=()) -> tuple[str, bytes]:
-    """`sepmj render` in a fresh interpreter (it binds OpenGL before MuJoCo loads)."""
+def _render_argv(scen: str, out: Path, order: str, sets=()) -> list[str]:
     opts = [
         ["--out", str(out / "v.mp4")],
         ["--width", "320", "--height", "180"],
@@ -170,23 +168,35 @@ def _render(scen: str, out: Path, order: str, sets=()) -> tuple[str, bytes]:
         ["--keyframe-at", "0.5"],
         *(["--set", s] for s in sets),
     ]
-    argv = [sys.executable, "-m", "sepmj", "render", *_ordered(scen, opts, order)]
-    r = subprocess.run(argv, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    m = re.search(r"of scenario '([^']+)'", r.stdout)
-    assert m, r.stdout
+    return ["render", *_ordered(scen, opts, order)]
+
+
+def _rendered(call, out: Path) -> tuple[str, bytes]:
+    rc, stdout, stderr = call
+    assert rc == 0, stderr
+    m = re.search(r"of scenario '([^']+)'", stdout)
+    assert m, stdout
     return m.group(1), (out / "kf" / "000.500s.png").read_bytes()
 
 
 def test_render_runs_the_scenario_it_is_given(files, tmp_path):
+    """`sepmj render` in a fresh interpreter (it binds OpenGL before MuJoCo loads),
+    all its calls in one (`sepmj_calls`)."""
     base, mine = files
-    name0, png0 = _render(str(base), tmp_path / "base", "first")
+    runs = [
+        (str(base), tmp_path / "base", "first", ()),
+        *((str(mine), tmp_path / order, order, ()) for order in ORDERS),
+        (str(base), tmp_path / "set", "last", [f"{STIFF[0]}={STIFF[2]}"]),
+        ("wake", tmp_path / "wake", "between", _short_sets()),
+    ]
+    calls = sepmj_calls([_render_argv(*r) for r in runs], timeout=300 * len(runs))
+    got = [_rendered(c, r[1]) for c, r in zip(calls, runs, strict=True)]
+    name0, png0 = got[0]
     assert name0 == "base"
-    for order in ORDERS:
-        name, png = _render(str(mine), tmp_path / order, order)
+    for order, (name, png) in zip(ORDERS, got[1:4], strict=True):
         assert name == "mine", f"render ({order}) ran {name!r}"
         assert png != png0, f"render ({order}): the stiffer spring left the frame unchanged"
-    name, png = _render(str(base), tmp_path / "set", "last", [f"{STIFF[0]}={STIFF[2]}"])
+    name, png = got[4]
     assert name == "base" and png != png0
-    name, _ = _render("wake", tmp_path / "wake", "between", _short_sets())
+    name, _ = got[5]
     assert name == "wake"

@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import csv
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -213,15 +211,20 @@ def test_the_paper_format_flies_the_flat_earth_only():
         ["geodetic.alt_m=90000"],
     ],
 )
-def test_simulate_exits_2_and_writes_nothing(tmp_path, sets):
+def test_simulate_exits_2_and_writes_nothing(tmp_path, sets, capsys):
+    """`sepmj simulate` (its `main`, in this process: the exit status of the
+    program, whose process-level exit without a traceback tests/test_cli.py checks)."""
+    from sepmj.cli.main import main
+
     out = tmp_path / "out"
-    args = [sys.executable, "-m", "sepmj", "simulate", "nesc-06", "--out", str(out)]
+    args = ["simulate", "nesc-06", "--out", str(out)]
     for s in sets:
         args += ["--set", s]
-    r = subprocess.run(args, capture_output=True, text=True, timeout=120)
-    assert r.returncode == 2, r.stderr
-    assert sets[0].split("=")[0] in r.stderr
-    assert r.stderr.strip().count("\n\n") == 0  # one paragraph
+    rc = main(args)
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert sets[0].split("=")[0] in err and "Traceback" not in err
+    assert err.strip().count("\n\n") == 0  # one paragraph
     assert not out.exists()
 
 
