@@ -1,7 +1,8 @@
 """Headless rendering (needs a working EGL or OSMesa, as CI has: Mesa).
 
 MuJoCo binds its GL backend when imported, and this test process imported it
-without one, so every check runs sepmj in a fresh subprocess."""
+without one, so every check runs sepmj in a fresh interpreter: all but two of them
+in one (`calls`), the others in their own."""
 
 from __future__ import annotations
 
@@ -13,6 +14,8 @@ import textwrap
 
 import numpy as np
 import pytest
+
+from tests.conftest import sepmj_calls
 
 pytestmark = pytest.mark.slow
 
@@ -38,27 +41,69 @@ def run(args, env=None, **kw):
     )
 
 
+SIZES = [
+    (["--width", "321"], "even"),
+    (["--width", "100000"], "width in"),
+    (["--height", "8"], "height in"),
+    (["--width", "0"], "width in"),
+]
+SMALL = ["--end", "0.2", "--fps", "10", "--width", "320", "--height", "180", "--quiet"]
+
+
+def _argvs(d, campaign) -> dict[str, list[str]]:
+    """The module's sepmj calls, each writing under its own folder d/KEY."""
+    mc = ["render", "--from", str(campaign)]
+    calls = {
+        "mp4": ["render", *SHORT, "--width", "320", "--height", "180", "--fps", "20",
+                "--out", str(d / "mp4" / "sep.mp4"), "--keyframes", str(d / "mp4" / "kf"),
+                "--quiet"],
+        "gif": ["render", *SHORT, "--width", "320", "--height", "180", "--fps", "10",
+                "--end", "0.3", "--out", str(d / "gif" / "s.gif"), "--quiet"],
+        "frames": ["simulate", *SHORT, "--frames", "--out", str(d / "frames" / "o"), "--quiet"],
+        "sample": [*mc, "--sample", "2", *SMALL, "--out", str(d / "sample" / "v.mp4")],
+        "worst": [*mc, "--worst", *SMALL, "--out", str(d / "worst" / "v.mp4")],
+        "compare": [*mc, "--worst", "--compare-nominal", *SMALL[:4], "--width", "640",
+                    "--height", "360", "--quiet", "--out", str(d / "compare" / "cmp.mp4")],
+        # the errors after the renders
+        "no_selection": [*mc, "--out", str(d / "no_selection" / "x.mp4")],
+        "avi": ["render", "--out", str(d / "options" / "x.avi")],
+        "compare_no_from": ["render", "--compare-nominal", "--out", str(d / "options" / "x.mp4")],
+        "fps0": ["render", "--fps", "0", "--out", str(d / "options" / "x.mp4")],
+    }  # fmt: skip
+    for i, (size, _) in enumerate(SIZES):
+        o = d / f"size{i}"
+        calls[f"size{i}"] = ["render", *size, "--out", str(o / "x.mp4"),
+                             "--keyframes", str(o / "kf")]  # fmt: skip
+    for key, extra in (("missing", []), ("missing_compare", ["--compare-nominal"])):
+        o = d / key / "o"
+        calls[key] = [*mc, "--sample", "4", *extra, *SMALL, "--out", str(o / "x.mp4"),
+                      "--keyframes", str(o / "kf")]  # fmt: skip
+    return calls
+
+
 @pytest.fixture(scope="module")
-def rendered(tmp_path_factory):
-    d = tmp_path_factory.mktemp("render")
-    r = run(
-        [
-            "render",
-            *SHORT,
-            "--width",
-            "320",
-            "--height",
-            "180",
-            "--fps",
-            "20",
-            "--out",
-            str(d / "sep.mp4"),
-            "--keyframes",
-            str(d / "kf"),
-            "--quiet",
-        ]
-    )
-    assert r.returncode == 0, r.stderr
+def calls(tmp_path_factory, campaign_dir):
+    """Every call of this module but two (another GL backend; a script), run in ONE
+    fresh interpreter (`sepmj_calls`: sepmj's main once per call, with the exit
+    status, stdout and stderr of `python -m sepmj`): {KEY: (its folder, the call's
+    result)}. Each call's folder exists, empty, before it runs, as a test's
+    tmp_path did."""
+    d = tmp_path_factory.mktemp("calls")
+    argvs = _argvs(d, campaign_dir)
+    for key in argvs:
+        (d / key).mkdir()
+    (d / "missing" / "o").mkdir()
+    (d / "missing_compare" / "o").mkdir()
+    e = dict(os.environ)
+    e.pop("MUJOCO_GL", None)
+    got = sepmj_calls(list(argvs.values()), env=e, timeout=600 * len(argvs))
+    return {k: (d / k, r) for k, r in zip(argvs, got, strict=True)}
+
+
+@pytest.fixture(scope="module")
+def rendered(calls):
+    d, (rc, _, err) = calls["mp4"]
+    assert rc == 0, err
     return d
 
 
@@ -87,28 +132,12 @@ def test_keyframes_one_per_event_and_not_blank(rendered):
         assert (box.min(axis=2) > 200).sum() > 20  # the HUD's white text
 
 
-def test_gif_output(tmp_path):
-    r = run(
-        [
-            "render",
-            *SHORT,
-            "--width",
-            "320",
-            "--height",
-            "180",
-            "--fps",
-            "10",
-            "--end",
-            "0.3",
-            "--out",
-            str(tmp_path / "s.gif"),
-            "--quiet",
-        ]
-    )
-    assert r.returncode == 0, r.stderr
+def test_gif_output(calls):
+    d, (rc, _, err) = calls["gif"]
+    assert rc == 0, err
     from PIL import Image
 
-    im = Image.open(tmp_path / "s.gif")
+    im = Image.open(d / "s.gif")
     assert im.n_frames == 4
 
 
@@ -127,41 +156,31 @@ def _one_paragraph_no_traceback(stderr: str) -> None:
     assert stderr.strip().count("\n") == 0  # one paragraph (a single line here)
 
 
-@pytest.mark.parametrize(
-    "size, why",
-    [
-        (["--width", "321"], "even"),
-        (["--width", "100000"], "width in"),
-        (["--height", "8"], "height in"),
-        (["--width", "0"], "width in"),
-    ],
-)
-def test_impossible_sizes_exit_2_and_write_nothing(tmp_path, size, why):
-    r = run(
-        ["render", *size, "--out", str(tmp_path / "x.mp4"), "--keyframes", str(tmp_path / "kf")]
-    )
-    assert r.returncode == 2 and why in r.stderr, r.stderr
-    _one_paragraph_no_traceback(r.stderr)
-    assert list(tmp_path.iterdir()) == []
+@pytest.mark.parametrize("i", range(len(SIZES)), ids=[w for _, w in SIZES])
+def test_impossible_sizes_exit_2_and_write_nothing(calls, i):
+    d, (rc, _, err) = calls[f"size{i}"]
+    assert rc == 2 and SIZES[i][1] in err, err
+    _one_paragraph_no_traceback(err)
+    assert list(d.iterdir()) == []
 
 
-def test_bad_render_options_exit_2(tmp_path):
-    r = run(["render", "--out", str(tmp_path / "x.avi")])
-    assert r.returncode == 2 and ".mp4 or .gif" in r.stderr
-    r = run(["render", "--compare-nominal", "--out", str(tmp_path / "x.mp4")])
-    assert r.returncode == 2 and "--compare-nominal" in r.stderr and "--from" in r.stderr
-    _one_paragraph_no_traceback(r.stderr)
-    r = run(["render", "--fps", "0", "--out", str(tmp_path / "x.mp4")])
-    assert r.returncode == 2 and "--fps" in r.stderr
-    assert list(tmp_path.iterdir()) == []
+def test_bad_render_options_exit_2(calls):
+    d, (rc, _, err) = calls["avi"]
+    assert rc == 2 and ".mp4 or .gif" in err
+    rc, _, err = calls["compare_no_from"][1]
+    assert rc == 2 and "--compare-nominal" in err and "--from" in err
+    _one_paragraph_no_traceback(err)
+    rc, _, err = calls["fps0"][1]
+    assert rc == 2 and "--fps" in err
+    assert list(d.iterdir()) == []
 
 
-def test_nominal_recording_holds_the_rendered_key_frames(tmp_path):
+def test_nominal_recording_holds_the_rendered_key_frames(calls):
     import rerun as rr
 
-    r = run(["simulate", *SHORT, "--frames", "--out", str(tmp_path / "o"), "--quiet"])
-    assert r.returncode == 0, r.stderr
-    rrd = tmp_path / "o" / "separation.rrd"
+    d, (rc, _, err) = calls["frames"]
+    assert rc == 0, err
+    rrd = d / "o" / "separation.rrd"
     times = []
     for c in rr.chunk.RrdReader(rrd).stream().to_chunks():
         if c.entity_path.lstrip("/") == "video/keyframe" and not c.is_static:
@@ -189,68 +208,31 @@ def campaign_dir(tmp_path_factory):
     return out
 
 
-SMALL = ["--end", "0.2", "--fps", "10", "--width", "320", "--height", "180", "--quiet"]
-
-
-def test_render_a_campaign_sample_and_the_worst(tmp_path, campaign_dir):
+def test_render_a_campaign_sample_and_the_worst(calls):
     import imageio_ffmpeg
 
-    for sel in (["--sample", "2"], ["--worst"]):
-        v = tmp_path / f"v{sel[0]}.mp4"
-        r = run(["render", "--from", str(campaign_dir), *sel, *SMALL, "--out", str(v)])
-        assert r.returncode == 0, r.stderr
-        assert imageio_ffmpeg.count_frames_and_secs(str(v))[0] == 3
-    r = run(["render", "--from", str(campaign_dir), "--out", str(tmp_path / "x.mp4")])
-    assert r.returncode == 2 and "--sample K or --worst" in r.stderr
+    for key in ("sample", "worst"):
+        d, (rc, _, err) = calls[key]
+        assert rc == 0, err
+        assert imageio_ffmpeg.count_frames_and_secs(str(d / "v.mp4"))[0] == 3
+    rc, _, err = calls["no_selection"][1]
+    assert rc == 2 and "--sample K or --worst" in err
 
 
-def test_a_sample_that_does_not_exist_exits_2_and_writes_nothing(tmp_path, campaign_dir):
-    out = tmp_path / "o"
-    out.mkdir()
-    for extra in ([], ["--compare-nominal"]):
-        r = run(
-            [
-                "render",
-                "--from",
-                str(campaign_dir),
-                "--sample",
-                "4",
-                *extra,
-                *SMALL,
-                "--out",
-                str(out / "x.mp4"),
-                "--keyframes",
-                str(out / "kf"),
-            ]
-        )
-        assert r.returncode == 2 and "--sample must be in [0, 3]" in r.stderr, r.stderr
-        _one_paragraph_no_traceback(r.stderr)
-        assert list(out.iterdir()) == []
+def test_a_sample_that_does_not_exist_exits_2_and_writes_nothing(calls):
+    for key in ("missing", "missing_compare"):
+        d, (rc, _, err) = calls[key]
+        assert rc == 2 and "--sample must be in [0, 3]" in err, err
+        _one_paragraph_no_traceback(err)
+        assert list((d / "o").iterdir()) == []
 
 
-def test_compare_mode_video(tmp_path, campaign_dir):
+def test_compare_mode_video(calls):
     import imageio_ffmpeg
 
-    v = tmp_path / "cmp.mp4"
-    r = run(
-        [
-            "render",
-            "--from",
-            str(campaign_dir),
-            "--worst",
-            "--compare-nominal",
-            *SMALL[:4],
-            "--width",
-            "640",
-            "--height",
-            "360",
-            "--quiet",
-            "--out",
-            str(v),
-        ]
-    )
-    assert r.returncode == 0, r.stderr
-    assert imageio_ffmpeg.count_frames_and_secs(str(v))[0] == 3
+    d, (rc, _, err) = calls["compare"]
+    assert rc == 0, err
+    assert imageio_ffmpeg.count_frames_and_secs(str(d / "cmp.mp4"))[0] == 3
 
 
 COMPARE = textwrap.dedent(
