@@ -20,18 +20,10 @@ runs these same functions and writes their results to files.
 
 from __future__ import annotations
 
+from sepmj.api.risk import ReliabilityResult, SensitivityResult, reliability, sensitivity
 from sepmj.api.scenarios import AnyScenario, check, load, override_strings, to_raw
 from sepmj.api.simulation import BodyTrajectory, SimulationResult, simulate
-from sepmj.api.studies import (
-    FosmResult,
-    MonteCarloResult,
-    ReliabilityResult,
-    SensitivityResult,
-    fosm,
-    monte_carlo,
-    reliability,
-    sensitivity,
-)
+from sepmj.api.studies import FosmResult, MonteCarloResult, fosm, monte_carlo
 
 __all__ = [
     "AnyScenario",

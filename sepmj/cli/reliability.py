@@ -8,7 +8,7 @@ import json
 import shutil
 from pathlib import Path
 
-from sepmj.api.studies import DEFAULT_IS_RUNS, RARE
+from sepmj.api.risk import DEFAULT_IS_RUNS, RARE
 from sepmj.cli.common import Staging, check_writable, cluster_args, common_args, open_cluster
 from sepmj.core.files import SCENARIO_COPY
 
@@ -125,8 +125,8 @@ def run(args: argparse.Namespace) -> int:
 def check_options(args: argparse.Namespace):
     """The subset/NAIS options (a `rare.RareOptions`), or None for FORM, SORM and IS;
     SepmjError for an option the method does not use, or values that estimate
-    nothing (`sepmj.api.studies.rare_options`)."""
-    from sepmj.api.studies import rare_options
+    nothing (`sepmj.api.risk.rare_options`)."""
+    from sepmj.api.risk import rare_options
 
     return rare_options(
         args.method,
