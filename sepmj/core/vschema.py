@@ -49,12 +49,20 @@ from sepmj.core.schema import (
     _pos,
     _range,
 )
+from sepmj.core.vparts import (  # noqa: F401 - the vehicle schema's names, as before
+    JOINT_KINDS,
+    NEVER_S,
+    Joint,
+    Parachute,
+    Site,
+    Spring,
+    Thruster,
+    Weld,
+)
 
 SHAPES = ("cylinder", "shell", "sphere", "box")
 NOSES = ("flat", "ellipsoid", "cone")
-JOINT_KINDS = ("hinge", "ball")
-# A release time that never comes, s.
-NEVER_S = 1.0e9
+
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -184,186 +192,6 @@ class Body:
     geometry: Geometry | None = None
     placement: Placement = field(default_factory=Placement)
     aero: BodyAero | None = None
-
-
-@dataclass(frozen=True, kw_only=True)
-class Site:
-    """A named point of a body: station x_m aft of its forward end, (y_m, z_m)
-    across its axis, body frame, m.
-
-    Attributes:
-        name: the site's name, unique: mechanisms name it.
-        body: the body it belongs to.
-        x_m: its station, aft of the body's forward end.
-        y_m, z_m: its offset across the body's axis.
-    """
-
-    name: str
-    body: str
-    x_m: float = 0.0
-    y_m: float = 0.0
-    z_m: float = 0.0
-
-
-@dataclass(frozen=True, kw_only=True)
-class Weld:
-    """A clamp: body_a and body_b held as built until release_time_s.
-
-    Attributes:
-        name: the weld's name (dispersions: welds.NAME.release_time_s).
-        body_a, body_b: the two bodies held together.
-        release_time_s: when it lets go.
-    """
-
-    name: str
-    body_a: str
-    body_b: str
-    release_time_s: float = _nonneg(default=0.0)
-
-
-@dataclass(frozen=True, kw_only=True)
-class Joint:
-    """A hinge (or a ball) pinning `body` to `parent` at `site` (a site of body).
-
-    A hinge turns about `axis` (body frame, normalised); a ball turns freely.
-    It releases at release_time_s, or once the hinge angle reaches
-    release_angle_deg (0: no angle release), whichever comes first. While
-    engaged, torque_n_m acts about the axis on body (and its reaction on the
-    parent): a hinge spring or actuator. Engaged from t = 0 (engage_time_s: a
-    weld usually holds it closed until then, and the torque waits for it).
-
-    Attributes:
-        name: the joint's name.
-        kind: "hinge" or "ball".
-        body: the body pinned.
-        parent: the body it is pinned to.
-        site: the pin's site, a site of body.
-        axis: the hinge axis in body's frame (normalised); a hinge needs one.
-        engage_time_s: when the joint starts to act (and its torque with it).
-        release_time_s: when it lets go (default: never).
-        release_angle_deg: it lets go once the hinge angle reaches this (0: no angle
-            release).
-        torque_n_m: torque about the axis on body while engaged (its reaction on the
-            parent).
-    """
-
-    name: str
-    kind: str = "hinge"
-    body: str
-    parent: str
-    site: str
-    axis: Table1 = ()
-    engage_time_s: float = _nonneg(default=0.0)
-    release_time_s: float = _nonneg(default=NEVER_S)
-    release_angle_deg: float = _range(0.0, 180.0, default=0.0)
-    torque_n_m: float = 0.0
-
-
-@dataclass(frozen=True, kw_only=True)
-class Spring:
-    """A separation spring or pusher between two sites: a dead-band spring that
-    pushes while shorter than its free length (its length at the start plus
-    compression_m) and never pulls.
-
-    Attributes:
-        name: the spring's name.
-        site_a, site_b: the two sites it pushes apart.
-        stiffness_n_m: the spring rate.
-        compression_m: its free length is its length at the start plus this.
-    """
-
-    name: str
-    site_a: str
-    site_b: str
-    stiffness_n_m: float = _pos()
-    compression_m: float = _pos()
-
-
-@dataclass(frozen=True, kw_only=True)
-class Thruster:
-    """A force at a site along a body-frame direction, from a thrust-time table.
-
-    thrust(t) = scale * interp(t - start_time_s, time_s, thrust_n), zero before
-    the table's first time and after its last. Retro-rockets, ullage and
-    separation motors, and a stage's residual thrust, are thrusters.
-
-    Attributes:
-        name: the thruster's name.
-        body: the body it pushes.
-        site: where the force acts, a site of body.
-        direction: the force's direction in body's frame.
-        time_s: the thrust table's times, s after start_time_s, increasing.
-        thrust_n: the thrust at each time.
-        start_time_s: when the table starts.
-        scale: factor on the thrust (a dispersion handle; 0 turns it off).
-    """
-
-    name: str
-    body: str
-    site: str
-    direction: Table1 = (1.0, 0.0, 0.0)
-    time_s: Table1 = ()
-    thrust_n: Table1 = ()
-    start_time_s: float = _nonneg(default=0.0)
-    scale: float = _nonneg(default=1.0)
-
-
-@dataclass(frozen=True, kw_only=True)
-class Parachute:
-    """The paper case's parachute on any body: bag, mortar, reefing, elastic riser.
-
-    `body` is the bag and canopy, a 3-DOF body; stowed, it rides at
-    stowage_site of its carrier (held there by a pin, so its mass moves with
-    the carrier), wherever its placement says. At eject_time_s the pin lets go
-    and the mortar throws it along mortar_direction (carrier frame) at
-    mortar_speed_m_s relative to the carrier, the carrier taking the recoil.
-    The riser, from attach_site to the canopy, pulls only beyond
-    riser_length_m (stiffness, and damping at riser_damping_ratio of critical);
-    the drag area follows `sepmj.physics.parachute.drag_area_at`: the bag until
-    line stretch (the riser first taut), then reefed, then full from
-    disreef_time_s, each filling as (t / t_fill)^fill_exponent.
-
-    Attributes:
-        name: the parachute's name.
-        body: the 3-DOF body that is the bag and canopy.
-        carrier: the body it is stowed in and thrown from.
-        stowage_site: where it rides, a site of carrier.
-        attach_site: where the riser is attached, a site of carrier.
-        eject_time_s: when the mortar fires.
-        mortar_speed_m_s: the ejection speed relative to the carrier.
-        mortar_direction: the ejection direction in the carrier's frame.
-        bag_cd_s_m2: drag area S·C_D of the bag, until line stretch.
-        reefed_cd_s_m2: drag area of the reefed canopy.
-        full_cd_s_m2: drag area of the full canopy.
-        disreef_time_s: when the canopy is disreefed.
-        reefed_fill_time_s, full_fill_time_s: fill times of the reefed and the full
-            stage.
-        fill_exponent: the drag area grows as (t / t_fill)^fill_exponent.
-        cd_s_scale: factor on every drag area (a dispersion handle).
-        riser_length_m: the riser's unstretched length; it pulls only beyond it.
-        riser_stiffness_n_m: the riser's tension per metre of stretch.
-        riser_damping_ratio: its damping, as a fraction of critical.
-    """
-
-    name: str
-    body: str
-    carrier: str
-    stowage_site: str
-    attach_site: str
-    eject_time_s: float = _nonneg()
-    mortar_speed_m_s: float = _nonneg()
-    mortar_direction: Table1 = (-1.0, 0.0, 0.0)
-    bag_cd_s_m2: float = _nonneg(default=0.0)
-    reefed_cd_s_m2: float = _pos()
-    full_cd_s_m2: float = _pos()
-    disreef_time_s: float = _nonneg()
-    reefed_fill_time_s: float = _pos(default=0.05)
-    full_fill_time_s: float = _pos(default=0.25)
-    fill_exponent: float = _range(0.5, 6.0, default=2.0)
-    cd_s_scale: float = _pos(default=1.0)
-    riser_length_m: float = _pos()
-    riser_stiffness_n_m: float = _pos()
-    riser_damping_ratio: float = _range(0.0, 2.0, default=0.1)
 
 
 @dataclass(frozen=True, kw_only=True)
