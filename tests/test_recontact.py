@@ -38,7 +38,7 @@ def _minima(res):
 
 def _same(a, b, tol):
     """Within tol, or both the same infinity (a minimum never taken) or NaN (no time)."""
-    return abs(a - b) < tol or (a == b) or (a != a and b != b)
+    return a == b or (a != a and b != b) or abs(a - b) < tol
 
 
 @pytest.mark.slow
