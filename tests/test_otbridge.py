@@ -133,7 +133,9 @@ def test_openturns_multistart_form_gives_our_beta_at_3s():
     res, _ = otbridge.form_multistart(ev, starts)
     assert ours.converged and res is not None
     assert abs(res.getHasoferReliabilityIndex() - ours.beta) < 0.01, (
-        res.getHasoferReliabilityIndex(), ours.beta)
+        res.getHasoferReliabilityIndex(),
+        ours.beta,
+    )
 
 
 NEGLIGIBLE = 0.01

@@ -339,8 +339,6 @@ class Scenario:
         return p.full_start_launch_s - p.launch_clock_at_release_s
 
 
-
-
 # ----------------------------------------------------------------------------
 # Leaves, for dispersions and batches
 

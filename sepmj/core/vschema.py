@@ -64,7 +64,6 @@ SHAPES = ("cylinder", "shell", "sphere", "box")
 NOSES = ("flat", "ellipsoid", "cone")
 
 
-
 @dataclass(frozen=True, kw_only=True)
 class Geometry:
     """A body's main dimensions, stated once: they generate its MuJoCo geoms and

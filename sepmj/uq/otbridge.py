@@ -250,8 +250,9 @@ def form_algorithm(event: ot.ThresholdEvent, solver: ot.OptimizationAlgorithm | 
         return ot.FORM(solver, event, event.getAntecedent().getDistribution().getMedian())
 
 
-def descent_starts(event: ot.ThresholdEvent, n_axes: int | None = None,
-                   radius: float = 2.0) -> list[list[float]]:
+def descent_starts(
+    event: ot.ThresholdEvent, n_axes: int | None = None, radius: float = 2.0
+) -> list[list[float]]:
     """Starting points for a multi-start FORM, in standard space: the origin, and a
     point at `radius` along the descent direction of g on each of the n_axes inputs
     with the largest |dg/du| at the origin (all inputs by default).
