@@ -1,5 +1,5 @@
 import sys
 
-from sepmj.cli.main import main
+from sepmj.cli.entry import run
 
-sys.exit(main())
+sys.exit(run())

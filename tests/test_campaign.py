@@ -192,6 +192,41 @@ def test_ctrl_c_stops_at_chunk_boundary_and_says_how_to_resume(tmp_path):
     assert not list((out / "chunks").glob(".*"))
 
 
+def test_an_interrupt_does_not_wait_for_cancelled_tasks_that_are_never_marked_done():
+    """A Dask future cancelled just as its result arrives is never marked done
+    (`distributed.cfexecutor` sets a result on a cancelled future, which fails):
+    Ctrl-C then hung `sepmj mc --workers 2` for ever. The loop waits only for
+    tasks that were running when it was interrupted."""
+    import threading
+    from concurrent.futures import Future
+
+    class NeverDone:
+        window = None
+
+        def submit(self, fn, *args):
+            return Future()  # cancel() succeeds; nothing ever notifies waiters
+
+        def request_stop(self):
+            pass
+
+    def interrupt():
+        raise KeyboardInterrupt
+
+    raised: list = []
+
+    def loop():
+        try:
+            tasks = [(k, None, ()) for k in range(3)]
+            runner.run_tasks(NeverDone(), tasks, lambda k, f: None, on_poll=interrupt)
+        except KeyboardInterrupt:
+            raised.append(True)
+
+    t = threading.Thread(target=loop, daemon=True)
+    t.start()
+    t.join(timeout=10 * runner.POLL_S + 5)
+    assert raised, "run_tasks still waits for cancelled tasks after Ctrl-C"
+
+
 def test_replay_sample_reproduces_stored_outputs(tmp_path, capsys):
     out, t = make(tmp_path, "r", runs=6, chunk=3)
     for args in (["--sample", "4"], ["--worst"]):

@@ -23,9 +23,11 @@ from tests.test_campaign import SHORT, assert_tables_identical, make
 RUNS, CHUNK, SEED = 48, 6, 11  # 8 chunks: more than the 2 workers hold at once
 
 
-def _default_sigint() -> None:
-    """In the child before exec: SIGINT back to its default action."""
+def _default_sigint_own_group() -> None:
+    """In the child before exec: SIGINT back to its default action, and a process
+    group of its own (as a terminal's foreground job) for the test's Ctrl-C."""
     signal.signal(signal.SIGINT, signal.SIG_DFL)
+    os.setpgid(0, 0)
 
 
 @pytest.fixture(scope="module")
@@ -163,13 +165,17 @@ def test_ctrl_c_on_the_cluster_exits_130_and_keeps_whole_chunks(tmp_path):
         text=True,
         # Ctrl-C as a terminal delivers it: with SIGINT's default action, whatever
         # this test runner inherited (a shell's background job starts with SIGINT
-        # ignored, and an ignored signal stays ignored across exec)
-        preexec_fn=_default_sigint,
+        # ignored, and an ignored signal stays ignored across exec), to every
+        # process of the group: sepmj and its Dask workers
+        preexec_fn=_default_sigint_own_group,
     )
-    deadline = time.monotonic() + 120
+    # a fresh venv compiles numba's caches in each worker before the first
+    # chunk: on a loaded 2-core machine that can take minutes, so wait up to 5
+    deadline = time.monotonic() + 300
     while time.monotonic() < deadline and not list((out / "chunks").glob("[0-9]*.npz")):
         time.sleep(0.02)
-    proc.send_signal(signal.SIGINT)
+    assert list((out / "chunks").glob("[0-9]*.npz")), "no chunk within 5 minutes"
+    os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert f"sepmj mc --resume {out}" in err and "Traceback" not in err

@@ -57,7 +57,11 @@ def _where(args: argparse.Namespace, e: SepmjError) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except KeyboardInterrupt:
+        print("sepmj: interrupted", file=sys.stderr)
+        return 130
     try:
         if args.command == "render" or getattr(args, "frames", False):
             from sepmj.views.render import select_gl_backend

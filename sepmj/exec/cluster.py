@@ -18,6 +18,8 @@ Dask is imported only when a cluster is asked for.
 from __future__ import annotations
 
 import logging
+import signal
+import threading
 from collections.abc import Iterator
 from concurrent.futures import Executor
 from contextlib import contextmanager
@@ -130,6 +132,90 @@ def open_client(
         raise SepmjError("--workers must be >= 1")
     if scheduler is not None:
         check_address(scheduler)
+    cluster = client = None
+    try:
+        client, cluster, address = _connect(scheduler, workers, connect_timeout_s)
+        _check_workers(client, address, connect_timeout_s)
+        yield client
+    except BaseException:
+        _close_quietly(client, cluster)  # keep the user's error, not a shutdown's
+        raise
+    client.close()
+    if cluster is not None:
+        cluster.close()
+
+
+def _close_quietly(client, cluster) -> None:
+    """Close what was opened after an error or Ctrl-C, whatever state it is in.
+
+    Ctrl-C while a LocalCluster starts leaves workers half up, and closing those
+    raises from deep in `distributed` (an AssertionError on a worker's status).
+    """
+    log = logging.getLogger("distributed")
+    level = log.level
+    log.setLevel(logging.CRITICAL)  # its shutdown's complaints are not the user's error
+    try:
+        for thing in (client, cluster):
+            if thing is None:
+                continue
+            try:
+                thing.close()
+            except BaseException:  # noqa: BLE001 - a second Ctrl-C, or distributed's own
+                pass
+    finally:
+        log.setLevel(level)
+
+
+@contextmanager
+def _sigint_held() -> Iterator[list]:
+    """Hold Ctrl-C (SIGINT) in the block: the list it yields is non-empty if one came.
+
+    Only in the main thread with Python's own handler installed (where Ctrl-C
+    raises KeyboardInterrupt); elsewhere nothing changes.
+    """
+    got: list = []
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
+        yield got
+        return
+    signal.signal(signal.SIGINT, lambda *_: got.append(True))
+    try:
+        yield got
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def _forkserver_deaf_to_ctrl_c() -> None:
+    """Start multiprocessing's fork server with SIGINT ignored, so the worker
+    processes it forks ignore it too (`distributed.worker.multiprocessing-method`
+    "forkserver").
+
+    A terminal's Ctrl-C reaches every process in its group, and a Dask worker
+    interrupted mid-import or mid-chunk prints a traceback. Workers that ignore
+    it leave Ctrl-C to this process, which cancels their tasks and closes them.
+    (The fork server keeps the SIGINT action it started with for the children
+    it forks; an ignored action survives exec, a Python handler does not.)
+    SIGINT is ignored here only while the server process is spawned.
+    """
+    from multiprocessing import forkserver
+
+    with _sigint_held() as got:
+        if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+            handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                forkserver.ensure_running()
+            finally:
+                signal.signal(signal.SIGINT, handler)
+        else:
+            forkserver.ensure_running()
+    if got:
+        raise KeyboardInterrupt
+
+
+def _connect(scheduler: str | None, workers: int | None, connect_timeout_s: float):
+    """(client, LocalCluster or None, scheduler address) for open_client."""
     import dask
     from distributed import Client, LocalCluster
 
@@ -139,23 +225,38 @@ def open_client(
             "distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
             # the statistical profiler feeds only the dashboard, which is off
             "distributed.worker.profile.enabled": False,
+            # workers forked by a fork server that ignores Ctrl-C (see below)
+            "distributed.worker.multiprocessing-method": "forkserver",
         }
-        with dask.config.set(local_config):  # the nannies pass it on to their workers
-            cluster = LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address=None,
-                silence_logs=logging.ERROR,  # no worker chatter on the user's console
-                # the scheduler's HTTP endpoints (health, metrics) still listen:
-                # on loopback and a free port, not on everyone's 8787
-                scheduler_kwargs={
-                    "allowed_failures": ALLOWED_FAILURES,
-                    "dashboard_address": "127.0.0.1:0",
-                },
-            )
-        client = Client(cluster, timeout=connect_timeout_s)
+        # Ctrl-C while the cluster starts would leave half-started workers that
+        # nothing can close quietly: it is held until the cluster is up
+        _forkserver_deaf_to_ctrl_c()
+        try:
+            with dask.config.set(local_config), _sigint_held() as interrupted:
+                # the nannies pass the config on to their workers
+                cluster = LocalCluster(
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address=None,
+                    # no worker chatter on the user's console, not even a heartbeat
+                    # that fails as the cluster closes: a failed chunk comes back
+                    # with its error, and sepmj reports it
+                    silence_logs=logging.CRITICAL,
+                    # the scheduler's HTTP endpoints (health, metrics) still listen:
+                    # on loopback and a free port, not on everyone's 8787
+                    scheduler_kwargs={
+                        "allowed_failures": ALLOWED_FAILURES,
+                        "dashboard_address": "127.0.0.1:0",
+                    },
+                )
+            if interrupted:
+                raise KeyboardInterrupt
+            client = Client(cluster, timeout=connect_timeout_s)
+        except BaseException:  # Ctrl-C, held until the cluster was up, lands here
+            _close_quietly(None, cluster)
+            raise
         address = cluster.scheduler_address
     else:
         try:
@@ -167,13 +268,7 @@ def open_client(
                 "`dask scheduler` is running there (nothing was written)"
             ) from None
         address = scheduler
-    try:
-        _check_workers(client, address, connect_timeout_s)
-        yield client
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+    return client, cluster, address
 
 
 class DaskExecutor(Executor):

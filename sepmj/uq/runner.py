@@ -82,9 +82,11 @@ def run_tasks(
                 on_poll()
     except BaseException:
         executor.request_stop()
-        for f in pending:
-            f.cancel()
-        wait(pending)
+        # A cancelled task never runs; wait only for those already running. (A
+        # Dask future cancelled just as its result arrives is never marked done,
+        # so waiting on every cancelled future could wait for ever.)
+        running = [f for f in pending if not f.cancel()]
+        wait(running)
         raise
 
 
