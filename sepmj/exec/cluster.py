@@ -201,17 +201,14 @@ def _forkserver_deaf_to_ctrl_c() -> None:
     """
     from multiprocessing import forkserver
 
-    with _sigint_held() as got:
-        if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
-            handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
-            try:
-                forkserver.ensure_running()
-            finally:
-                signal.signal(signal.SIGINT, handler)
-        else:
-            forkserver.ensure_running()
-    if got:
-        raise KeyboardInterrupt
+    if threading.current_thread() is not threading.main_thread():
+        forkserver.ensure_running()  # signals are the main thread's to set
+        return
+    handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.signal(signal.SIGINT, handler)
 
 
 def _connect(scheduler: str | None, workers: int | None, connect_timeout_s: float):
@@ -225,13 +222,14 @@ def _connect(scheduler: str | None, workers: int | None, connect_timeout_s: floa
             "distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
             # the statistical profiler feeds only the dashboard, which is off
             "distributed.worker.profile.enabled": False,
-            # workers forked by a fork server that ignores Ctrl-C (see below)
+            # workers forked by a fork server that ignores Ctrl-C
+            # (`_forkserver_deaf_to_ctrl_c`)
             "distributed.worker.multiprocessing-method": "forkserver",
         }
-        # Ctrl-C while the cluster starts would leave half-started workers that
-        # nothing can close quietly: it is held until the cluster is up
         _forkserver_deaf_to_ctrl_c()
         try:
+            # Ctrl-C while the cluster starts would leave half-started workers
+            # that nothing can close quietly: it is held until the cluster is up
             with dask.config.set(local_config), _sigint_held() as interrupted:
                 # the nannies pass the config on to their workers
                 cluster = LocalCluster(
