@@ -261,7 +261,7 @@ class Engine:
                 t, qv, kin, ev.released, ev.ejected, ev.t_ls, prm, idx, envk,
                 self.aero_b, self.aero_p, xfrc, diag,
             )  # fmt: skip
-            meas.rates(kin.xmat, qv, ib, ip, *dofs)  # qv: v(t), before the step
+            meas.rates(k, kin.xmat, qv, ib, ip, *dofs)  # qv: v(t), before the step
             tables.update(diag, failed)  # tables queried outside their grids
             restart = e if k else None
             if k == 0 or restart.size:

@@ -119,16 +119,19 @@ class Measures:
         return _forced(k, self.at_k0, self.at_w1, self.win_k, xpos, ib, ip, r_sum_m, failed,
                        self.win_min, EXACT_CUTOFF_SLACK_M, sensor_on, cutoff_m)  # fmt: skip
 
-    def rates(self, xmat, qv, ib, ip, dof_b, dof_p) -> None:
+    def rates(self, k, xmat, qv, ib, ip, dof_b, dof_p) -> None:
         """Take the relative angular rate of step k from the velocities at its time t,
         before the step (after it, the engine's qv already holds the next step's).
+        Only at the steps that bracket an analysis time, the only ones that read it.
 
         Args:
+            k: the step.
             xmat: (N, nbody, 9) rotation matrices at t; qv: (N, nv) velocities at
                 t (angular in body axes, rad/s); ib, ip: the stages' body ids;
                 dof_b, dof_p: their first dofs.
         """
-        _rates(xmat, np.ascontiguousarray(qv), ib, ip, dof_b, dof_p, self.rate_now)
+        if k in self._at_steps:
+            _rates(xmat, np.ascontiguousarray(qv), ib, ip, dof_b, dof_p, self.rate_now)
 
     def record(self, k, t, xpos, xmat, ib, ip, clear_m, released) -> None:
         """Measure step k (time t, s), after its step (whose sensor read its start).
@@ -139,7 +142,7 @@ class Measures:
             clear_m: (N,) sensed clearance (inf where off), m; released: (N,) bool.
         """
         _measure(
-            k, t, self.dt, xpos, xmat, self.rate_now, ib, ip,
+            k, k in self._at_steps, t, self.dt, xpos, xmat, self.rate_now, ib, ip,
             np.ascontiguousarray(clear_m, float), released, self.t_release, self.at_k0,
             self.at_w1, self.win_k, self.reach, self.clear_at, self.angle_at, self.rate_at,
             self.win_min, self.win_min_t, self.t_reach, self.prev, self.prev_d, self.prev2,
@@ -205,30 +208,36 @@ def _rates(xmat, qv, ib, ip, db, dp, out):
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _measure(
-    k, t, dt, xpos, xmat, rate_now, ib, ip, clear, released, t_release, at_k0, at_w1, win_k,
-    reach, clear_at, angle_at, rate_at, win_min, win_min_t, t_reach, prev, prev_d, prev2,
+    k, at_step, t, dt, xpos, xmat, rate_now, ib, ip, clear, released, t_release, at_k0, at_w1,
+    win_k, reach, clear_at, angle_at, rate_at, win_min, win_min_t, t_reach, prev, prev_d, prev2,
     win_prev, win_t,
 ):  # fmt: skip
+    """`Measures.record`, world by world, in place. The angle and rate are taken
+    only at_step (a step that brackets an analysis time): the interpolation reads
+    them there and nowhere else (prev's angle and rate columns hold the last such
+    step's)."""
     rad2deg = 180.0 / np.pi
     for w in range(xpos.shape[0]):
         r0 = xpos[w, ip, 0] - xpos[w, ib, 0]
         r1 = xpos[w, ip, 1] - xpos[w, ib, 1]
         r2 = xpos[w, ip, 2] - xpos[w, ib, 2]
         d = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
-        # the stages' x axes (first columns of R) and world angular velocities
-        a0, a1, a2 = xmat[w, ib, 0], xmat[w, ib, 3], xmat[w, ib, 6]
-        b0, b1, b2 = xmat[w, ip, 0], xmat[w, ip, 3], xmat[w, ip, 6]
-        c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
-        ang = np.arctan2(np.sqrt(c0 * c0 + c1 * c1 + c2 * c2), a0 * b0 + a1 * b1 + a2 * b2)
-        now = (clear[w], ang * rad2deg, rate_now[w] * rad2deg)
-        for j in range(at_k0.shape[0]):
-            w1 = at_w1[j]
-            if k == at_k0[j] and w1 < 1e-9:
-                clear_at[w, j], angle_at[w, j], rate_at[w, j] = now[0], now[1], now[2]
-            elif k == at_k0[j] + 1 and w1 >= 1e-9:
-                clear_at[w, j] = (1 - w1) * prev[w, 0] + w1 * now[0]
-                angle_at[w, j] = (1 - w1) * prev[w, 1] + w1 * now[1]
-                rate_at[w, j] = (1 - w1) * prev[w, 2] + w1 * now[2]
+        if at_step:
+            # the stages' x axes (first columns of R) and world angular velocities
+            a0, a1, a2 = xmat[w, ib, 0], xmat[w, ib, 3], xmat[w, ib, 6]
+            b0, b1, b2 = xmat[w, ip, 0], xmat[w, ip, 3], xmat[w, ip, 6]
+            c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+            ang = np.arctan2(np.sqrt(c0 * c0 + c1 * c1 + c2 * c2), a0 * b0 + a1 * b1 + a2 * b2)
+            now = (clear[w], ang * rad2deg, rate_now[w] * rad2deg)
+            for j in range(at_k0.shape[0]):
+                w1 = at_w1[j]
+                if k == at_k0[j] and w1 < 1e-9:
+                    clear_at[w, j], angle_at[w, j], rate_at[w, j] = now[0], now[1], now[2]
+                elif k == at_k0[j] + 1 and w1 >= 1e-9:
+                    clear_at[w, j] = (1 - w1) * prev[w, 0] + w1 * now[0]
+                    angle_at[w, j] = (1 - w1) * prev[w, 1] + w1 * now[1]
+                    rate_at[w, j] = (1 - w1) * prev[w, 2] + w1 * now[2]
+            prev[w, 1], prev[w, 2] = now[1], now[2]
         c = clear[w]
         c1, c2 = prev[w, 0], prev2[w]
         tr = t - t_release[w]
@@ -264,5 +273,5 @@ def _measure(
                         frac = (reach[w, j] - pd) / (d - pd)
                     t_reach[w, j] = (k - 1 + frac) * dt - t_release[w]
         prev2[w] = prev[w, 0]
-        prev[w, 0], prev[w, 1], prev[w, 2] = now[0], now[1], now[2]
+        prev[w, 0] = c
         prev_d[w] = d
