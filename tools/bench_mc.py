@@ -34,7 +34,8 @@ run alternately in fresh processes, --pairs times (default 2). It reports
 each pair's speed-up (baseline wall / new wall) and their median, each side's
 ratio to its own floor (each side's tool defines it: a side from before
 2026-12-16 steps its floor with xfrc_applied zero), and each side's peak
-memory, main process plus workers.
+memory, main process plus workers. Each side first runs an untimed campaign of
+WARM_RUNS samples, so that no pair times a numba compile.
 
        python tools/bench_mc.py --runs 20000 --baseline bd07347 [--pairs 2]
 """
@@ -70,6 +71,9 @@ from sepmj.uq import runner, store, uncertainty  # noqa: E402
 # the floor's stand-in load in the bodies the engine loads, N: its value does
 # not change MuJoCo's cost, only whether it is zero does
 FLOOR_XFRC_N = 1e-3
+
+# the untimed warm-up campaign of each side before the pairs (--baseline), runs
+WARM_RUNS = 200
 
 
 def schedule(sc) -> tuple[int, int, int]:
@@ -196,11 +200,26 @@ def one_side(py: Path, tool: Path, argv: list[str], out: Path) -> dict:
 
 def compare(a: argparse.Namespace) -> None:
     """Baseline REV against this checkout, alternating, a.pairs times."""
-    argv = ([a.scenario] if a.scenario else []) + ["--runs", str(a.runs)]
-    argv += ["--threads", str(a.threads)] + [x for kv in a.set for x in ("--set", kv)]
+
+    def argv_for(runs: int) -> list[str]:
+        argv = ([a.scenario] if a.scenario else []) + ["--runs", str(runs)]
+        return argv + ["--threads", str(a.threads)] + [x for kv in a.set for x in ("--set", kv)]
+
+    argv = argv_for(a.runs)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         py_base, src = install(a.baseline, tmp)
+        sides = {
+            "base": (py_base, src / "tools" / "bench_mc.py"),
+            "new": (Path(sys.executable), Path(__file__)),
+        }
+        # A short untimed campaign on each side first: the baseline's fresh venv
+        # compiles its numba kernels on first use (30-50 s, in the main process
+        # and in each worker), and this checkout's cache may be cold too. Without
+        # it pair 1 times the compile, not the code.
+        for side, (py, tool) in sides.items():
+            one_side(py, tool, argv_for(WARM_RUNS), tmp / f"warm-{side}.json")
+            print(f"warm-up {side}: done", flush=True)
         pairs = []
         for i in range(a.pairs):
             # alternate which side goes first, so that drift in the machine's
@@ -208,14 +227,8 @@ def compare(a: argparse.Namespace) -> None:
             order = ("base", "new") if i % 2 == 0 else ("new", "base")
             got = {}
             for side in order:
-                if side == "base":
-                    got[side] = one_side(
-                        py_base, src / "tools" / "bench_mc.py", argv, tmp / f"b{i}.json"
-                    )
-                else:
-                    got[side] = one_side(
-                        Path(sys.executable), Path(__file__), argv, tmp / f"n{i}.json"
-                    )
+                py, tool = sides[side]
+                got[side] = one_side(py, tool, argv, tmp / f"{side}{i}.json")
                 print(f"pair {i + 1} {side}: {got[side]['campaign_wall_s']} s", flush=True)
             pairs.append(got)
     speedups = [p["base"]["campaign_wall_s"] / p["new"]["campaign_wall_s"] for p in pairs]
