@@ -117,13 +117,13 @@ def test_minima_refine_between_steps():
     from sepmj.sim import minima
 
     def run(f, dt):
-        m, mt, ap = np.full(1, np.inf), np.full(1, np.nan), np.zeros(1, bool)
+        m, mt, ap = np.inf, np.nan, False
         c1 = c2 = np.inf
         for k in range(int(round(1.0 / dt)) + 1):
             c = f(k * dt)
-            minima.update(m, mt, ap, 0, c, c1, c2, k * dt, dt, False)
+            m, mt, ap = minima.update(m, mt, ap, c, c1, c2, k * dt, dt, False)
             c1, c2 = c, c1
-        return m[0], mt[0]
+        return m, mt
 
     m, t = run(lambda t: (t - 0.4123) ** 2 + 0.5, 0.004)
     assert m == pytest.approx(0.5, abs=1e-15) and t == pytest.approx(0.4123, abs=1e-12)

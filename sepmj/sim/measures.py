@@ -246,24 +246,25 @@ def _measure(
                 continue
             t0, t1 = win_t[j, 0], win_t[j, 1]
             lo, hi = t0 - t_release[w], t1 - t_release[w]
-            m, mt, ap = win_min[w], win_min_t[w], win_prev[w]
+            m, mt, ap = win_min[w, j], win_min_t[w, j], win_prev[w, j]
             if k == win_k[j, 0] + 1 and t - dt < t0 - 1e-9 and c1 < np.inf and c < np.inf:
                 # the window's start between the steps: the clearance there
                 ce = c1 + (t0 - (t - dt)) / dt * (c - c1)
-                minima.take(m, mt, ap, j, max(ce, 0.0), lo, False)
+                m, mt, ap = minima.take(m, mt, ap, max(ce, 0.0), lo, False)
             if t0 - 1e-9 <= t <= t1 + 1e-9:
                 if c <= 0.0:  # contact: clearance 0 (sepmj.sim.minima)
-                    minima.touch(m, mt, ap, j, c, c1, tr, dt, lo)
+                    m, mt, ap = minima.touch(m, mt, ap, c, c1, tr, dt, lo)
                 else:
-                    minima.refine(m, mt, ap, j, c, c1, c2, tr - dt, dt, lo, hi)
-                    minima.take(m, mt, ap, j, c, tr, True)
+                    m, mt, ap = minima.refine(m, mt, ap, c, c1, c2, tr - dt, dt, lo, hi)
+                    m, mt, ap = minima.take(m, mt, ap, c, tr, True)
             elif t > t1 and k == win_k[j, 1]:
                 # the step after the window: the right neighbour of its last
                 # reading, and the clearance at its end between the steps
-                minima.refine(m, mt, ap, j, c, c1, c2, tr - dt, dt, lo, hi)
+                m, mt, ap = minima.refine(m, mt, ap, c, c1, c2, tr - dt, dt, lo, hi)
                 if c1 < np.inf and c < np.inf:
                     ce = c1 + (t1 - (t - dt)) / dt * (c - c1)
-                    minima.take(m, mt, ap, j, max(ce, 0.0), hi, False)
+                    m, mt, ap = minima.take(m, mt, ap, max(ce, 0.0), hi, False)
+            win_min[w, j], win_min_t[w, j], win_prev[w, j] = m, mt, ap
         if released[w] and t > t_release[w]:
             pd = prev_d[w]
             for j in range(reach.shape[1]):

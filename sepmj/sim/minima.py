@@ -23,15 +23,24 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+# Each function takes world w's minimum m (m), its time mt (s) and at_prev (the
+# minimum is the last reading) as scalars and returns the three updated: a
+# kernel writes them back. Passing the arrays instead cost about 40 ns a call
+# even when nothing changed (numba 0.68 increments and decrements each array's
+# reference count around an inlined call), 5x the rest of a recorder's work.
+
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def refine(m, mt, at_prev, w, c, c1, c2, t1, dt, t_lo, t_hi):
-    """Refine m[w] by the parabola through the readings c2, c1, c at t1 - dt, t1,
-    t1 + dt (s) when c1 is the minimum (at_prev[w]) or any local minimum of the
+def refine(m, mt, at_prev, c, c1, c2, t1, dt, t_lo, t_hi):
+    """Refine m by the parabola through the readings c2, c1, c at t1 - dt, t1,
+    t1 + dt (s) when c1 is the minimum (at_prev) or any local minimum of the
     readings (c2 >= c1 <= c): a fast pass can dip below the running minimum between
     two readings that stay above it. A vertex outside [t_lo, t_hi] is not taken.
-    Clears at_prev[w]."""
-    local = at_prev[w] or c1 <= c2
+
+    Returns:
+        (m, mt, False): at_prev is cleared.
+    """
+    local = at_prev or c1 <= c2
     if local and c >= c1 and c < np.inf and c1 < np.inf and c2 < np.inf:
         a = 0.5 * (c - 2.0 * c1 + c2)
         b = 0.5 * (c - c2)
@@ -41,52 +50,61 @@ def refine(m, mt, at_prev, w, c, c1, c2, t1, dt, t_lo, t_hi):
             if -1.0 <= x <= 1.0 and t_lo <= tx <= t_hi:
                 # a vertex below zero: the readings say the geoms touched between steps
                 p = max(c1 - b * b / (4.0 * a), 0.0)
-                if p < m[w]:
-                    m[w] = p
-                    mt[w] = tx
-    at_prev[w] = False
+                if p < m:
+                    m = p
+                    mt = tx
+    return m, mt, False
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def take(m, mt, at_prev, w, c, t, reading):
+def take(m, mt, at_prev, c, t, reading):
     """A value c at t (s) into the running minimum; reading: c is a step's reading
-    (a candidate parabola centre), not a value interpolated to a span's edge."""
-    if c < m[w]:
-        m[w] = c
-        mt[w] = t
-        at_prev[w] = reading
+    (a candidate parabola centre), not a value interpolated to a span's edge.
+
+    Returns:
+        (m, mt, at_prev), updated.
+    """
+    if c < m:
+        return c, t, reading
+    return m, mt, at_prev
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def touch(m, mt, at_prev, w, c, c1, t, dt, t_lo):
-    """A reading c <= 0 (m) at t (s): contact. The minimum m[w] becomes 0, at the
+def touch(m, mt, at_prev, c, c1, t, dt, t_lo):
+    """A reading c <= 0 (m) at t (s): contact. The minimum m becomes 0, at the
     zero crossing of the line from the reading before, c1 (m, one step dt (s)
     earlier; inf where not sensed), not before t_lo (s, the span's start), unless
-    it already is 0 or NaN."""
-    if m[w] > 0.0:
+    it already is 0 or NaN.
+
+    Returns:
+        (m, mt, False): at_prev is cleared.
+    """
+    if m > 0.0:
         t0 = t
         if 0.0 < c1 < np.inf:
             t0 = max(t - dt + dt * c1 / (c1 - c), t_lo)
-        m[w] = 0.0
-        mt[w] = t0
-    at_prev[w] = False
+        m = 0.0
+        mt = t0
+    return m, mt, False
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def update(m, mt, at_prev, w, c, c1, c2, t, dt, nan_propagates):
-    """One reading c at time t (s) of world w into the running minimum m[w], its
-    time mt[w] (s) and at_prev[w] (the minimum is the previous step's reading).
+def update(m, mt, at_prev, c, c1, c2, t, dt, nan_propagates):
+    """One reading c at time t (s) into the running minimum m, its time mt (s)
+    and at_prev (the minimum is the previous step's reading).
 
     Args:
         c1, c2: the readings one and two steps before (inf where not sensed), m.
         dt: the step, s; nan_propagates: a NaN reading makes the minimum NaN.
+
+    Returns:
+        (m, mt, at_prev), updated.
     """
-    if c != c or m[w] != m[w]:
+    if c != c or m != m:
         if nan_propagates:
-            m[w] = np.nan
-        return
+            m = np.nan
+        return m, mt, at_prev
     if c <= 0.0:
-        touch(m, mt, at_prev, w, c, c1, t, dt, -np.inf)
-        return
-    refine(m, mt, at_prev, w, c, c1, c2, t - dt, dt, -np.inf, np.inf)
-    take(m, mt, at_prev, w, c, t, True)
+        return touch(m, mt, at_prev, c, c1, t, dt, -np.inf)
+    m, mt, at_prev = refine(m, mt, at_prev, c, c1, c2, t - dt, dt, -np.inf, np.inf)
+    return take(m, mt, at_prev, c, t, True)

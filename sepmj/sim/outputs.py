@@ -257,14 +257,7 @@ def _record(
     opened, c1, c2, mc_prev, mca_prev, min_clear_after_t,
 ):  # fmt: skip
     """`Outputs.record`'s measurements, world by world, in place (same formulas and
-    operation order as the numpy expressions they replace).
-
-    A reading of inf (the sensor off, most world-steps) takes a fast path with
-    `minima.update`'s effect written out: it only clears the "minimum is the
-    last reading" flag, as update does for c = inf. The call itself, though
-    not executed past its first test, cost about 40 ns a world-step each
-    (numba 0.68: the inlined bodies' branches keep LLVM from tightening the
-    loop), 5x the rest of this kernel."""
+    operation order as the numpy expressions they replace)."""
     for w in range(xpos.shape[0]):
         r0 = xpos[w, ip, 0] - xpos[w, ib, 0]
         r1 = xpos[w, ip, 1] - xpos[w, ib, 1]
@@ -281,12 +274,10 @@ def _record(
                 min_clear[w] = c
                 min_clear_t[w] = tr_rel
                 mc_prev[w] = True
-            elif c == np.inf:  # not sensed: minima.update's whole effect, inline
-                if min_clear[w] == min_clear[w]:
-                    mc_prev[w] = False
             else:
-                minima.update(min_clear, min_clear_t, mc_prev, w, c, c1[w], c2[w], tr_rel, dt,
-                              False)  # fmt: skip
+                min_clear[w], min_clear_t[w], mc_prev[w] = minima.update(
+                    min_clear[w], min_clear_t[w], mc_prev[w], c, c1[w], c2[w], tr_rel, dt, False
+                )
         sl = ten[w, ts]
         prev = prev_spring[w]
         if released[w] and stroke_end[w] != stroke_end[w] and sl >= L_free[w]:
@@ -305,12 +296,11 @@ def _record(
         prev_spring[w] = sl
         done = stroke_end[w] == stroke_end[w]
         done_stroke[w] = done
-        if done and c == np.inf:  # not sensed: as above
-            if min_clear_after[w] == min_clear_after[w]:
-                mca_prev[w] = False
-        elif done:  # a NaN reading makes it NaN, as np.minimum did
-            minima.update(min_clear_after, min_clear_after_t, mca_prev, w, c, c1[w], c2[w],
-                          tr_rel, dt, True)  # fmt: skip
+        if done:  # a NaN reading makes it NaN, as np.minimum did
+            min_clear_after[w], min_clear_after_t[w], mca_prev[w] = minima.update(
+                min_clear_after[w], min_clear_after_t[w], mca_prev[w], c, c1[w], c2[w],
+                tr_rel, dt, True,
+            )  # fmt: skip
         c2[w] = c1[w]
         c1[w] = c
         if k == k_release[w]:
