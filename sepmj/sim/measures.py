@@ -93,7 +93,9 @@ class Measures:
         self.win_min = np.full((n, nw), np.inf)
         self.win_min_t = np.full((n, nw), np.nan)
         self.t_reach = np.full((n, nr), np.inf)
-        self.prev = np.full((n, 3), np.nan)  # clearance, angle, rate at the last step
+        # the clearance at the last step; the angle and rate at the last step that
+        # brackets an analysis time (the only steps that take them)
+        self.prev = np.full((n, 3), np.nan)
         self.prev_d = np.full(n, np.nan)
         self.prev2 = np.full(n, np.inf)  # the clearance two steps before (inf: not sensed)
         self.win_prev = np.zeros((n, nw), bool)  # each window's minimum is the last reading
