@@ -84,14 +84,19 @@ def test_recording_in_the_real_viewer(which, recordings, display, tmp_path):
         for t in TIMES_S:
             viewer.set_time(t)
             for stage, v in stage_views.items():
-                img = viewer.screenshot(shots / f"{stage}_{t:g}s.png", v["view_id"])
+                img = viewer.screenshot_until(
+                    shots / f"{stage}_{t:g}s.png", v["view_id"],
+                    lambda img, stage=stage: solid_px(img, stage) >= SOLID_MIN_PX,
+                )  # fmt: skip
                 px = solid_px(img, stage)
                 if px < SOLID_MIN_PX:
                     problems.append(f"+{t:g} s, view '{v['name']}': {stage} solid {px} px")
         plots = [v for v in views.values() if v["class"] in PLOT_CLASSES]
         assert len(plots) >= (9 if which == "separation" else 3), sorted(views)
         for i, v in enumerate(plots):
-            img = viewer.screenshot(shots / f"plot_{i}.png", v["view_id"])
+            img = viewer.screenshot_until(
+                shots / f"plot_{i}.png", v["view_id"], lambda img: curve_px(img) >= CURVE_MIN_PX
+            )
             px = curve_px(img)
             if px < CURVE_MIN_PX:
                 problems.append(f"plot '{v['name']}': {px} coloured px")

@@ -20,6 +20,7 @@ import shutil
 import socket
 import subprocess
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -47,6 +48,13 @@ SOLID_MIN_PX = 150
 # and the time cursor are grey or white; the legend's dots are a few dozen).
 CURVE_MIN_SAT, CURVE_MIN_VAL = 0.35, 0.3
 CURVE_MIN_PX = 400
+# The viewer's start-up notices (software rasterizer, graphics backend, wgpu
+# adapter) are toasts stacked in the window's top-right corner for some seconds
+# after it opens; a 3D view under them is hidden at the first screenshots (seen
+# in CI, 2026-12-23: the campaign's booster view at +0.1 s, 29 px). A view whose
+# check fails is shot again every SHOT_RETRY_S until SHOT_PATIENCE_S has passed.
+SHOT_RETRY_S = 2.0
+SHOT_PATIENCE_S = 60.0
 
 
 def missing_requirements() -> str | None:
@@ -210,6 +218,7 @@ class Viewer:
 
     def screenshot(self, path: Path, view_id: str | None = None, max_size: int = 0) -> np.ndarray:
         """Save a screenshot (of one view, or the window) to path; its RGB pixels (H, W, 3)."""
+        path.unlink(missing_ok=True)  # a retake: wait for the new file, not the old one
         args = {"file_path": str(path.resolve()), "max_size": max_size}
         if view_id is not None:
             args["view_id"] = view_id
@@ -221,6 +230,18 @@ class Viewer:
             time.sleep(0.2)
         time.sleep(0.2)
         return np.asarray(Image.open(path).convert("RGB"))
+
+    def screenshot_until(
+        self, path: Path, view_id: str, passes: Callable[[np.ndarray], bool]
+    ) -> np.ndarray:
+        """A screenshot of a view, retaken while passes(pixels) is false for up to
+        SHOT_PATIENCE_S (the start-up toasts may cover it); the last one taken."""
+        deadline = time.monotonic() + SHOT_PATIENCE_S
+        while True:
+            img = self.screenshot(path, view_id)
+            if passes(img) or time.monotonic() > deadline:
+                return img
+            time.sleep(SHOT_RETRY_S)
 
 
 # ---------------------------------------------------------------- pixels
