@@ -10,6 +10,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from sepmj.core import scenario
+from sepmj.core.errors import ScenarioError
 from sepmj.sim.nbody import forces, kernel
 from sepmj.sim.nbody.engine import VehicleEngine
 
@@ -350,6 +351,60 @@ start_time_s = 0.1
     v = res.trace["vel_m_s"][-1, 0, 0, 0]
     impulse = 1000.0 * (0.45 - 0.05) + 2 * 0.5 * 1000.0 * 0.05  # the table's integral, N s
     assert v == pytest.approx(-impulse / 100.0, abs=THRUSTER_DV_ABS)
+
+
+# The exponential law (the paper case's residual thrust): a jump to the level at
+# the start and one down at the cutoff, each landing within one step: at most
+# F dt / m = 1000 * 0.001 / 100 = 0.01 m/s for the first, 0.0014 for the second;
+# the tail-off between is smooth (its quadrature error is O(dt^2)).
+EXP_THRUSTER_DV_ABS = 0.012
+
+
+def test_exponential_thruster_impulse(tmp_path):
+    f = tmp_path / "t.toml"
+    f.write_text(
+        SPRING
+        + """
+[[thrusters]]
+name = "retro"
+body = "lower"
+site = "lower_base"
+direction = [-1.0, 0.0, 0.0]
+level_n = 1000.0
+tail_off_start_s = 0.1
+tail_off_time_constant_s = 0.2
+cutoff_time_s = 0.5
+start_time_s = 0.1
+"""
+    )
+    sets = ["springs.s1.stiffness_n_m=1e-6", "analysis.end_after_release_s=0.7",
+            "analysis.times_after_release_s=[0.7]", "integration.timestep_s=0.001"]  # fmt: skip
+    sc = scenario.load(f, sets)
+    assert sc.thrusters[0].exponential
+    res = VehicleEngine(sc, 1).run()
+    v = res.trace["vel_m_s"][-1, 0, 0, 0]
+    # level for 0.1 s, then level * exp(-t' / 0.2) for the 0.4 s to the cutoff
+    impulse = 1000.0 * (0.1 + 0.2 * (1.0 - np.exp(-0.4 / 0.2)))  # N s
+    assert v == pytest.approx(-impulse / 100.0, abs=EXP_THRUSTER_DV_ABS)
+
+
+def test_a_thruster_has_one_law(tmp_path):
+    f = tmp_path / "t.toml"
+    f.write_text(
+        SPRING
+        + """
+[[thrusters]]
+name = "retro"
+body = "lower"
+site = "lower_base"
+time_s = [0.0, 0.5]
+thrust_n = [10.0, 10.0]
+level_n = 1000.0
+"""
+    )
+    with pytest.raises(ScenarioError) as e:
+        scenario.load(f)
+    assert e.value.key == "thrusters.retro.level_n" and "one law" in e.value.reason
 
 
 # Mirror symmetry: the four strap-ons and their mechanisms are each other's

@@ -94,11 +94,21 @@ def _validate_mechanisms(sc, names, sites, fname) -> None:
             )
         if len(t.direction) != 3 or math.hypot(*t.direction) < 1e-9:
             raise ScenarioError(fname, f"{key}.direction", "needs three numbers, not all zero")
+        if t.exponential:
+            if t.time_s or t.thrust_n:
+                raise ScenarioError(
+                    fname,
+                    f"{key}.level_n",
+                    "a thruster has one law: a table (time_s, thrust_n) or the exponential "
+                    "tail-off (level_n > 0), not both",
+                )
+            continue
         if len(t.time_s) < 2 or not _increasing(t.time_s):
             raise ScenarioError(
                 fname,
                 f"{key}.time_s",
-                "needs >= 2 strictly increasing times (s after start_time_s)",
+                "needs >= 2 strictly increasing times (s after start_time_s), "
+                "or the exponential law's level_n > 0 instead of a table",
             )
         if len(t.thrust_n) != len(t.time_s):
             raise ScenarioError(
@@ -157,10 +167,40 @@ def _validate_parachutes(sc, names, sites, fname) -> None:
             raise ScenarioError(
                 fname, f"{key}.mortar_direction", "needs three numbers, not all zero"
             )
+        if p.in_carrier_mass:
+            _check_in_carrier_mass(sc, p, names, fname)
         if not p.disreef_time_s > p.eject_time_s:
             raise ScenarioError(fname, f"{key}.disreef_time_s", "must come after eject_time_s")
         if p.full_cd_s_m2 < p.reefed_cd_s_m2:
             raise ScenarioError(fname, f"{key}.full_cd_s_m2", "must be >= reefed_cd_s_m2")
+
+
+def _check_in_carrier_mass(sc, p, names, fname) -> None:
+    """A carrier whose mass properties include its stowed parachute
+    (`sepmj.core.carried`): on its axis, heavier than it, and with a positive
+    inertia left once it is taken out."""
+    from sepmj.core.carried import split
+
+    key = f"parachutes.{p.name}.in_carrier_mass"
+    c = sc.bodies[names[p.carrier]]
+    stow = next(s for s in sc.sites if s.name == p.stowage_site)
+    if c.dof != 6 or c.y_cg_m or c.z_cg_m or stow.y_m or stow.z_m:
+        raise ScenarioError(
+            fname, key,
+            f"needs '{p.carrier}' 6-DOF with its CG and the stowage site "
+            f"'{p.stowage_site}' on its axis (y = z = 0)",
+        )  # fmt: skip
+    m_c = sc.bodies[names[p.body]].mass_kg
+    ms, _, inertia = split(
+        c.mass_kg, (c.ixx_kg_m2, c.iyy_kg_m2, c.izz_kg_m2), m_c, c.x_cg_m - stow.x_m
+    )
+    if not ms > 0 or min(inertia) <= 0:
+        raise ScenarioError(
+            fname, key,
+            f"'{p.carrier}' ({c.mass_kg} kg, Iyy {c.iyy_kg_m2} kg m^2) cannot hold "
+            f"'{p.body}' ({m_c} kg at station {stow.x_m} m): its structure would have "
+            "no mass or a negative inertia left",
+        )  # fmt: skip
 
 
 def _validate_pairs(sc, names, fname) -> None:

@@ -109,11 +109,19 @@ class Spring:
 
 @dataclass(frozen=True, kw_only=True)
 class Thruster:
-    """A force at a site along a body-frame direction, from a thrust-time table.
+    """A force at a site along a body-frame direction, from a thrust law.
 
-    thrust(t) = scale * interp(t - start_time_s, time_s, thrust_n), zero before
-    the table's first time and after its last. Retro-rockets, ullage and
-    separation motors, and a stage's residual thrust, are thrusters.
+    Two laws, one per thruster, of tau = t - start_time_s (zero for tau < 0):
+
+    * a table: thrust(t) = scale * interp(tau, time_s, thrust_n), zero before
+      the table's first time and after its last;
+    * an exponential tail-off (level_n > 0, no table), the paper case's
+      residual thrust (`sepmj.physics.thrust.thrust_at`): thrust(t) = scale *
+      level_n * exp(-max(tau - tail_off_start_s, 0) / tail_off_time_constant_s)
+      while tau < cutoff_time_s, zero after.
+
+    Retro-rockets, ullage and separation motors, and a stage's residual thrust,
+    are thrusters.
 
     Attributes:
         name: the thruster's name.
@@ -122,8 +130,13 @@ class Thruster:
         direction: the force's direction in body's frame.
         time_s: the thrust table's times, s after start_time_s, increasing.
         thrust_n: the thrust at each time.
-        start_time_s: when the table starts.
+        start_time_s: when the law starts (tau = 0).
         scale: factor on the thrust (a dispersion handle; 0 turns it off).
+        level_n: the exponential law's thrust before its tail-off, N (0: the
+            table law).
+        tail_off_start_s: tau at which the tail-off starts, s.
+        tail_off_time_constant_s: its e-folding time, s.
+        cutoff_time_s: tau from which the thrust is zero, s.
     """
 
     name: str
@@ -134,6 +147,15 @@ class Thruster:
     thrust_n: Table1 = ()
     start_time_s: float = _nonneg(default=0.0)
     scale: float = _nonneg(default=1.0)
+    level_n: float = _nonneg(default=0.0)
+    tail_off_start_s: float = _nonneg(default=0.0)
+    tail_off_time_constant_s: float = _pos(default=NEVER_S)
+    cutoff_time_s: float = _pos(default=NEVER_S)
+
+    @property
+    def exponential(self) -> bool:
+        """Whether the law is the exponential tail-off (level_n > 0)."""
+        return self.level_n > 0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -171,6 +193,12 @@ class Parachute:
         riser_length_m: the riser's unstretched length; it pulls only beyond it.
         riser_stiffness_n_m: the riser's tension per metre of stretch.
         riser_damping_ratio: its damping, as a fraction of critical.
+        in_carrier_mass: the carrier's mass_kg, x_cg_m and inertia are those of
+            the carrier with this parachute stowed inside (as a stage's mass
+            properties are often given, and as the paper's Table 2 gives the
+            payload's); the engine takes the parachute out at stowage_site
+            (`sepmj.core.carried.structures`). False: they are the carrier's
+            alone.
     """
 
     name: str
@@ -192,3 +220,4 @@ class Parachute:
     riser_length_m: float = _pos()
     riser_stiffness_n_m: float = _pos()
     riser_damping_ratio: float = _range(0.0, 2.0, default=0.1)
+    in_carrier_mass: bool = False

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from sepmj.core import carried
 from sepmj.core.errors import SepmjError
 from sepmj.core.paths import mjcf_path
 from sepmj.core.scenario import error_at
@@ -56,13 +57,9 @@ def split_payload(
         chute_kg: parachute and bag mass.
         stowage_x_m: stowage point on the axis, from the stage CG, m.
     """
-    ms = mass_kg - chute_kg
-    xs = -chute_kg * stowage_x_m / ms
-    # about the stage CG: I = I_s + ms xs^2 + mc xc^2 (transverse axes only)
-    transverse = chute_kg * stowage_x_m**2 + ms * xs**2
-    ixx, iyy, izz = inertia
-    split = PayloadSplit(ms, xs, (ixx, iyy - transverse, izz - transverse))
+    split = PayloadSplit(*carried.split(mass_kg, inertia, chute_kg, stowage_x_m))
     if min(split.struct_inertia_kg_m2) <= 0:
+        transverse = inertia[1] - split.struct_inertia_kg_m2[1]
         raise SepmjError(
             "payload inertia is smaller than the stowed parachute's contribution "
             f"({transverse:.3g} kg m^2): check payload.iyy_kg_m2 and parachute.mass_kg"

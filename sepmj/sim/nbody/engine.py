@@ -25,7 +25,7 @@ from collections.abc import Callable, Mapping
 import mujoco
 import numpy as np
 
-from sepmj.core import vpaths
+from sepmj.core import carried, vpaths
 from sepmj.core.errors import SepmjError
 from sepmj.core.vschema import VehicleScenario
 from sepmj.sim.nbody import forces, kernel
@@ -63,6 +63,9 @@ class VehicleEngine(EngineInputs, EngineStart):
     ) -> None:
         if n < 1:
             raise ValueError(f"n must be >= 1, got {n}")
+        _check_carried(sc, overrides or {})
+        # a carrier given with its stowed parachute inside flies as its structure
+        sc = carried.structures(sc)
         known = set(vpaths.scalar_paths(sc))
         self.overrides = {}
         for p, v in (overrides or {}).items():
@@ -270,6 +273,25 @@ class VehicleEngine(EngineInputs, EngineStart):
             ("clearance_m", clear),
         ):
             tr.setdefault(key, []).append(np.array(v, copy=True))
+
+
+def _check_carried(sc: VehicleScenario, overrides: Mapping) -> None:
+    """SepmjError for a per-world value of a mass property that holds a stowed
+    parachute (`in_carrier_mass`): taking the parachute out moves the carrier's
+    CG, which this engine holds the same in every world."""
+    held = set()
+    for p in sc.parachutes:
+        if p.in_carrier_mass:
+            held |= {f"bodies.{p.carrier}.", f"bodies.{p.body}.mass_kg"}
+    for path in overrides:
+        if any(path.startswith(h) for h in held) and (
+            path.endswith("_kg") or path.endswith("_kg_m2")
+        ):
+            raise SepmjError(
+                f"'{path}' cannot vary between worlds in the vehicle engine: a parachute "
+                "stowed in the carrier's mass (in_carrier_mass) moves the carrier's CG when "
+                "it is taken out, and this engine holds each CG the same in every world"
+            )
 
 
 def simulate(sc: VehicleScenario, *, trace: bool = True) -> VehicleResult:

@@ -88,7 +88,10 @@ class BodyLoads:
 @dataclass(frozen=True)
 class ThrusterLoads:
     """A thruster: its body id, site id, unit direction (3,) body frame, the
-    table (time after start s, thrust N), start (N,) s and scale (N,)."""
+    table (time after start s, thrust N; empty for the exponential law), start
+    (N,) s and scale (N,); the exponential law's level (N,) N (zero for a
+    table), its tail-off start, time constant and cutoff, s after start
+    (`sepmj.core.vparts.Thruster`)."""
 
     name: str
     body: int
@@ -98,10 +101,20 @@ class ThrusterLoads:
     thrust_n: np.ndarray
     start_s: np.ndarray
     scale: np.ndarray
+    level_n: np.ndarray
+    tail_off_start_s: float = 0.0
+    tail_off_time_constant_s: float = 1.0
+    cutoff_time_s: float = 0.0
 
     def thrust_at(self, t_s: float) -> np.ndarray:
-        """(N,) N at run time t_s; zero outside the table."""
+        """(N,) N at run time t_s; zero outside the table, or before the start
+        and past the cutoff of the exponential law."""
         tau = t_s - self.start_s
+        if not len(self.time_s):
+            on = (tau >= 0) & (tau < self.cutoff_time_s)
+            decay = np.exp(-np.maximum(tau - self.tail_off_start_s, 0.0)
+                           / self.tail_off_time_constant_s)  # fmt: skip
+            return np.where(on, self.level_n * decay, 0.0) * self.scale
         inside = (tau >= self.time_s[0]) & (tau <= self.time_s[-1])
         return np.where(inside, np.interp(tau, self.time_s, self.thrust_n), 0.0) * self.scale
 

@@ -138,6 +138,10 @@ class EngineInputs:
                 thrust_n=np.asarray(t.thrust_n, float),
                 start_s=self.value(f"thrusters.{t.name}.start_time_s"),
                 scale=self.value(f"thrusters.{t.name}.scale"),
+                level_n=self.value(f"thrusters.{t.name}.level_n"),
+                tail_off_start_s=t.tail_off_start_s,
+                tail_off_time_constant_s=t.tail_off_time_constant_s,
+                cutoff_time_s=t.cutoff_time_s,
             )
             for t in self.sc.thrusters
         )
@@ -222,11 +226,15 @@ class EngineInputs:
             ti += has_t
             for j, col in enumerate(kernel.BODY_COLUMNS):
                 bprm[:, k, j] = getattr(b, col)
-        nt = max([len(t.time_s) for t in thrusters] + [2])
+        nt = max([len(t.time_s) for t in thrusters] + [3])  # 3: the exponential law's row
         thr_int = np.array([(t.body, t.site, len(t.time_s)) for t in thrusters], np.int64)
         thr_tab = np.zeros((len(thrusters), 2, nt))
         for k, t in enumerate(thrusters):
             thr_tab[k, 0, : len(t.time_s)], thr_tab[k, 1, : len(t.time_s)] = t.time_s, t.thrust_n
+            if not len(t.time_s):  # the exponential law: its constants in the table's row
+                thr_tab[k, 0, :3] = (
+                    t.tail_off_start_s, t.tail_off_time_constant_s, t.cutoff_time_s,
+                )  # fmt: skip
         e = self.sc.environment
         return {
             "bodies": (bint, bprm, *kernel.pad_tables(tables)),
@@ -236,6 +244,7 @@ class EngineInputs:
                 thr_tab,
                 np.stack([t.start_s for t in thrusters], 1) if thrusters else np.zeros((n, 0)),
                 np.stack([t.scale for t in thrusters], 1) if thrusters else np.zeros((n, 0)),
+                np.stack([t.level_n for t in thrusters], 1) if thrusters else np.zeros((n, 0)),
             ),
             "h_int": np.array([(h.body, h.parent) for h in hinges], np.int64).reshape(-1, 2),
             "h_axis": np.array([h.axis for h in hinges]).reshape(-1, 3),

@@ -21,7 +21,7 @@ _AERO_FIELDS = (
 PER_WORLD = {
     "bodies": frozenset((*_MASS_FIELDS, *(f"aero.{f}" for f in _AERO_FIELDS))),
     "springs": frozenset(("stiffness_n_m", "compression_m")),
-    "thrusters": frozenset(("start_time_s", "scale")),
+    "thrusters": frozenset(("start_time_s", "scale", "level_n")),
     "joints": frozenset(("torque_n_m", "engage_time_s", "release_time_s")),
     "welds": frozenset(("release_time_s",)),
     "parachutes": frozenset(
