@@ -117,9 +117,9 @@ def _negative_mass(sc):
             dataclasses.replace(b, mass_kg=-1.0) if b.name == "payload" else b for b in sc.bodies
         )
         return dataclasses.replace(sc, bodies=bodies), "bodies.payload.mass_kg"
-    return dataclasses.replace(sc, payload=dataclasses.replace(sc.payload, mass_kg=-1.0)), (
-        "payload.mass_kg"
-    )
+    # a vehicle flown in its two-stage form (paper-vehicle) is checked in its own paths
+    key = "bodies.payload.mass_kg" if sc.origin.vehicle_format else "payload.mass_kg"
+    return dataclasses.replace(sc, payload=dataclasses.replace(sc.payload, mass_kg=-1.0)), key
 
 
 @pytest.mark.parametrize("name", ["paper", "paper-vehicle"])

@@ -29,8 +29,16 @@ from tests.conftest import load_tool
 STAGE_CG_STATION_M = 1.60
 
 
-def _d_rel_stage(res, sc) -> np.ndarray:
+def general(sets=()):
+    """paper-vehicle on the general engine (`auto` gives it to the two-stage one)."""
+    sc = scenario.load("paper-vehicle", [*sets, "integration.engine=general"])
+    assert type(sc).__name__ == "VehicleScenario"
+    return sc
+
+
+def _d_rel_stage(res) -> np.ndarray:
     """(A,) the vehicle run's booster-CG to stage-CG distance at the analysis times."""
+    sc = res.scenario  # as flown: the payload body is the structure, less the parachute
     tr = res.trace
     t = tr["t_s"][:, 0]
     idx = [int(np.argmin(np.abs(t - ta))) for ta in sc.analysis.times_after_release_s]
@@ -59,9 +67,8 @@ def test_vehicle_engine_converges_to_the_paper_engine():
     for dt in (0.001, 0.0005):
         sets = [f"integration.timestep_s={dt}"]
         paper = engine.Engine(scenario.load("paper", sets), 1).run(trace=False).d_rel_m[0]
-        sc = scenario.load("paper-vehicle", sets)
-        res = VehicleEngine(sc, 1).run(trace=True)
-        vals[dt] = _d_rel_stage(res, sc)
+        res = VehicleEngine(general(sets), 1).run(trace=True)
+        vals[dt] = _d_rel_stage(res)
         diffs.append(vals[dt] - paper)
     # first order: halving the step halves the difference
     ratio = diffs[0] / diffs[1]
@@ -71,9 +78,9 @@ def test_vehicle_engine_converges_to_the_paper_engine():
 
 
 def test_the_parachute_ejects_and_stretches_its_lines():
-    sc = scenario.load("paper-vehicle", ["analysis.end_after_release_s=1.0",
-                                         "analysis.times_after_release_s=[0.6, 1.0]"])  # fmt: skip
-    res = VehicleEngine(sc, 1).run(trace=True)
+    sets = ["analysis.end_after_release_s=1.0", "analysis.times_after_release_s=[0.6, 1.0]"]
+    res = VehicleEngine(general(sets), 1).run()
+    sc = res.scenario
     assert res.release_time_s["parachute"][0] == pytest.approx(0.6, abs=1e-9)
     # the paper engine's line stretch is +0.740 s: the same mortar and riser
     assert res.line_stretch_s["parachute"][0] == pytest.approx(0.740, abs=0.005)
@@ -94,8 +101,7 @@ def test_the_mortar_keeps_momentum():
     sets = ["environment.atmosphere=false", "environment.gravity=false",
             "environment.earth_rotation=false", "thrusters.residual.scale=0",
             "analysis.end_after_release_s=1.0", "analysis.times_after_release_s=[1.0]"]  # fmt: skip
-    sc = scenario.load("paper-vehicle", sets)
-    res = VehicleEngine(sc, 1).run(trace=True)
-    m = np.array([b.mass_kg for b in sc.bodies])
+    res = VehicleEngine(general(sets), 1).run(trace=True)
+    m = np.array([b.mass_kg for b in res.scenario.bodies])  # as flown: structure and canopy
     p = np.einsum("b,tbi->ti", m, res.trace["vel_m_s"][:, 0])
     assert np.max(np.linalg.norm(p - p[0], axis=1)) <= 1e-9 * np.linalg.norm(p[0])

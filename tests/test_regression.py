@@ -19,11 +19,15 @@ def _tool():
     return load_tool("make_regression")
 
 
+# None: the packaged paper case; "paper-vehicle": the same case written in the
+# vehicle format (tools/make_paper_vehicle.py), which the two-stage engine flies
+# (`sepmj.core.twostage`): issue #18's "the paper case is unchanged, bit for bit".
 @pytest.mark.slow
-def test_samples_npz_is_bit_identical_to_the_fixture(tmp_path):
+@pytest.mark.parametrize("scenario", [None, "paper-vehicle"])
+def test_samples_npz_is_bit_identical_to_the_fixture(tmp_path, scenario):
     tool = _tool()
     want = json.loads(tool.FIXTURE.read_text())["arrays"]
-    got = tool.campaign_digests(tmp_path)
+    got = tool.campaign_digests(tmp_path, scenario)
     assert sorted(got) == sorted(want)
     differ = [k for k in want if got[k] != want[k]]
     assert not differ, f"arrays no longer bit-identical to the fixture: {differ}"

@@ -3,17 +3,22 @@
 Every number comes from `sepmj/scenarios/paper.toml` and `mjcf/vehicle.xml` (the
 packaged paper case), translated once, here:
 
-* booster and payload as 6-DOF bodies with the MJCF's geometry (0.35 m
-  cylinders of 2.0 m and 4.5 m, four 0.30 x 0.20 m fins, a 0.60 m elliptic nose
-  dome, 2 mm apart), their aerodynamic tables, moments about the forward end;
-* the stowed parachute as a 3-DOF canopy body pinned at the stowage station,
-  and the payload body as the stage less it (`sim.model.split_payload`: the
-  stage's mass, CG and inertia are the paper's with the parachute inside);
+* booster and payload as 6-DOF bodies on the MJCF's airframe (read from it by
+  `sepmj.core.twostage.airframe`: 0.35 m cylinders of 2.0 m and 4.5 m, four
+  0.30 x 0.20 m fins, a 0.60 m elliptic nose dome, 2 mm apart), their
+  aerodynamic tables, moments about the forward end;
+* the payload's mass properties as the paper gives them, with the stowed
+  parachute inside (`in_carrier_mass`), and the parachute as a 3-DOF canopy body
+  pinned at the stowage station;
 * the clamp as a weld released at release_time_s; the spring between the MJCF's
-  seats; the residual thrust as a thruster whose table samples the paper's
-  exponential tail-off every 0.05 s (linear interpolation of exp(-t / 24.4 s)
-  between samples is off by < 5e-6 relative);
-* the parachute's times on the run's clock (the launch clock less 4.9 s).
+  seats; the residual thrust as a thruster with the exponential law;
+* the parachute's times on the run's clock (the launch clock less 4.9 s);
+* the paper's uncertainty, dispersions (on the vehicle's paths) and reference
+  values, as paper.toml states them.
+
+The vehicle is inside the two-stage engine (`sepmj.core.twostage.lower`), so
+`sepmj` flies it there: bit for bit the paper case (tests/test_paper_vehicle.py);
+with integration.engine = "general" the general engine flies it.
 
 The booster's clamped C_A factor and the wake are the paper format's own
 (release at t = 0 makes the first moot; the wake is off in the paper case).
@@ -26,28 +31,34 @@ The booster's clamped C_A factor and the wake are the paper format's own
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from sepmj.core import scenario  # noqa: E402
-from sepmj.sim.model import split_payload  # noqa: E402
+from sepmj.core import scenario, twostage  # noqa: E402
 
 OUT = ROOT / "sepmj" / "scenarios" / "paper-vehicle.toml"
-# From mjcf/vehicle.xml: stations aft of each stage's forward end, m.
-BOOSTER_LENGTH_M, PAYLOAD_LENGTH_M, NOSE_M, DIAMETER_M, GAP_M = 2.0, 4.5, 0.6, 0.35, 0.002
-BOOSTER_SEAT_M = 0.15  # x = 0.55 from the booster CG (0.70 aft of its face)
-PAYLOAD_SEAT_M = 4.35  # x = -2.75 from the payload CG (1.60 aft of its nose)
-STOWAGE_M, RISER_ATTACH_M = 4.2, 4.5  # x = -2.60 and -2.90 from the payload CG
-FIN_SPAN_M, FIN_CHORD_M = 0.20, 0.30
-THRUST_SAMPLE_S = 0.05
+PAPER = ROOT / "sepmj" / "scenarios" / "paper.toml"
+# paper path -> the vehicle's (the inverse of `twostage.PATHS` for this vehicle)
+DISPERSED = {
+    "thrust.level_n": "thrusters.residual.level_n",
+    "aero.booster.ca_scale": "bodies.booster.aero.ca_scale",
+    "aero.payload.ca_scale": "bodies.payload.aero.ca_scale",
+    "spring.stiffness_n_m": "springs.spring.stiffness_n_m",
+    "parachute.cd_s_scale": "parachutes.parachute.cd_s_scale",
+    "analysis.safe_distance_m": "analysis.safe_distance_m",
+}
+
+
+def _n(x: float) -> str:
+    """A number as TOML, exactly (the shortest text that reads back the same float)."""
+    return repr(float(x))
 
 
 def _row(v) -> str:
-    return "[" + ", ".join(f"{x:.12g}" for x in v) + "]"
+    return "[" + ", ".join(_n(x) for x in v) + "]"
 
 
 def _table(v) -> str:
@@ -57,10 +68,10 @@ def _table(v) -> str:
 def _aero(a) -> list[str]:
     out = [
         "[bodies.aero]",
-        f"ref_area_m2 = {a.ref_area_m2:.12g}",
-        f"ref_length_m = {a.ref_length_m:.12g}",
-        f"moment_ref_m = {a.moment_ref_m:.12g}",
-        f"ca_scale = {a.ca_scale:.12g}",
+        f"ref_area_m2 = {_n(a.ref_area_m2)}",
+        f"ref_length_m = {_n(a.ref_length_m)}",
+        f"moment_ref_m = {_n(a.moment_ref_m)}",
+        f"ca_scale = {_n(a.ca_scale)}",
         f"mach = {_row(a.mach)}",
         f"alpha_deg = {_row(a.alpha_deg)}",
     ]
@@ -69,70 +80,77 @@ def _aero(a) -> list[str]:
     return out
 
 
+def _tail() -> list[str]:
+    """paper.toml's [uncertainty], dispersions and [reference] as written there,
+    each dispersion's path the vehicle's."""
+    text = PAPER.read_text()
+    lines = text[text.index("[uncertainty]") :].rstrip("\n").split("\n")
+    out = []
+    for line in lines:
+        if line.startswith("path = "):
+            path = line.split('"')[1]
+            line = f'path = "{DISPERSED[path]}"'
+        out.append(line)
+    return out
+
+
 def text() -> str:
     sc = scenario.load("paper")
     b, p, pc, th = sc.booster, sc.payload, sc.parachute, sc.thrust
-    stow_from_cg = -(STOWAGE_M - p.x_cg_m)  # on the axis, from the stage CG, m
-    s = split_payload(p.mass_kg, (p.ixx_kg_m2, p.iyy_kg_m2, p.izz_kg_m2), pc.mass_kg, stow_from_cg)
+    a = twostage.airframe()
+    site = {k: v[1] for k, v in a.sites.items()}
     clock = pc.launch_clock_at_release_s
-    times = [
-        round(k * THRUST_SAMPLE_S, 9)
-        for k in range(int(round(th.cutoff_time_s / THRUST_SAMPLE_S)) + 1)
-    ]
-    thrust = [
-        th.level_n * (math.exp(-(t - th.tail_off_start_s) / th.tail_off_time_constant_s)
-                      if t >= th.tail_off_start_s else 1.0)
-        for t in times
-    ]  # fmt: skip
-    thrust[-1] = 0.0  # cut off
     e, sep = sc.environment, sc.separation
     lines = [
         "# sepmj vehicle scenario: the seed paper's case, written in the vehicle format.",
         "#",
         "# Generated by tools/make_paper_vehicle.py from sepmj/scenarios/paper.toml and",
         "# mjcf/vehicle.xml (see that tool for each translation); do not edit by hand.",
-        "# tests/test_paper_vehicle.py flies it beside the paper engine.",
+        "# Its numbers, sources and reference values are paper.toml's (see the comments",
+        "# there). It is inside the two-stage engine (sepmj.core.twostage), which flies it",
+        "# bit for bit as the paper case; --set integration.engine=general flies it on",
+        "# the general engine (tests/test_paper_vehicle.py).",
         "",
         'name = "paper-vehicle"',
         f'description = "{sc.description}, in the vehicle format"',
         "",
         "[[bodies]]",
         'name = "booster"',
-        f"mass_kg = {b.mass_kg:.12g}",
-        f"x_cg_m = {b.x_cg_m:.12g}",
-        f"ixx_kg_m2 = {b.ixx_kg_m2:.12g}",
-        f"iyy_kg_m2 = {b.iyy_kg_m2:.12g}",
-        f"izz_kg_m2 = {b.izz_kg_m2:.12g}",
+        f"mass_kg = {_n(b.mass_kg)}",
+        f"x_cg_m = {_n(b.x_cg_m)}",
+        f"ixx_kg_m2 = {_n(b.ixx_kg_m2)}",
+        f"iyy_kg_m2 = {_n(b.iyy_kg_m2)}",
+        f"izz_kg_m2 = {_n(b.izz_kg_m2)}",
         "[bodies.geometry]",
-        f"length_m = {BOOSTER_LENGTH_M}",
-        f"diameter_m = {DIAMETER_M}",
-        "fins = 4",
-        f"fin_span_m = {FIN_SPAN_M}",
-        f"fin_chord_m = {FIN_CHORD_M}",
+        f"length_m = {_n(a.booster_length_m)}",
+        f"diameter_m = {_n(a.diameter_m)}",
+        f"fins = {a.fins}",
+        f"fin_span_m = {_n(a.fin_span_m)}",
+        f"fin_chord_m = {_n(a.fin_chord_m)}",
         "rgba = [0.85, 0.45, 0.2, 1.0]",
         "[bodies.placement]",
-        f"x_m = {-(PAYLOAD_LENGTH_M + GAP_M):.12g}",
+        f"x_m = {_n(-(a.payload_length_m + a.gap_m))}",
         *_aero(sc.aero.booster),
         "",
         "[[bodies]]",
-        'name = "payload"                # the stage less its stowed parachute',
-        f"mass_kg = {s.struct_mass_kg:.12g}",
-        f"x_cg_m = {p.x_cg_m - s.struct_com_x_m:.12g}",
-        f"ixx_kg_m2 = {s.struct_inertia_kg_m2[0]:.12g}",
-        f"iyy_kg_m2 = {s.struct_inertia_kg_m2[1]:.12g}",
-        f"izz_kg_m2 = {s.struct_inertia_kg_m2[2]:.12g}",
+        'name = "payload"                # with the stowed parachute (in_carrier_mass)',
+        f"mass_kg = {_n(p.mass_kg)}",
+        f"x_cg_m = {_n(p.x_cg_m)}",
+        f"ixx_kg_m2 = {_n(p.ixx_kg_m2)}",
+        f"iyy_kg_m2 = {_n(p.iyy_kg_m2)}",
+        f"izz_kg_m2 = {_n(p.izz_kg_m2)}",
         "[bodies.geometry]",
-        f"length_m = {PAYLOAD_LENGTH_M}",
-        f"diameter_m = {DIAMETER_M}",
+        f"length_m = {_n(a.payload_length_m)}",
+        f"diameter_m = {_n(a.diameter_m)}",
         'nose = "ellipsoid"',
-        f"nose_length_m = {NOSE_M}",
+        f"nose_length_m = {_n(a.nose_length_m)}",
         "rgba = [0.25, 0.45, 0.85, 1.0]",
         *_aero(sc.aero.payload),
         "",
         "[[bodies]]",
         'name = "chute"',
         "dof = 3",
-        f"mass_kg = {pc.mass_kg:.12g}",
+        f"mass_kg = {_n(pc.mass_kg)}",
         "[bodies.geometry]",
         'shape = "sphere"',
         "length_m = 0.24",
@@ -140,47 +158,51 @@ def text() -> str:
         "collision = false",
         "rgba = [1.0, 0.85, 0.1, 1.0]",
         "",
-        '[[sites]]\nname = "booster_spring_seat"\nbody = "booster"',
-        f"x_m = {BOOSTER_SEAT_M}",
-        '[[sites]]\nname = "payload_spring_seat"\nbody = "payload"',
-        f"x_m = {PAYLOAD_SEAT_M}",
-        '[[sites]]\nname = "payload_chute_stowage"\nbody = "payload"',
-        f"x_m = {STOWAGE_M}",
-        '[[sites]]\nname = "payload_riser_attach"\nbody = "payload"',
-        f"x_m = {RISER_ATTACH_M}",
+        *[
+            f'[[sites]]\nname = "{k}"\nbody = "{k.split("_")[0]}"\nx_m = {_n(site[k])}'
+            for k in (
+                "booster_spring_seat",
+                "payload_spring_seat",
+                "payload_chute_stowage",
+                "payload_riser_attach",
+            )
+        ],  # fmt: skip
         "",
         '[[welds]]\nname = "clamp"\nbody_a = "booster"\nbody_b = "payload"',
-        f"release_time_s = {sc.clamp.release_time_s:.12g}",
+        f"release_time_s = {_n(sc.clamp.release_time_s)}",
         '[[springs]]\nname = "spring"\nsite_a = "booster_spring_seat"',
         'site_b = "payload_spring_seat"',
-        f"stiffness_n_m = {sc.spring.stiffness_n_m:.12g}",
-        f"compression_m = {sc.spring.compression_m:.12g}",
+        f"stiffness_n_m = {_n(sc.spring.stiffness_n_m)}",
+        f"compression_m = {_n(sc.spring.compression_m)}",
         '[[thrusters]]\nname = "residual"\nbody = "booster"\nsite = "booster_base"',
         "direction = [1.0, 0.0, 0.0]",
-        f"time_s = {_row(times)}",
-        f"thrust_n = {_row(thrust)}",
+        f"level_n = {_n(th.level_n)}",
+        f"tail_off_start_s = {_n(th.tail_off_start_s)}",
+        f"tail_off_time_constant_s = {_n(th.tail_off_time_constant_s)}",
+        f"cutoff_time_s = {_n(th.cutoff_time_s)}",
         "",
         '[[parachutes]]\nname = "parachute"\nbody = "chute"\ncarrier = "payload"',
         'stowage_site = "payload_chute_stowage"\nattach_site = "payload_riser_attach"',
+        "in_carrier_mass = true",
         f"eject_time_s = {pc.reefed_start_launch_s - clock:.12g}",
-        f"mortar_speed_m_s = {pc.mortar_speed_m_s:.12g}",
-        f"bag_cd_s_m2 = {pc.bag_cd_s_m2:.12g}",
-        f"reefed_cd_s_m2 = {pc.reefed_cd_s_m2:.12g}",
-        f"full_cd_s_m2 = {pc.full_cd_s_m2:.12g}",
+        f"mortar_speed_m_s = {_n(pc.mortar_speed_m_s)}",
+        f"bag_cd_s_m2 = {_n(pc.bag_cd_s_m2)}",
+        f"reefed_cd_s_m2 = {_n(pc.reefed_cd_s_m2)}",
+        f"full_cd_s_m2 = {_n(pc.full_cd_s_m2)}",
         f"disreef_time_s = {pc.full_start_launch_s - clock:.12g}",
-        f"reefed_fill_time_s = {pc.reefed_fill_time_s:.12g}",
-        f"full_fill_time_s = {pc.full_fill_time_s:.12g}",
-        f"fill_exponent = {pc.fill_exponent:.12g}",
-        f"cd_s_scale = {pc.cd_s_scale:.12g}",
-        f"riser_length_m = {pc.riser_length_m:.12g}",
-        f"riser_stiffness_n_m = {pc.riser_stiffness_n_m:.12g}",
-        f"riser_damping_ratio = {pc.riser_damping_ratio:.12g}",
+        f"reefed_fill_time_s = {_n(pc.reefed_fill_time_s)}",
+        f"full_fill_time_s = {_n(pc.full_fill_time_s)}",
+        f"fill_exponent = {_n(pc.fill_exponent)}",
+        f"cd_s_scale = {_n(pc.cd_s_scale)}",
+        f"riser_length_m = {_n(pc.riser_length_m)}",
+        f"riser_stiffness_n_m = {_n(pc.riser_stiffness_n_m)}",
+        f"riser_damping_ratio = {_n(pc.riser_damping_ratio)}",
         "",
         '[[pairs]]\na = "booster"\nb = "payload"',
         "",
         "[separation]",
         *[
-            f"{k} = {getattr(sep, k):.12g}"
+            f"{k} = {_n(getattr(sep, k))}"
             for k in (
                 "mach",
                 "altitude_m",
@@ -201,23 +223,25 @@ def text() -> str:
             f"{k} = {str(getattr(e, k)).lower()}"
             for k in ("atmosphere", "gravity", "earth_rotation", "wind")
         ],  # fmt: skip
-        f"latitude_deg = {e.latitude_deg:.12g}",
-        f"azimuth_deg = {e.azimuth_deg:.12g}",
+        f"latitude_deg = {_n(e.latitude_deg)}",
+        f"azimuth_deg = {_n(e.azimuth_deg)}",
         "[environment.wind_profile]",
         f"altitude_m = {_row(e.wind_profile.altitude_m)}",
         f"speed_m_s = {_row(e.wind_profile.speed_m_s)}",
         f"direction_from_deg = {_row(e.wind_profile.direction_from_deg)}",
         "",
         "[integration]",
-        f"timestep_s = {sc.integration.timestep_s:.12g}",
+        f"timestep_s = {_n(sc.integration.timestep_s)}",
         f'integrator = "{sc.integration.integrator}"',
         "",
         "[analysis]",
         f"times_after_release_s = {_row(sc.analysis.times_after_release_s)}",
-        f"end_after_release_s = {sc.analysis.end_after_release_s:.12g}",
-        f"safe_distance_m = {sc.analysis.safe_distance_m:.12g}",
-        f"trace_interval_s = {sc.analysis.trace_interval_s:.12g}",
-        f"recontact_threshold_m = {sc.analysis.recontact_threshold_m:.12g}",
+        f"end_after_release_s = {_n(sc.analysis.end_after_release_s)}",
+        f"safe_distance_m = {_n(sc.analysis.safe_distance_m)}",
+        f"trace_interval_s = {_n(sc.analysis.trace_interval_s)}",
+        f"recontact_threshold_m = {_n(sc.analysis.recontact_threshold_m)}",
+        "",
+        *_tail(),
     ]
     return "\n".join(lines) + "\n"
 

@@ -9,6 +9,12 @@ and say so in the commit.
 
     python tools/make_regression.py            # rewrite the fixture
     python tools/make_regression.py --check    # compare, exit 1 on a mismatch
+    python tools/make_regression.py --check --scenario paper-vehicle
+                                               # the paper case in the vehicle format
+
+With --scenario, the campaign runs on that scenario (a packaged name or a file)
+and is compared with the same fixture: the paper case written another way must
+give the same bits.
 """
 
 from __future__ import annotations
@@ -39,12 +45,14 @@ def digests(npz: Path) -> dict[str, dict]:
         }
 
 
-def campaign_digests(workdir: Path) -> dict[str, dict]:
-    """Run the fixed campaign in workdir and hash its samples.npz."""
+def campaign_digests(workdir: Path, scenario: str | None = None) -> dict[str, dict]:
+    """Run the fixed campaign in workdir (on scenario, default the paper case) and
+    hash its samples.npz."""
     from sepmj.cli.main import main
 
     out = workdir / "mc"
-    rc = main(["mc", "--runs", str(RUNS), "--seed", str(SEED), "--out", str(out), "--quiet"])
+    argv = ["mc", *([scenario] if scenario else [])]
+    rc = main([*argv, "--runs", str(RUNS), "--seed", str(SEED), "--out", str(out), "--quiet"])
     if rc != 0:
         raise SystemExit(f"sepmj mc exited {rc}")
     return digests(out / "samples.npz")
@@ -53,9 +61,12 @@ def campaign_digests(workdir: Path) -> dict[str, dict]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true", help="compare instead of writing")
+    ap.add_argument("--scenario", help="run the campaign on this scenario (with --check)")
     args = ap.parse_args()
+    if args.scenario and not args.check:
+        ap.error("--scenario needs --check: the fixture is the paper case's")
     with tempfile.TemporaryDirectory() as d:
-        got = campaign_digests(Path(d))
+        got = campaign_digests(Path(d), args.scenario)
     if args.check:
         want = json.loads(FIXTURE.read_text())["arrays"]
         bad = sorted(k for k in set(want) | set(got) if want.get(k) != got.get(k))

@@ -219,6 +219,8 @@ def check(scenario: AnyScenario) -> AnyScenario:
                 for o in origin.overrides
                 if not any(_key(o) == k or _key(o).startswith(k + ".") for k, _ in changes)
             ]
+            if origin.vehicle_format:  # its two-stage form: the changes in the vehicle's paths
+                changes = _vehicle_changes(origin, changes)
             extra = [f"{k}={toml_value(v, k)}" for k, v in changes]
             return scn.load(origin.file, [*keep, *extra])
     try:
@@ -226,6 +228,26 @@ def check(scenario: AnyScenario) -> AnyScenario:
     except ScenarioError as e:
         raise scn.error_at(origin, e.key, e.reason) from None
     return dataclasses.replace(sc, origin=origin)
+
+
+def _vehicle_changes(origin, changes: list[tuple[str, Any]]) -> list[tuple[str, Any]]:
+    """Changes to a vehicle's two-stage form (`sepmj.core.twostage`), in the
+    vehicle file's own paths; a ScenarioError for one it has no path for."""
+    from sepmj.core import twostage
+
+    vsc = scn.load(origin.file, [*origin.overrides, "integration.engine=general"])
+    out = []
+    for k, v in changes:
+        back = twostage.vehicle_path(k, vsc)
+        if back is None:
+            raise scn.error_at(
+                origin, k,
+                "this scenario is a vehicle (its file has [[bodies]]) flown in its two-stage "
+                "form, and its vehicle format has no key for this change: change the "
+                "vehicle's own keys (sepmj.load(path, {'bodies.payload.mass_kg': ...}))",
+            )  # fmt: skip
+        out.append((back, v))
+    return out
 
 
 def resolve_scenario(scenario: AnyScenario | str | Path | None) -> AnyScenario:

@@ -123,6 +123,12 @@ def copy_inputs(
             if csv_path and Path(csv_path).is_absolute():
                 ov.append(f'bodies.{b.name}.aero.table_csv="{csv_path}"')
         return src, tuple(ov)
+    if sc.origin.vehicle_format:  # a vehicle in its two-stage form: the vehicle's paths
+        for stage in AERO_STAGES:
+            csv_path = getattr(sc.aero, stage).table_csv
+            if csv_path and Path(csv_path).is_absolute():
+                ov.append(f'bodies.{stage}.aero.table_csv="{csv_path}"')
+        return src, tuple(ov)
     if Path(sc.mjcf).is_absolute():
         ov.append(f'mjcf="{sc.mjcf}"')
     for stage in AERO_STAGES:  # CSV tables next to the original file, by absolute path
@@ -173,6 +179,8 @@ def load(path: str | Path | None = None, overrides: typing.Sequence[str] = ()) -
         sc = from_dict(raw, fname)
     except ScenarioError as e:
         raise error_at(origin, e.key, e.reason) from None
+    if "bodies" in raw and isinstance(sc, Scenario):  # a vehicle in its two-stage form
+        origin = dataclasses.replace(origin, vehicle_format=True)
     return dataclasses.replace(sc, origin=origin)
 
 
@@ -254,10 +262,30 @@ def from_dict(raw: dict, fname: str = "<dict>") -> Scenario:
 
         vsc = _build(VehicleScenario, raw, "", fname)
         validate_vehicle(vsc, fname)
-        return vsc
+        return _engine_form(vsc, fname)
     sc = _build(Scenario, raw, "", fname)
     validate(sc, fname)
     return sc
+
+
+def _engine_form(vsc, fname: str):
+    """The scenario as its engine takes it (`sepmj.core.twostage`): a vehicle the
+    two-stage engine flies exactly becomes its booster / payload `Scenario`,
+    unless integration.engine is "general"."""
+    from sepmj.core import twostage
+
+    engine = vsc.integration.engine
+    if engine == "general":
+        return vsc
+    low = twostage.lower(vsc)
+    if isinstance(low, str):
+        if engine == "two-stage":
+            raise ScenarioError(
+                fname, "integration.engine", f"the two-stage engine cannot fly it: {low}"
+            )
+        return vsc
+    validate(low, fname)
+    return low
 
 
 def _type_name(tp: Any) -> str:

@@ -288,10 +288,14 @@ class Origin:
     Attributes:
         file: the scenario file as given to `scenario.load`.
         overrides: the --set "section.key=value" strings applied to it.
+        vehicle_format: the file is in the vehicle format (`[[bodies]]`) and this
+            is its two-stage form (`sepmj.core.twostage`): its overrides and any
+            change to it are written in the vehicle's paths.
     """
 
     file: str = "<dict>"
     overrides: tuple[str, ...] = ()
+    vehicle_format: bool = False
 
 
 @dataclass(frozen=True, kw_only=True)

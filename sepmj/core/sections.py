@@ -95,10 +95,15 @@ class Integration:
     Attributes:
         timestep_s: MuJoCo's time step.
         integrator: MuJoCo's integrator: one of euler, implicitfast, implicit, rk4.
+        engine: which engine flies it (`sepmj.core.twostage`): "auto" (the
+            two-stage engine if it can fly the scenario exactly, else the general
+            one), "two-stage" (it, or an error saying why not) or "general" (the
+            vehicle format only).
     """
 
     timestep_s: float = _range(1e-5, 0.01, default=0.001)
     integrator: str = "euler"
+    engine: str = "auto"
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -61,6 +61,14 @@ def validate(sc: Scenario, fname: str) -> None:
             f'"{sc.environment.earth}" needs the vehicle format ([[bodies]] and [geodetic]); '
             'the booster / payload / parachute format flies the "flat" Earth only',
         )
+    if sc.integration.engine not in ("auto", "two-stage"):
+        raise ScenarioError(
+            fname,
+            "integration.engine",
+            'must be "auto" or "two-stage" in the booster / payload format (the general '
+            "engine flies the vehicle format: tools/make_paper_vehicle.py writes the paper "
+            "case in it)",
+        )
     if sc.integration.integrator not in INTEGRATORS:
         raise ScenarioError(
             fname, "integration.integrator", f"must be one of {', '.join(INTEGRATORS)}"

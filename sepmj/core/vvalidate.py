@@ -242,6 +242,10 @@ def _validate_common(sc: VehicleScenario, fname: str) -> None:
     _validate_start(sc, fname)
     if sc.environment.atmosphere_model not in ("us76", "constant"):
         raise ScenarioError(fname, "environment.atmosphere_model", 'must be "us76" or "constant"')
+    if sc.integration.engine not in ("auto", "general", "two-stage"):
+        raise ScenarioError(
+            fname, "integration.engine", 'must be one of "auto", "general", "two-stage"'
+        )
     if sc.integration.integrator not in INTEGRATORS:
         raise ScenarioError(
             fname, "integration.integrator", f"must be one of {', '.join(INTEGRATORS)}"

@@ -135,10 +135,10 @@ def parse_grid(items: Sequence[str], sc=None) -> tuple[Axis, ...]:
         raise SepmjError("a sweep needs at least one --grid KEY=V1,V2,...")
     from sepmj.uq.vehicle import is_vehicle
 
-    if is_vehicle(sc):
+    if is_vehicle(sc) or _vehicle_file(sc):
         from sepmj.core import vpaths
 
-        numeric = vpaths.scalar_paths(sc)
+        numeric = vpaths.scalar_paths(_vehicle_form(sc))
     else:
         numeric = scn.scalar_paths()
     axes: list[Axis] = []
@@ -169,6 +169,19 @@ def parse_grid(items: Sequence[str], sc=None) -> tuple[Axis, ...]:
             raise SepmjError(f"--grid {item}: a value is repeated")
         axes.append(Axis(key, values))
     return tuple(axes)
+
+
+def _vehicle_file(sc) -> bool:
+    """Whether sc is a vehicle in its two-stage form (`sepmj.core.twostage`):
+    its keys, and a sweep's grid, are the vehicle file's."""
+    return sc is not None and getattr(sc.origin, "vehicle_format", False)
+
+
+def _vehicle_form(sc):
+    """The vehicle scenario itself of sc (sc, or the file of its two-stage form)."""
+    if not _vehicle_file(sc):
+        return sc
+    return scn.load(sc.origin.file, [*sc.origin.overrides, "integration.engine=general"])
 
 
 def point_dir(out: Path, k: int) -> Path:
@@ -216,6 +229,10 @@ def check_new(
     if cfg.method == "mc" and (cfg.runs < 1 or cfg.chunk_size < 1):
         raise SepmjError("--runs and --chunk-size must be >= 1")
     fixed = {d.path for d in base.dispersions if d.nominal is not None}
+    if _vehicle_file(base):  # the grid is in the vehicle's paths
+        from sepmj.core import twostage
+
+        fixed = {twostage.vehicle_path(p, _vehicle_form(base)) for p in fixed}
     for a in cfg.axes:
         if a.key in fixed:
             raise SepmjError(
@@ -226,7 +243,16 @@ def check_new(
         ov = cfg.point_overrides(values)
         try:
             # the model has every element the engine needs, each CG lies in its body
-            build(scn.load(scenario_path, ov))
+            point = scn.load(scenario_path, ov)
+            if type(point) is not type(base):  # one engine flies every point
+                from sepmj.core import twostage
+
+                why = twostage.lower(point) if is_vehicle(point) else "it is inside it"
+                raise SepmjError(
+                    "the base scenario is flown by the two-stage engine and this point is "
+                    f"not ({why}); sweep on one engine: --set integration.engine=general"
+                )
+            build(point)
         except SepmjError as e:
             where = ", ".join(f"{a.key}={v:g}" for a, v in zip(cfg.axes, values, strict=True))
             raise SepmjError(f"grid point {where}: {e}") from None
