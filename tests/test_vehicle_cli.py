@@ -63,6 +63,69 @@ def test_trajectory_columns_are_documented(tmp_path):
     assert all(len(r) == len(header) for r in rows)
 
 
+# The paper case's trajectory.csv against its own trace and summary. Velocities
+# are the leapfrog's v(t); a central difference of the positions over +-1 step
+# (4 ms) differs from it by dt^2 / 6 of the jerk, under 1 mm/s in coast and up
+# to ~0.1 m/s in the steps around the spring stroke and bag ejection, which the
+# check leaves out. Body rates against the attitude's central difference: both
+# are O(dt^2) estimates of the rate, and the booster's pitch rate oscillates
+# fast after release (its short period), where they differ by up to 1.2% of the
+# largest rate; the check allows 5% of it. Rates in world axes instead of body
+# axes would put ~9.5% of the pitch rate into p (the 5.5 deg heading and 36 deg
+# climb turn the body y axis in the world), and deg/s against rad/s is 57x.
+CSV_VEL_ABS_M_S = 0.005
+CSV_RATE_REL = 0.05
+
+
+def test_the_paper_case_writes_its_trajectory(tmp_path):
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+
+    assert main(["simulate", "--out", str(tmp_path), "--quiet"]) == 0
+    with open(tmp_path / "trajectory.csv") as f:
+        rows = list(csv.reader(f))
+    header, data = rows[0], np.array(rows[1:], float)
+    col = {c: data[:, i] for i, c in enumerate(header)}
+    doc = trajectory.__doc__
+    for c in header[1:]:
+        owner, _, field = c.partition(".")
+        assert owner in ("booster", "payload", "chute", "booster-payload"), c
+        assert f"`BODY.{field}`" in doc or f"`PAIR.{field}`" in doc, f"{c} is not documented"
+    s = json.loads((tmp_path / "summary.json").read_text())
+    t = col["t_s"]
+    for row in s["analysis_times"]:
+        k = int(np.argmin(np.abs(t - row["t_after_release_s"])))
+        assert col["booster-payload.d_rel_m"][k] == row["d_rel_m"]
+    # summary.json's bodies and pairs, by name, as a vehicle's
+    assert [b["name"] for b in s["bodies"]] == ["booster", "payload", "chute"]
+    (pair,) = s["pairs"]
+    assert pair["name"] == "booster-payload"
+    assert pair["d_rel_m"] == [r["d_rel_m"] for r in s["analysis_times"]]
+    assert pair["min_clearance_m"] == s["min_clearance_m"]
+    assert pair["t_reach_safe_s"] == s["t_reach"]["safe"]["t_s"]
+    assert s["bodies"][1]["final"]["pos_m"] == [col[f"payload.{a}_m"][-1] for a in "xyz"]
+    dt = t[1] - t[0]
+    coast = (t > 0.1) & (t < 0.55)  # after the stroke, before the bag ejection
+    idx = np.nonzero(coast)[0]
+    for b in ("booster", "payload"):
+        for ax in "xyz":
+            fd = (col[f"{b}.{ax}_m"][idx + 1] - col[f"{b}.{ax}_m"][idx - 1]) / (2 * dt)
+            v = col[f"{b}.v{ax}_m_s"][idx]
+            assert np.max(np.abs(fd - v)) <= CSV_VEL_ABS_M_S, (b, ax)
+        q = np.stack([col[f"{b}.q{c}"] for c in "wxyz"], 1)
+        r = Rotation.from_quat(q, scalar_first=True)
+        # body rates: R(t)^-1 R(t + dt) is a turn of omega dt about body axes
+        w_fd = (r[idx - 1].inv() * r[idx + 1]).as_rotvec() / (2 * dt)
+        rates = np.radians(np.stack([col[f"{b}.{c}_deg_s"] for c in "pqr"], 1))[idx]
+        scale = np.max(np.linalg.norm(rates, axis=1))
+        assert scale > 1e-3  # they do pitch: the check can fail
+        assert np.max(np.abs(w_fd - rates)) <= CSV_RATE_REL * scale, b
+    # Mach and q of each body: about the separation's Mach 1.5 at the start
+    assert col["booster.mach"][0] == pytest.approx(1.5, abs=1e-6)
+    assert col["chute.mach"][0] == pytest.approx(1.5, abs=1e-3)
+    assert col["chute.q_pa"][0] == pytest.approx(col["payload.q_pa"][0], rel=1e-3)
+
+
 BASE = """
 name = "bad"
 description = "bad input"

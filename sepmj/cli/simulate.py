@@ -23,9 +23,11 @@ def add_parser(sub) -> None:
         "simulate",
         help="run one separation and write a Rerun recording, summary and plots",
         description="Simulate one separation. Writes DIR/separation.rrd (Rerun recording), "
-        "DIR/summary.json, DIR/relative_distance.png and DIR/inertial_positions.png, and "
-        "prints a one-screen summary. Exit code 0 on success, 1 if the simulation "
-        "diverged, 2 on bad input.",
+        "DIR/summary.json, DIR/trajectory.csv (every body's state at every trace time) and "
+        "the figures (booster / payload format: DIR/relative_distance.png and "
+        "DIR/inertial_positions.png; vehicle format: DIR/vehicle.xml, the MJCF, and its "
+        "figures), and prints a one-screen summary. Exit code 0 on success, 1 if the "
+        "simulation diverged, 2 on bad input.",
     )
     scenario_arg(p)
     p.add_argument(
@@ -65,7 +67,7 @@ def _run(args: argparse.Namespace, live) -> int:
     import numpy as np
 
     from sepmj.api.simulation import run_simulation
-    from sepmj.views import plots, record, summary
+    from sepmj.views import plots, record, summary, trajectory
 
     sc, ov, k, stored = run_inputs(args)
     out = Path(args.out)
@@ -99,6 +101,7 @@ def _run(args: argparse.Namespace, live) -> int:
     tr = res.trace.arrays()
     with Staging(out) as tmp:
         (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
+        trajectory.write_csv(res, tmp / "trajectory.csv")
         frames = None
         if args.frames:
             from sepmj.views import render
@@ -125,8 +128,8 @@ def _run(args: argparse.Namespace, live) -> int:
                 f"outputs exactly: {'yes' if r['reproduces_stored_outputs_exactly'] else 'NO'}"
             )
         print(
-            f"  wrote {out}/: separation.rrd, summary.json, relative_distance.png, "
-            "inertial_positions.png"
+            f"  wrote {out}/: separation.rrd, summary.json, trajectory.csv, "
+            "relative_distance.png, inertial_positions.png"
         )
     live.finish(args, out / "separation.rrd", sinks)
     return 1 if res.failed[0] else 0

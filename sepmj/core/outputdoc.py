@@ -101,10 +101,13 @@ OUTPUTS: tuple[OutputFile, ...] = (
     ),
     OutputFile(
         "trajectory.csv",
-        "`sepmj simulate` (vehicle format)",
-        "One row per trace time; every column is listed in `sepmj/views/trajectory.py`.",
+        "`sepmj simulate`",
+        "One row per trace time; every column is listed in `sepmj/views/trajectory.py`. "
+        "The booster / payload format writes it for booster, payload and chute and the pair "
+        "booster-payload, its t_s the time after clamp release and the payload's position "
+        "its stage CG (with the stowed parachute), the point d_rel is measured to.",
         {
-            "t_s": "time, s from the run's start",
+            "t_s": "time, s from the run's start (booster / payload format: after release)",
             "<body>.<state>": (
                 "each body's position x_m, y_m, z_m and velocity vx_m_s ... (launch-site "
                 "frame), attitude yaw_deg, pitch_deg, roll_deg (3-2-1) and quaternion "

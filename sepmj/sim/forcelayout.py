@@ -68,6 +68,17 @@ OUT_COLUMNS = (
     "alt_booster_m",
     "alt_payload_m",
     "alt_chute_m",
+    "mach_chute",
+    "q_chute_pa",
+    "rate_booster_p",
+    "rate_booster_q",
+    "rate_booster_r",
+    "rate_payload_p",
+    "rate_payload_q",
+    "rate_payload_r",
+    "vel_payload_origin_x",
+    "vel_payload_origin_y",
+    "vel_payload_origin_z",
 )
 PARAM = {name: i for i, name in enumerate(PARAM_COLUMNS)}
 OUT = {name: i for i, name in enumerate(OUT_COLUMNS)}

@@ -35,6 +35,8 @@ TRACE_FROM_FORCE_PASS = {
     "thrust": "thrust_n",
     "chute_drag": "chute_drag_n",
     "chute_cd_s": "chute_cd_s_m2",
+    "mach_chute": "mach_chute",
+    "q_chute": "q_chute_pa",
 }
 
 
@@ -197,6 +199,13 @@ class Outputs:
                 for b in ("booster", "payload", "chute")
             },
             **{name: diag[:, OUT[col]] for name, col in TRACE_FROM_FORCE_PASS.items()},
+            **{
+                f"{b}_rates": diag[:, OUT[f"rate_{b}_p"] : OUT[f"rate_{b}_r"] + 1]
+                for b in ("booster", "payload")
+            },
+            payload_origin_vel=diag[
+                :, OUT["vel_payload_origin_x"] : OUT["vel_payload_origin_z"] + 1
+            ],
             d_rel=d,
             rel_pos=rel,
             clearance=clear,

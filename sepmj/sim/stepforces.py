@@ -290,6 +290,15 @@ def _kernel(
         out[w, 18] = np.sqrt(fc0 * fc0 + fc1 * fc1 + fc2 * fc2)
         out[w, 19], out[w, 20], out[w, 21] = cds, phase, fd
         out[w, 22], out[w, 23] = rw_b, rw_c
+        # the canopy's free-stream Mach and q (its drag above also has the wake's
+        # ratio), and each stage's body rates (MuJoCo's free-joint angular
+        # velocity is in body axes), rad/s
+        out[w, 27], out[w, 28] = spd / snd[2], 0.5 * rho[2] * spd * spd
+        out[w, 29], out[w, 30], out[w, 31] = omb0, omb1, omb2
+        out[w, 32], out[w, 33], out[w, 34] = omp0, omp1, omp2
+        # the payload frame's origin (the stage CG, as the trace's position): a
+        # free joint's linear velocity
+        out[w, 35], out[w, 36], out[w, 37] = qv[w, dp], qv[w, dp + 1], qv[w, dp + 2]
 
 
 def loads(

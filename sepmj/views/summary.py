@@ -68,6 +68,7 @@ def summarize(res: RunResult, sc: Scenario, world: int = 0) -> dict:
         "failed": bool(res.failed[i]),
         "fail_reason": res.fail_reason[i],
         "tables_outside_grid": tables_outside_grid(res, sc, i),
+        **bodies_and_pairs(res, sc, i),
         "notes": {
             "d_rel": "CG to CG (paper Eq. 5.12), payload stage CG (Table 2 point) minus booster CG",
             "rel_pos_m": "launch-site frame: x downrange, y cross-range, z up",
@@ -83,6 +84,50 @@ def summarize(res: RunResult, sc: Scenario, world: int = 0) -> dict:
             "queried, in the key's units",
         },
     }
+
+
+def bodies_and_pairs(res: RunResult, sc: Scenario, world: int = 0) -> dict:
+    """`bodies` and `pairs` as a vehicle's summary has them (`sepmj.views.vsummary`),
+    for the booster, payload and parachute and the pair booster-payload: the same
+    numbers as the keys above, by body and by pair. Final states come from the
+    trace (absent without one); the payload's is its stage CG (Table 2's point,
+    with the stowed parachute), as in trajectory.csv."""
+    i = world
+    masses = {"booster": sc.booster.mass_kg, "payload": sc.payload.mass_kg,
+              "chute": sc.parachute.mass_kg}  # fmt: skip
+    tr = res.trace.arrays() if res.trace is not None else None
+    vel = {"booster": "booster_vel", "payload": "payload_origin_vel", "chute": "chute_vel"}
+    bodies = []
+    for name, dof in (("booster", 6), ("payload", 6), ("chute", 3)):
+        e = {"name": name, "dof": dof, "mass_kg": masses[name]}
+        if tr is not None:
+            e["final"] = {
+                "t_s": _f(tr["t_s"][-1]),
+                "pos_m": [_f(x) for x in tr[f"{name}_pos"][-1, i]],
+                "vel_m_s": [_f(x) for x in tr[vel[name]][-1, i]],
+                "mach": _f(tr[f"mach_{name}"][-1, i]),
+            }
+        bodies.append(e)
+    a = sc.analysis
+    pair = {
+        "name": "booster-payload",
+        "a": "booster",
+        "b": "payload",
+        "analysis_times_s": [float(t) for t in res.analysis_times_s],
+        "d_rel_m": [_f(x) for x in res.d_rel_m[i]],
+        "clearance_at_m": [_f(x) for x in res.clearance_at_m[i]],
+        "min_clearance_m": _f(res.min_clearance_m[i]),
+        "min_clearance_time_s": _f(res.min_clearance_time_s[i]),
+        "recontact": bool(res.recontact[i]),
+        "recontact_threshold_m": a.recontact_threshold_m,
+        "safe_distance_m": a.safe_distance_m,
+        "safe_measure": "d_rel",
+        "t_reach_safe_s": _f(res.t_reach_s[i, 0]),
+    }
+    if tr is not None:
+        pair["d_rel_end_m"] = _f(tr["d_rel"][-1, i])
+        pair["clearance_end_m"] = _f(tr["clearance"][-1, i])
+    return {"bodies": bodies, "pairs": [pair]}
 
 
 def tables_outside_grid(res: RunResult, sc: Scenario, world: int = 0) -> dict:

@@ -15,6 +15,16 @@ in the scenario's order, `BODY.NAME_UNIT`:
 
 Then per listed pair `PAIR.d_rel_m` and `PAIR.clearance_m`.
 
+The booster / payload format (the paper case, on the two-stage engine) writes
+the same columns for its bodies `booster`, `payload` and `chute` (the parachute,
+3-DOF) and its pair `booster-payload`. There `t_s` is the time after clamp
+release (the run's time when the clamp releases at t = 0, as in the paper case),
+and `payload.x_m` ... and `payload.vx_m_s` ... are the position and velocity of
+the payload stage's CG as the paper gives it, with the parachute stowed inside
+(the payload frame's origin, the point d_rel is measured to); the stowed
+parachute rides at its stowage point. `chute.mach` and `chute.q_pa` are the
+free-stream values at the canopy.
+
 On the WGS-84 Earth (`environment.earth = "wgs84"`) the world frame is
 Earth-centred inertial (ECI, equal to ECEF at t = 0): `BODY.x_m` ... and
 `BODY.vx_m_s` ... are then the CG's ECI position and inertial velocity, and
@@ -49,13 +59,46 @@ GEODETIC_COLUMNS = (
 
 
 def columns(res, world: int = 0) -> dict[str, np.ndarray]:
-    """Column name -> (T,) values of one world."""
-    tr, w = res.trace, world
+    """Column name -> (T,) values of one world of a vehicle run (`VehicleResult`)."""
+    bodies = [(b.name, b.dof) for b in res.scenario.bodies]
+    pairs = [p.name for p in res.pairs]
+    return _columns(res.trace, bodies, pairs, res.scenario.environment.earth == "wgs84", world)
+
+
+# The two-stage engine's bodies, in its trace's names (`sepmj.sim.outputs`).
+PAPER_BODIES = (("booster", 6), ("payload", 6), ("chute", 3))
+PAPER_PAIR = "booster-payload"
+
+
+def paper_columns(res, world: int = 0) -> dict[str, np.ndarray]:
+    """Column name -> (T,) values of one world of a booster / payload run
+    (`sepmj.sim.results.RunResult` with a trace; module docstring)."""
+    a = res.trace.arrays()
+    t_n = len(a["t_s"])
+    n = a["booster_pos"].shape[1]
+    vel = {"booster": a["booster_vel"], "payload": a["payload_origin_vel"], "chute": a["chute_vel"]}
+    zeros = np.zeros((t_n, n, 3))
+    tr = {
+        "t_s": np.broadcast_to(a["t_s"][:, None], (t_n, n)),
+        "pos_m": np.stack([a[f"{b}_pos"] for b, _ in PAPER_BODIES], 2),
+        "vel_m_s": np.stack([vel[b] for b, _ in PAPER_BODIES], 2),
+        "quat_wxyz": np.stack(
+            [a["booster_quat"], a["payload_quat"], np.tile([1.0, 0.0, 0.0, 0.0], (t_n, n, 1))], 2
+        ),
+        "rates_rad_s": np.stack([a["booster_rates"], a["payload_rates"], zeros], 2),
+        "mach": np.stack([a[f"mach_{b}"] for b, _ in PAPER_BODIES], 2),
+        "q_pa": np.stack([a[f"q_{b}"] for b, _ in PAPER_BODIES], 2),
+        "d_rel_m": a["d_rel"][:, :, None],
+        "clearance_m": a["clearance"][:, :, None],
+    }
+    return _columns(tr, list(PAPER_BODIES), [PAPER_PAIR], False, world)
+
+
+def _columns(tr, bodies, pairs, geodetic: bool, w: int) -> dict[str, np.ndarray]:
+    """The columns from trace arrays (T, N, B, ...): bodies [(name, dof)], pair names."""
     t = tr["t_s"][:, w]
     out = {"t_s": t}
-    geodetic = res.scenario.environment.earth == "wgs84"
-    for k, b in enumerate(res.scenario.bodies):
-        n = b.name
+    for k, (n, dof) in enumerate(bodies):
         for i, ax in enumerate("xyz"):
             out[f"{n}.{ax}_m"] = tr["pos_m"][:, w, k, i]
         for i, ax in enumerate("xyz"):
@@ -67,7 +110,7 @@ def columns(res, world: int = 0) -> dict[str, np.ndarray]:
             )  # fmt: skip
             for c in GEODETIC_COLUMNS:
                 out[f"{n}.{c}"] = g[c]
-        if b.dof == 6:
+        if dof == 6:
             q = tr["quat_wxyz"][:, w, k]
             if geodetic:
                 yaw, pitch, roll = g["yaw_deg"], g["pitch_deg"], g["roll_deg"]
@@ -83,15 +126,16 @@ def columns(res, world: int = 0) -> dict[str, np.ndarray]:
                 out[f"{n}.{c}_deg_s"] = np.degrees(tr["rates_rad_s"][:, w, k, i])
         out[f"{n}.mach"] = tr["mach"][:, w, k]
         out[f"{n}.q_pa"] = tr["q_pa"][:, w, k]
-    for k, p in enumerate(res.pairs):
-        out[f"{p.name}.d_rel_m"] = tr["d_rel_m"][:, w, k]
-        out[f"{p.name}.clearance_m"] = tr["clearance_m"][:, w, k]
+    for k, p in enumerate(pairs):
+        out[f"{p}.d_rel_m"] = tr["d_rel_m"][:, w, k]
+        out[f"{p}.clearance_m"] = tr["clearance_m"][:, w, k]
     return out
 
 
 def write_csv(res, path: Path, world: int = 0) -> Path:
-    """Write world `world`'s trajectory.csv (module docstring) to path."""
-    cols = columns(res, world)
+    """Write world `world`'s trajectory.csv (module docstring) to path: of a
+    vehicle run, or of a booster / payload one (a `RunResult`)."""
+    cols = paper_columns(res, world) if hasattr(res, "d_rel_grid_m") else columns(res, world)
     names = list(cols)
     data = np.stack([cols[c] for c in names], axis=1)
     with open(path, "w", newline="") as f:
