@@ -13,7 +13,10 @@ from sepmj.core import scenario
 from tests.rrd_helpers import assert_verifies
 
 PAPER_TEXT = scenario.packaged_scenario_path().read_text()
-OUTPUTS = {"separation.rrd", "summary.json", "relative_distance.png", "inertial_positions.png"}
+OUTPUTS = {
+    "separation.rrd", "summary.json", "trajectory.csv", "relative_distance.png",
+    "inertial_positions.png",
+}  # fmt: skip
 
 
 @pytest.fixture(scope="module")

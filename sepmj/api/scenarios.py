@@ -107,8 +107,10 @@ def load(
             `load("paper", spring__stiffness_n_m=25000.0)`.
 
     Returns:
-        A frozen `Scenario` (booster/payload/parachute format) or
-        `VehicleScenario` ([[bodies]] format), validated.
+        A frozen `Scenario` (booster/payload/parachute format, or a [[bodies]]
+        vehicle in its two-stage form: `sepmj.core.twostage`, e.g.
+        "paper-vehicle", whose overrides are the vehicle's paths) or
+        `VehicleScenario` (any other [[bodies]] vehicle), validated.
 
     Raises:
         ScenarioError: a `SepmjError` naming the file or override, the key and
