@@ -22,11 +22,15 @@ import math
 import tomllib
 import types
 import typing
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from sepmj.core.errors import ScenarioError
+from sepmj.core.paths import (  # noqa: F401  (re-exported: scenario.resolve, ...)
+    packaged_names,
+    packaged_scenario_path,
+    resolve,
+)
 from sepmj.core.schema import (
     Aero,
     AeroSet,
@@ -53,51 +57,6 @@ from sepmj.core.validation import validate
 
 # ----------------------------------------------------------------------------
 # Loading
-
-
-def packaged_names() -> tuple[str, ...]:
-    """Names of the scenarios shipped inside the package, sorted."""
-    d = resources.files("sepmj") / "scenarios"
-    return tuple(sorted(f.name[: -len(".toml")] for f in d.iterdir() if f.name.endswith(".toml")))
-
-
-def packaged_scenario_path(name: str = "paper") -> Path:
-    """Path of a scenario shipped inside the package.
-
-    Raises:
-        ScenarioError: for a name not shipped, listing the ones that are.
-    """
-    if name not in packaged_names():
-        raise ScenarioError(
-            name, "", f"no such packaged scenario (available: {', '.join(packaged_names())})"
-        )
-    return Path(str(resources.files("sepmj") / "scenarios" / f"{name}.toml"))
-
-
-def resolve(path: str | Path | None) -> Path:
-    """The file a SCENARIO argument names.
-
-    None is the packaged paper case; an existing file is itself; a bare name
-    (no directory, no .toml suffix) that is no file is a packaged scenario
-    (`packaged_names`); anything else is taken as a path, to fail as not found.
-
-    Raises:
-        ScenarioError: a bare name that is neither a file nor packaged, listing
-            the packaged scenarios.
-    """
-    if path is None:
-        return packaged_scenario_path()
-    p = Path(path)
-    if p.exists() or p.suffix == ".toml" or len(p.parts) != 1:
-        return p
-    if str(p) in packaged_names():
-        return packaged_scenario_path(str(p))
-    raise ScenarioError(
-        str(p),
-        "",
-        "no such file, and no packaged scenario of that name "
-        f"(available: {', '.join(packaged_names())}; `sepmj init --list` lists them)",
-    )
 
 
 def copy_inputs(
@@ -262,30 +221,12 @@ def from_dict(raw: dict, fname: str = "<dict>") -> Scenario:
 
         vsc = _build(VehicleScenario, raw, "", fname)
         validate_vehicle(vsc, fname)
-        return _engine_form(vsc, fname)
+        from sepmj.core.twostage import engine_form
+
+        return engine_form(vsc, fname)
     sc = _build(Scenario, raw, "", fname)
     validate(sc, fname)
     return sc
-
-
-def _engine_form(vsc, fname: str):
-    """The scenario as its engine takes it (`sepmj.core.twostage`): a vehicle the
-    two-stage engine flies exactly becomes its booster / payload `Scenario`,
-    unless integration.engine is "general"."""
-    from sepmj.core import twostage
-
-    engine = vsc.integration.engine
-    if engine == "general":
-        return vsc
-    low = twostage.lower(vsc)
-    if isinstance(low, str):
-        if engine == "two-stage":
-            raise ScenarioError(
-                fname, "integration.engine", f"the two-stage engine cannot fly it: {low}"
-            )
-        return vsc
-    validate(low, fname)
-    return low
 
 
 def _type_name(tp: Any) -> str:

@@ -33,10 +33,16 @@ What the two-stage engine flies (each is a reason when it fails):
 from __future__ import annotations
 
 import dataclasses
-import xml.etree.ElementTree as ET
-from functools import cache
 
-from sepmj.core.paths import mjcf_dir
+from sepmj.core.airframe import (  # noqa: F401  (airframe: re-exported)
+    BOOSTER,
+    PAYLOAD,
+    _airframe_reason,
+    _same_site,
+    _site,
+    airframe,
+)
+from sepmj.core.errors import ScenarioError
 from sepmj.core.schema import (
     Aero,
     AeroSet,
@@ -47,141 +53,16 @@ from sepmj.core.schema import (
 )
 from sepmj.core.schema import Parachute as PaperParachute
 from sepmj.core.schema import Spring as PaperSpring
+from sepmj.core.twostage_paths import (  # noqa: F401  (vehicle_path: re-exported)
+    PATHS,
+    _map_path,
+    _path_map,
+    vehicle_path,
+)
+from sepmj.core.validation import validate
 from sepmj.core.vschema import Body, VehicleScenario
-from sepmj.core.vvalidate import default_sites
 
 ENGINES = ("auto", "general", "two-stage")
-# The two-stage engine's airframe is mjcf/vehicle.xml's; a vehicle's geometry is
-# that airframe when every dimension agrees to 1 nm (decimal numbers in two files
-# differ by round-off only, far below this).
-AIRFRAME_TOL_M = 1e-9
-TWO_STAGE_MJCF = "vehicle.xml"
-BOOSTER, PAYLOAD = "booster", "payload"
-
-
-@dataclasses.dataclass(frozen=True)
-class Airframe:
-    """The two-stage airframe of `mjcf/vehicle.xml`, in the vehicle format's
-    terms: stations aft of each body's forward end, m.
-
-    Attributes:
-        booster_length_m, payload_length_m, diameter_m: the stages' cylinders.
-        nose_length_m: the payload's elliptic nose dome.
-        fins, fin_span_m, fin_chord_m: the booster's fins at its aft end.
-        gap_m: between the booster's forward face and the payload's aft face.
-        sites: MJCF site name -> (body, station, y, z).
-    """
-
-    booster_length_m: float
-    payload_length_m: float
-    diameter_m: float
-    nose_length_m: float
-    fins: int
-    fin_span_m: float
-    fin_chord_m: float
-    gap_m: float
-    sites: dict
-
-
-def _nums(text: str) -> list[float]:
-    return [float(x) for x in text.split()]
-
-
-@cache
-def airframe() -> Airframe:
-    """The airframe, read from the packaged MJCF once (the numbers are stated there)."""
-    root = ET.parse(mjcf_dir() / TWO_STAGE_MJCF).getroot()
-    custom = {n.get("name"): _nums(n.get("data"))[0] for n in root.iter("numeric")}
-    geoms = {g.get("name"): g for g in root.iter("geom") if g.get("name")}
-    fb = _nums(geoms["booster_body"].get("fromto"))
-    dome = geoms["payload_dome"]
-    fins = [g for name, g in geoms.items() if name.startswith("booster_fin_")]
-    fin = _nums(fins[0].get("size"))
-    x_cg = {BOOSTER: custom["booster_x_cg"], PAYLOAD: custom["payload_x_cg"]}
-    sites = {}
-    for body in root.iter("body"):
-        name = body.get("name")
-        if name in x_cg:
-            for s in body.findall("site"):
-                x, y, z = _nums(s.get("pos"))
-                sites[s.get("name")] = (name, x_cg[name] - x, y, z)
-    return Airframe(
-        booster_length_m=fb[0] - fb[3],
-        payload_length_m=custom["payload_length"],
-        diameter_m=2 * _nums(geoms["booster_body"].get("size"))[0],
-        nose_length_m=_nums(dome.get("size"))[0],
-        fins=len(fins),
-        fin_span_m=2 * max(fin[1], fin[2]),
-        fin_chord_m=2 * fin[0],
-        gap_m=custom["stage_gap"],
-        # the booster's base (its aft end, the nozzle): the thrust's point
-        sites=sites | {"booster_base": (BOOSTER, x_cg[BOOSTER] - fb[3], 0.0, 0.0)},
-    )
-
-
-def _near(a: float, b: float) -> bool:
-    return abs(a - b) <= AIRFRAME_TOL_M
-
-
-def _site(sc: VehicleScenario, name: str) -> tuple[str, float, float, float] | None:
-    for s in sc.sites:
-        if s.name == name:
-            return s.body, s.x_m, s.y_m, s.z_m
-    for b in sc.bodies:
-        d = default_sites(b)
-        if name in d:
-            return (b.name, *d[name])
-    return None
-
-
-def _same_site(sc: VehicleScenario, name: str, mjcf_site: str) -> str | None:
-    """None if the vehicle's site is the MJCF's, else the reason."""
-    got, want = _site(sc, name), airframe().sites[mjcf_site]
-    same = got is not None and got[0] == want[0]
-    if not (same and all(_near(a, b) for a, b in zip(got[1:], want[1:], strict=True))):
-        return (
-            f"site '{name}' is not the two-stage airframe's {mjcf_site} "
-            f"({want[0]} station {want[1]:g} m on the axis)"
-        )
-    return None
-
-
-def _airframe_reason(sc: VehicleScenario, booster: Body, payload: Body) -> str | None:
-    a = airframe()
-    gb, gp = booster.geometry, payload.geometry
-    if gb is None or gp is None:
-        return "booster and payload need geometry"
-    want_b = dict(
-        shape="cylinder", nose="flat", fins=a.fins, length_m=a.booster_length_m,
-        diameter_m=a.diameter_m, fin_span_m=a.fin_span_m, fin_chord_m=a.fin_chord_m,
-    )  # fmt: skip
-    want_p = dict(
-        shape="cylinder", nose="ellipsoid", fins=0, length_m=a.payload_length_m,
-        diameter_m=a.diameter_m, nose_length_m=a.nose_length_m,
-    )  # fmt: skip
-    for body, g, want in ((booster, gb, want_b), (payload, gp, want_p)):
-        for k, v in want.items():
-            got = getattr(g, k)
-            if not (_near(got, v) if isinstance(v, float) else got == v):
-                return (
-                    f"{body.name}'s geometry.{k} = {got} is not the two-stage airframe's {v} "
-                    f"(mjcf/{TWO_STAGE_MJCF})"
-                )
-    pb, pp = booster.placement, payload.placement
-    want_x = -(a.payload_length_m + a.gap_m)
-    if not (
-        all(_near(v, 0.0) for v in (pp.x_m, pp.y_m, pp.z_m, pb.y_m, pb.z_m))
-        and _near(pb.x_m, want_x)
-        and pb.roll_deg == 0.0
-        and pp.roll_deg == 0.0
-    ):
-        return (
-            f"the stages are not placed as the two-stage airframe's (payload at 0, booster at "
-            f"x = {want_x:g} m: a {a.gap_m * 1000:g} mm gap, no roll)"
-        )
-    if booster.y_cg_m or booster.z_cg_m or payload.y_cg_m or payload.z_cg_m:
-        return "the two-stage engine's CGs are on the axis (y_cg_m = z_cg_m = 0)"
-    return None
 
 
 def _aero(b: Body) -> Aero | str:
@@ -196,56 +77,6 @@ def _aero(b: Body) -> Aero | str:
         )
     base = {f.name: getattr(a, f.name) for f in dataclasses.fields(Aero)}
     return Aero(**base)
-
-
-# Vehicle path ({name} placeholders filled in by `_path_map`) -> two-stage path.
-PATHS = (
-    ("bodies.booster.", "booster.", ("mass_kg", "x_cg_m", "ixx_kg_m2", "iyy_kg_m2", "izz_kg_m2")),
-    ("bodies.payload.", "payload.", ("mass_kg", "x_cg_m", "ixx_kg_m2", "iyy_kg_m2", "izz_kg_m2")),
-    ("bodies.booster.aero.", "aero.booster.", ("ref_area_m2", "ref_length_m", "ca_scale")),
-    ("bodies.payload.aero.", "aero.payload.", ("ref_area_m2", "ref_length_m", "ca_scale")),
-    ("bodies.{chute}.", "parachute.", ("mass_kg",)),
-    ("springs.{spring}.", "spring.", ("stiffness_n_m", "compression_m")),
-    (
-        "thrusters.{thruster}.",
-        "thrust.",
-        ("level_n", "tail_off_start_s", "tail_off_time_constant_s", "cutoff_time_s"),
-    ),  # fmt: skip
-    (
-        "parachutes.{parachute}.",
-        "parachute.",
-        (
-            "mortar_speed_m_s",
-            "bag_cd_s_m2",
-            "reefed_cd_s_m2",
-            "full_cd_s_m2",
-            "cd_s_scale",
-            "reefed_fill_time_s",
-            "full_fill_time_s",
-            "fill_exponent",
-            "riser_length_m",
-            "riser_stiffness_n_m",
-            "riser_damping_ratio",
-        ),
-    ),  # fmt: skip
-)
-
-
-def _path_map(names: dict[str, str]) -> dict[str, str]:
-    out = {}
-    for v, p, fields in PATHS:
-        out.update({v.format(**names) + f: p + f for f in fields})
-    return out
-
-
-def _map_path(path: str, mapping: dict[str, str], pair: str) -> str | None:
-    if path in mapping:
-        return mapping[path]
-    if path.startswith(("separation.", "analysis.")) and path != "analysis.safe_distance_m":
-        return path
-    if path in (f"pairs.{pair}.safe_distance_m", "analysis.safe_distance_m"):
-        return "analysis.safe_distance_m"
-    return None
 
 
 def lower(sc: VehicleScenario) -> Scenario | str:
@@ -396,45 +227,20 @@ def _stage(mass_kg: float, x_cg_m: float, inertia: tuple[float, float, float]) -
     )  # fmt: skip
 
 
-# The two-stage paths that a vehicle's own paths say the same of, by prefix (the
-# inverse of `lower`); None: no counterpart (the clock's origin, the clamped
-# C_A factor, the wake, the MJCF). `vehicle_path` fills in the names.
-_BACK = (
-    ("parachute.launch_clock_at_release_s", None),
-    ("parachute.reefed_start_launch_s", "parachutes.{parachute}.eject_time_s"),
-    ("parachute.full_start_launch_s", "parachutes.{parachute}.disreef_time_s"),
-    ("parachute.mass_kg", "bodies.{chute}.mass_kg"),
-    ("parachute.", "parachutes.{parachute}."),
-    ("clamp.release_time_s", "welds.{weld}.release_time_s"),
-    ("clamp.", None),
-    ("aero.wake", None),
-    ("aero.booster.", "bodies.booster.aero."),
-    ("aero.payload.", "bodies.payload.aero."),
-    ("booster.", "bodies.booster."),
-    ("payload.", "bodies.payload."),
-    ("spring.", "springs.{spring}."),
-    ("thrust.", "thrusters.{thruster}."),
-    ("mjcf", None),
-)
-_SAME = ("separation.", "environment.", "integration.", "analysis.", "uncertainty.",
-         "dispersions", "correlations", "reference", "name", "description")  # fmt: skip
-
-
-def vehicle_path(path: str, sc: VehicleScenario) -> str | None:
-    """The path of vehicle sc that a path of its two-stage form (`lower`) says,
-    or None when the vehicle format has none for it. A payload given without
-    its parachute inside (`in_carrier_mass` false) has no path for the stage's
-    mass properties, which `lower` combined."""
-    if path.startswith(_SAME):
-        return path
-    para = sc.parachutes[0]
-    names = {"parachute": para.name, "chute": para.body, "weld": sc.welds[0].name,
-             "spring": sc.springs[0].name, "thruster": sc.thrusters[0].name}  # fmt: skip
-    for prefix, back in _BACK:
-        if path.startswith(prefix):
-            if back is None:
-                return None
-            if prefix == "payload." and not para.in_carrier_mass:
-                return None
-            return back.format(**names) + path[len(prefix) :]
-    return None
+def engine_form(vsc: VehicleScenario, fname: str) -> Scenario | VehicleScenario:
+    """The scenario as its engine takes it: a vehicle the two-stage engine flies
+    exactly becomes its booster / payload `Scenario` (validated), unless
+    integration.engine is "general"; "two-stage" on one it cannot fly is a
+    ScenarioError naming the condition."""
+    engine = vsc.integration.engine
+    if engine == "general":
+        return vsc
+    low = lower(vsc)
+    if isinstance(low, str):
+        if engine == "two-stage":
+            raise ScenarioError(
+                fname, "integration.engine", f"the two-stage engine cannot fly it: {low}"
+            )
+        return vsc
+    validate(low, fname)
+    return low
