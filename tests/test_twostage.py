@@ -188,3 +188,26 @@ def test_a_sweep_of_it_takes_the_vehicle_s_keys(tmp_path):
     with pytest.raises(SepmjError, match="integration.engine=general"):
         sweep.check_new(tmp_path / "sw", "paper-vehicle", cfg)
     assert not (tmp_path / "sw").exists()
+
+
+def test_a_structure_s_dispersion_has_no_two_stage_counterpart(tmp_path):
+    """A payload given without its parachute: its mass is the structure's, the
+    two-stage form's the stage's; a dispersion of it (a percentage of its own
+    nominal) would be another one there. The general engine flies it."""
+    text = scenario.resolve("paper-vehicle").read_text()
+    text = text.replace("in_carrier_mass = true", "in_carrier_mass = false")
+    f = tmp_path / "v.toml"
+    f.write_text(
+        text + '\n[[dispersions]]\npath = "bodies.payload.mass_kg"\nthree_sigma_pct = 3.0\n'
+    )
+    sc = scenario.load(f)
+    assert isinstance(sc, VehicleScenario)
+    assert "bodies.payload.mass_kg" in twostage.lower(sc)
+    # given with the parachute inside, the same dispersion is the stage's
+    g = tmp_path / "w.toml"
+    g.write_text(
+        scenario.resolve("paper-vehicle").read_text()
+        + '\n[[dispersions]]\npath = "bodies.payload.mass_kg"\nthree_sigma_pct = 3.0\n'
+    )
+    low = scenario.load(g)
+    assert isinstance(low, Scenario) and low.dispersions[-1].path == "payload.mass_kg"

@@ -88,7 +88,7 @@ def _near(a: float, b: float) -> bool:
     return abs(a - b) <= AIRFRAME_TOL_M
 
 
-def _site(sc: VehicleScenario, name: str) -> tuple[str, float, float, float] | None:
+def site_of(sc: VehicleScenario, name: str) -> tuple[str, float, float, float] | None:
     for s in sc.sites:
         if s.name == name:
             return s.body, s.x_m, s.y_m, s.z_m
@@ -99,9 +99,9 @@ def _site(sc: VehicleScenario, name: str) -> tuple[str, float, float, float] | N
     return None
 
 
-def _same_site(sc: VehicleScenario, name: str, mjcf_site: str) -> str | None:
+def same_site(sc: VehicleScenario, name: str, mjcf_site: str) -> str | None:
     """None if the vehicle's site is the MJCF's, else the reason."""
-    got, want = _site(sc, name), airframe().sites[mjcf_site]
+    got, want = site_of(sc, name), airframe().sites[mjcf_site]
     same = got is not None and got[0] == want[0]
     if not (same and all(_near(a, b) for a, b in zip(got[1:], want[1:], strict=True))):
         return (
@@ -111,7 +111,7 @@ def _same_site(sc: VehicleScenario, name: str, mjcf_site: str) -> str | None:
     return None
 
 
-def _airframe_reason(sc: VehicleScenario, booster: Body, payload: Body) -> str | None:
+def airframe_reason(sc: VehicleScenario, booster: Body, payload: Body) -> str | None:
     a = airframe()
     gb, gp = booster.geometry, payload.geometry
     if gb is None or gp is None:

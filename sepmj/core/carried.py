@@ -6,7 +6,8 @@ the structure's mass, the shift of its CG along the axis, and its inertia about
 its own CG by the parallel-axis theorem. The parachute is a point mass on the
 axis, so only the transverse moments change. It is the one formula: the paper
 engine (`sepmj.sim.model.split_payload`) and the vehicle engine
-(`structures`, for a parachute with `in_carrier_mass`) both call it.
+(`structures`, for a parachute with `in_carrier_mass`) both call it;
+`combine` is its inverse (`sepmj.core.twostage`, for a payload given without).
 """
 
 from __future__ import annotations
@@ -38,6 +39,31 @@ def split(
     transverse = chute_kg * stowage_x_m**2 + ms * xs**2
     ixx, iyy, izz = inertia
     return ms, xs, (ixx, iyy - transverse, izz - transverse)
+
+
+def combine(
+    mass_kg: float,
+    x_cg_m: float,
+    inertia: tuple[float, float, float],
+    chute_kg: float,
+    stowage_station_m: float,
+) -> tuple[float, float, tuple[float, float, float]]:
+    """The stage's mass properties, given the structure's and the stowed chute's:
+    the inverse of `split` (exact to round-off).
+
+    Args:
+        mass_kg, x_cg_m, inertia: the structure's mass kg, CG station m (aft of
+            the forward end) and (Ixx, Iyy, Izz) about its CG, kg m^2.
+        chute_kg: parachute and bag mass, kg.
+        stowage_station_m: the stowage point's station on the axis, m.
+
+    Returns:
+        (mass kg, CG station m, (Ixx, Iyy, Izz) about the stage CG kg m^2).
+    """
+    m = mass_kg + chute_kg
+    x = (mass_kg * x_cg_m + chute_kg * stowage_station_m) / m
+    shift = chute_kg * (stowage_station_m - x) ** 2 + mass_kg * (x_cg_m - x) ** 2
+    return m, x, (inertia[0], inertia[1] + shift, inertia[2] + shift)
 
 
 def structures(sc: VehicleScenario) -> VehicleScenario:

@@ -1,6 +1,6 @@
 """Which engine flies a vehicle scenario, and the two-stage engine's form of it.
 
-sepmj has two engines (`docs/explanation/architecture.md`):
+sepmj has two engines (docs/explanation/vehicles.md, "Which engine flies it"):
 
 * the general one (`sepmj.sim.nbody`) flies any vehicle;
 * the two-stage one (`sepmj.sim.engine`) flies a booster, a payload and a
@@ -12,8 +12,8 @@ A vehicle that the two-stage engine can fly exactly (`lower`) is flown by it,
 unless its `integration.engine` says "general": a vehicle written in the vehicle
 format then gives the same numbers, bit for bit, as the same vehicle in the
 booster / payload format. `lower` returns the booster / payload `Scenario`, or
-the reason the vehicle is outside the two-stage engine, which `sepmj check`
-prints.
+the reason the vehicle is outside the two-stage engine, which
+`integration.engine = "two-stage"` reports as bad input.
 
 What the two-stage engine flies (each is a reason when it fails):
 
@@ -34,13 +34,14 @@ from __future__ import annotations
 
 import dataclasses
 
+from sepmj.core import carried
 from sepmj.core.airframe import (  # noqa: F401  (airframe: re-exported)
     BOOSTER,
     PAYLOAD,
-    _airframe_reason,
-    _same_site,
-    _site,
     airframe,
+    airframe_reason,
+    same_site,
+    site_of,
 )
 from sepmj.core.errors import ScenarioError
 from sepmj.core.schema import (
@@ -55,9 +56,9 @@ from sepmj.core.schema import Parachute as PaperParachute
 from sepmj.core.schema import Spring as PaperSpring
 from sepmj.core.twostage_paths import (  # noqa: F401  (vehicle_path: re-exported)
     PATHS,
-    _map_path,
-    _path_map,
+    two_stage_path,
     vehicle_path,
+    vehicle_to_two_stage,
 )
 from sepmj.core.validation import validate
 from sepmj.core.vschema import Body, VehicleScenario
@@ -99,7 +100,7 @@ def lower(sc: VehicleScenario) -> Scenario | str:
             "and one pair, and no joint"
         )
     booster, payload, chute = sc.body(BOOSTER), sc.body(PAYLOAD), three[0]
-    reason = _airframe_reason(sc, booster, payload)
+    reason = airframe_reason(sc, booster, payload)
     if reason:
         return reason
     weld, spring, thr, para, pair = (
@@ -112,15 +113,15 @@ def lower(sc: VehicleScenario) -> Scenario | str:
             f"weld '{weld.name}' releases at {weld.release_time_s:g} s: the two-stage engine's "
             "times count from the release, the vehicle format's from the run's start"
         )
-    seats = {_site(sc, spring.site_a)[0]: spring.site_a, _site(sc, spring.site_b)[0]: spring.site_b}
+    seats = {site_of(sc, s)[0]: s for s in (spring.site_a, spring.site_b)}
     if set(seats) != {BOOSTER, PAYLOAD}:
         return f"spring '{spring.name}' is not between booster and payload"
     checks = [
-        _same_site(sc, seats[BOOSTER], "booster_spring_seat"),
-        _same_site(sc, seats[PAYLOAD], "payload_spring_seat"),
-        _same_site(sc, thr.site, "booster_base"),
-        _same_site(sc, para.stowage_site, "payload_chute_stowage"),
-        _same_site(sc, para.attach_site, "payload_riser_attach"),
+        same_site(sc, seats[BOOSTER], "booster_spring_seat"),
+        same_site(sc, seats[PAYLOAD], "payload_spring_seat"),
+        same_site(sc, thr.site, "booster_base"),
+        same_site(sc, para.stowage_site, "payload_chute_stowage"),
+        same_site(sc, para.attach_site, "payload_riser_attach"),
     ]
     reason = next((c for c in checks if c), None)
     if reason:
@@ -144,29 +145,28 @@ def lower(sc: VehicleScenario) -> Scenario | str:
             return a
     names = {"chute": chute.name, "spring": spring.name, "thruster": thr.name,
              "parachute": para.name}  # fmt: skip
-    mapping = _path_map(names)
+    mapping = vehicle_to_two_stage(names, para.in_carrier_mass)
     disp = []
     for d in sc.dispersions:
-        p = _map_path(d.path, mapping, pair.name)
+        p = two_stage_path(d.path, mapping, pair.name)
         if p is None:
             return f"dispersion of '{d.path}' has no two-stage counterpart"
         disp.append(dataclasses.replace(d, path=p))
     corr = []
     for c in sc.correlations:
-        a, b = _map_path(c.a, mapping, pair.name), _map_path(c.b, mapping, pair.name)
+        a, b = two_stage_path(c.a, mapping, pair.name), two_stage_path(c.b, mapping, pair.name)
         if a is None or b is None:
             return f"correlation of '{c.a}' and '{c.b}' has no two-stage counterpart"
         corr.append(dataclasses.replace(c, a=a, b=b))
-    stow = _site(sc, para.stowage_site)[1]
+    stow = site_of(sc, para.stowage_site)[1]
     if para.in_carrier_mass:  # given with the parachute inside, as the two-stage engine takes it
         m_p, x_cg = payload.mass_kg, payload.x_cg_m
         inertia = (payload.ixx_kg_m2, payload.iyy_kg_m2, payload.izz_kg_m2)
     else:  # the structure and the stowed parachute, as one stage (exact to round-off)
-        m_c = chute.mass_kg
-        m_p = payload.mass_kg + m_c
-        x_cg = (payload.mass_kg * payload.x_cg_m + m_c * stow) / m_p
-        shift = m_c * (stow - x_cg) ** 2 + payload.mass_kg * (payload.x_cg_m - x_cg) ** 2
-        inertia = (payload.ixx_kg_m2, payload.iyy_kg_m2 + shift, payload.izz_kg_m2 + shift)
+        m_p, x_cg, inertia = carried.combine(
+            payload.mass_kg, payload.x_cg_m,
+            (payload.ixx_kg_m2, payload.iyy_kg_m2, payload.izz_kg_m2), chute.mass_kg, stow,
+        )  # fmt: skip
     safe = pair.safe_distance_m or sc.analysis.safe_distance_m
     t_rel = weld.release_time_s
     return Scenario(

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from sepmj.core.vschema import VehicleScenario
 
-# Vehicle path ({name} placeholders filled in by `_path_map`) -> two-stage path.
+# Vehicle path ({name} placeholders filled in by `vehicle_to_two_stage`) -> two-stage path.
 PATHS = (
     ("bodies.booster.", "booster.", ("mass_kg", "x_cg_m", "ixx_kg_m2", "iyy_kg_m2", "izz_kg_m2")),
     ("bodies.payload.", "payload.", ("mass_kg", "x_cg_m", "ixx_kg_m2", "iyy_kg_m2", "izz_kg_m2")),
@@ -41,14 +41,28 @@ PATHS = (
 )
 
 
-def _path_map(names: dict[str, str]) -> dict[str, str]:
+# Vehicle paths that say the same as their two-stage ones only when the payload
+# is given with its parachute inside (`in_carrier_mass`): otherwise the stage's
+# mass properties are the structure's and the parachute's combined, and a
+# dispersion of either (a percentage of its own nominal) has no counterpart.
+CARRIED = ("bodies.payload.", "bodies.{chute}.")
+
+
+def vehicle_to_two_stage(names: dict[str, str], in_carrier_mass: bool) -> dict[str, str]:
+    """Vehicle path -> two-stage path of every `PATHS` entry, with the vehicle's
+    names ("chute", "spring", "thruster", "parachute") filled in."""
     out = {}
+    carried = tuple(c.format(**names) for c in CARRIED)
     for v, p, fields in PATHS:
-        out.update({v.format(**names) + f: p + f for f in fields})
+        v = v.format(**names)
+        if not in_carrier_mass and v.startswith(carried) and ".aero." not in v:
+            continue
+        out.update({v + f: p + f for f in fields})
     return out
 
 
-def _map_path(path: str, mapping: dict[str, str], pair: str) -> str | None:
+def two_stage_path(path: str, mapping: dict[str, str], pair: str) -> str | None:
+    """The two-stage path of a vehicle's dispersed or correlated path, or None."""
     if path in mapping:
         return mapping[path]
     if path.startswith(("separation.", "analysis.")) and path != "analysis.safe_distance_m":
