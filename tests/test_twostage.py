@@ -211,3 +211,12 @@ def test_a_structure_s_dispersion_has_no_two_stage_counterpart(tmp_path):
     )
     low = scenario.load(g)
     assert isinstance(low, Scenario) and low.dispersions[-1].path == "payload.mass_kg"
+
+
+def test_a_parachute_stowed_at_a_default_site():
+    """Stowed at the carrier's CG (its default site payload_cg): nothing to shift."""
+    sets = ['parachutes.parachute.stowage_site="payload_cg"', "integration.engine=general"]
+    sc = scenario.load("paper-vehicle", sets)
+    flown = carried.structures(sc).body("payload")
+    assert flown.mass_kg == 215.0 and flown.x_cg_m == sc.body("payload").x_cg_m
+    assert flown.iyy_kg_m2 == sc.body("payload").iyy_kg_m2

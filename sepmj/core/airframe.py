@@ -14,7 +14,7 @@ from functools import cache
 
 from sepmj.core.paths import mjcf_dir
 from sepmj.core.vschema import Body, VehicleScenario
-from sepmj.core.vvalidate import default_sites
+from sepmj.core.vsites import site_of
 
 # The two-stage engine's airframe is mjcf/vehicle.xml's; a vehicle's geometry is
 # that airframe when every dimension agrees to 1 nm (decimal numbers in two files
@@ -86,17 +86,6 @@ def airframe() -> Airframe:
 
 def _near(a: float, b: float) -> bool:
     return abs(a - b) <= AIRFRAME_TOL_M
-
-
-def site_of(sc: VehicleScenario, name: str) -> tuple[str, float, float, float] | None:
-    for s in sc.sites:
-        if s.name == name:
-            return s.body, s.x_m, s.y_m, s.z_m
-    for b in sc.bodies:
-        d = default_sites(b)
-        if name in d:
-            return (b.name, *d[name])
-    return None
 
 
 def same_site(sc: VehicleScenario, name: str, mjcf_site: str) -> str | None:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 
 from sepmj.core.vschema import VehicleScenario
+from sepmj.core.vsites import site_of
 
 
 def split(
@@ -71,12 +72,11 @@ def structures(sc: VehicleScenario) -> VehicleScenario:
     alone: its mass, CG station and inertia less the stowed parachute's, which
     the vehicle engine carries as a body of its own. sc itself if none is."""
     bodies = {b.name: b for b in sc.bodies}
-    sites = {s.name: s for s in sc.sites}
     for p in sc.parachutes:
         if not p.in_carrier_mass:
             continue
         c = bodies[p.carrier]
-        stow_station = sites[p.stowage_site].x_m
+        stow_station = site_of(sc, p.stowage_site)[1]
         ms, xs, inertia = split(
             c.mass_kg,
             (c.ixx_kg_m2, c.iyy_kg_m2, c.izz_kg_m2),

@@ -180,11 +180,12 @@ def _check_in_carrier_mass(sc, p, names, fname) -> None:
     (`sepmj.core.carried`): on its axis, heavier than it, and with a positive
     inertia left once it is taken out."""
     from sepmj.core.carried import split
+    from sepmj.core.vsites import site_of
 
     key = f"parachutes.{p.name}.in_carrier_mass"
     c = sc.bodies[names[p.carrier]]
-    stow = next(s for s in sc.sites if s.name == p.stowage_site)
-    if c.dof != 6 or c.y_cg_m or c.z_cg_m or stow.y_m or stow.z_m:
+    _, stow_x, stow_y, stow_z = site_of(sc, p.stowage_site)
+    if c.dof != 6 or c.y_cg_m or c.z_cg_m or stow_y or stow_z:
         raise ScenarioError(
             fname, key,
             f"needs '{p.carrier}' 6-DOF with its CG and the stowage site "
@@ -192,13 +193,13 @@ def _check_in_carrier_mass(sc, p, names, fname) -> None:
         )  # fmt: skip
     m_c = sc.bodies[names[p.body]].mass_kg
     ms, _, inertia = split(
-        c.mass_kg, (c.ixx_kg_m2, c.iyy_kg_m2, c.izz_kg_m2), m_c, c.x_cg_m - stow.x_m
+        c.mass_kg, (c.ixx_kg_m2, c.iyy_kg_m2, c.izz_kg_m2), m_c, c.x_cg_m - stow_x
     )
     if not ms > 0 or min(inertia) <= 0:
         raise ScenarioError(
             fname, key,
             f"'{p.carrier}' ({c.mass_kg} kg, Iyy {c.iyy_kg_m2} kg m^2) cannot hold "
-            f"'{p.body}' ({m_c} kg at station {stow.x_m} m): its structure would have "
+            f"'{p.body}' ({m_c} kg at station {stow_x} m): its structure would have "
             "no mass or a negative inertia left",
         )  # fmt: skip
 

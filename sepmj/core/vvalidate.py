@@ -30,6 +30,7 @@ from sepmj.core.vmechanisms import (
     _validate_parachutes,
 )
 from sepmj.core.vschema import NOSES, RATES_WRT, SHAPES, Body, VehicleScenario
+from sepmj.core.vsites import default_sites, site_of  # noqa: F401  (re-exported)
 
 # A site or CG may sit this far outside its body's outline (a spring seat on a
 # face, a CG on a thin shell's midline): about a wall's thickness, m.
@@ -40,17 +41,6 @@ OUTLINE_SLACK_M = 0.05
 # where there is air; without air, any height from -1 km.
 GEODETIC_ALT_MIN_M = -1000.0
 GEODETIC_ALT_MAX_AIR_M = 86000.0
-
-
-def default_sites(b: Body) -> dict[str, tuple[float, float, float]]:
-    """The sites every body has: NAME_nose (its forward end), NAME_base (its aft
-    end) and NAME_cg, as (station, y, z), m."""
-    length = b.geometry.length_m if b.geometry is not None else 0.0
-    return {
-        f"{b.name}_nose": (0.0, 0.0, 0.0),
-        f"{b.name}_base": (length, 0.0, 0.0),
-        f"{b.name}_cg": (b.x_cg_m, b.y_cg_m, b.z_cg_m),
-    }
 
 
 def on_body(b: Body, station_m: float, y_m: float, z_m: float) -> bool:

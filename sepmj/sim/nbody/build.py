@@ -23,7 +23,7 @@ import mujoco
 import numpy as np
 
 from sepmj.core.vschema import Body, Geometry, VehicleScenario
-from sepmj.core.vvalidate import default_sites
+from sepmj.core.vsites import default_sites
 
 # Contact and distance: every collision geom collides with every other (the
 # bodies are all children of the world, so none is excluded as a parent).
