@@ -222,7 +222,7 @@ def check(scenario: AnyScenario) -> AnyScenario:
                 if not any(_key(o) == k or _key(o).startswith(k + ".") for k, _ in changes)
             ]
             if origin.vehicle_format:  # its two-stage form: the changes in the vehicle's paths
-                changes = _vehicle_changes(origin, changes)
+                changes = _vehicle_changes(scenario, changes)
             extra = [f"{k}={toml_value(v, k)}" for k, v in changes]
             return scn.load(origin.file, [*keep, *extra])
     try:
@@ -232,12 +232,12 @@ def check(scenario: AnyScenario) -> AnyScenario:
     return dataclasses.replace(sc, origin=origin)
 
 
-def _vehicle_changes(origin, changes: list[tuple[str, Any]]) -> list[tuple[str, Any]]:
-    """Changes to a vehicle's two-stage form (`sepmj.core.twostage`), in the
+def _vehicle_changes(sc: Scenario, changes: list[tuple[str, Any]]) -> list[tuple[str, Any]]:
+    """Changes to a vehicle's two-stage form sc (`sepmj.core.twostage`), in the
     vehicle file's own paths; a ScenarioError for one it has no path for."""
     from sepmj.core import twostage
 
-    vsc = scn.load(origin.file, [*origin.overrides, "integration.engine=general"])
+    origin, vsc = sc.origin, scn.vehicle_form(sc)
     out = []
     for k, v in changes:
         back = twostage.vehicle_path(k, vsc)

@@ -143,6 +143,15 @@ def load(path: str | Path | None = None, overrides: typing.Sequence[str] = ()) -
     return dataclasses.replace(sc, origin=origin)
 
 
+def vehicle_form(sc):
+    """The vehicle scenario of a vehicle loaded in its two-stage form
+    (`Origin.vehicle_format`, `sepmj.core.twostage`): its file and overrides
+    loaded for the general engine; any other scenario itself."""
+    if not getattr(sc.origin, "vehicle_format", False):
+        return sc
+    return load(sc.origin.file, [*sc.origin.overrides, "integration.engine=general"])
+
+
 AERO_STAGES = ("booster", "payload")
 _AERO_TABLE_KEYS = ("mach", "alpha_deg", "ca", "cn", "cm", "cmq", "clp", "cl0")
 

@@ -138,7 +138,7 @@ def parse_grid(items: Sequence[str], sc=None) -> tuple[Axis, ...]:
     if is_vehicle(sc) or _vehicle_file(sc):
         from sepmj.core import vpaths
 
-        numeric = vpaths.scalar_paths(_vehicle_form(sc))
+        numeric = vpaths.scalar_paths(scn.vehicle_form(sc))
     else:
         numeric = scn.scalar_paths()
     axes: list[Axis] = []
@@ -175,13 +175,6 @@ def _vehicle_file(sc) -> bool:
     """Whether sc is a vehicle in its two-stage form (`sepmj.core.twostage`):
     its keys, and a sweep's grid, are the vehicle file's."""
     return sc is not None and getattr(sc.origin, "vehicle_format", False)
-
-
-def _vehicle_form(sc):
-    """The vehicle scenario itself of sc (sc, or the file of its two-stage form)."""
-    if not _vehicle_file(sc):
-        return sc
-    return scn.load(sc.origin.file, [*sc.origin.overrides, "integration.engine=general"])
 
 
 def point_dir(out: Path, k: int) -> Path:
@@ -232,7 +225,7 @@ def check_new(
     if _vehicle_file(base):  # the grid is in the vehicle's paths
         from sepmj.core import twostage
 
-        fixed = {twostage.vehicle_path(p, _vehicle_form(base)) for p in fixed}
+        fixed = {twostage.vehicle_path(p, scn.vehicle_form(base)) for p in fixed}
     for a in cfg.axes:
         if a.key in fixed:
             raise SepmjError(
@@ -247,10 +240,14 @@ def check_new(
             if type(point) is not type(base):  # one engine flies every point
                 from sepmj.core import twostage
 
-                why = twostage.lower(point) if is_vehicle(point) else "it is inside it"
+                def engine(sc) -> str:
+                    return "general" if is_vehicle(sc) else "two-stage"
+
+                why = twostage.lower(point if is_vehicle(point) else base)
                 raise SepmjError(
-                    "the base scenario is flown by the two-stage engine and this point is "
-                    f"not ({why}); sweep on one engine: --set integration.engine=general"
+                    f"this point is flown by the {engine(point)} engine and the base scenario "
+                    f"by the {engine(base)} one ({why}); sweep on one engine: "
+                    "--set integration.engine=general"
                 )
             build(point)
         except SepmjError as e:
