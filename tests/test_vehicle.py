@@ -360,23 +360,24 @@ start_time_s = 0.1
 EXP_THRUSTER_DV_ABS = 0.012
 
 
-def test_exponential_thruster_impulse(tmp_path):
+def _retro(tmp_path, law: str):
+    """The two-body spring case with a retro-rocket on the lower body, of law (TOML)."""
     f = tmp_path / "t.toml"
     f.write_text(
         SPRING
-        + """
-[[thrusters]]
-name = "retro"
-body = "lower"
-site = "lower_base"
-direction = [-1.0, 0.0, 0.0]
-level_n = 1000.0
-tail_off_start_s = 0.1
-tail_off_time_constant_s = 0.2
-cutoff_time_s = 0.5
-start_time_s = 0.1
-"""
+        + '\n[[thrusters]]\nname = "retro"\nbody = "lower"\nsite = "lower_base"\n'
+        + "direction = [-1.0, 0.0, 0.0]\n"
+        + law
     )
+    return f
+
+
+def test_exponential_thruster_impulse(tmp_path):
+    law = (
+        "level_n = 1000.0\ntail_off_start_s = 0.1\ntail_off_time_constant_s = 0.2\n"
+        "cutoff_time_s = 0.5\nstart_time_s = 0.1\n"
+    )
+    f = _retro(tmp_path, law)
     sets = ["springs.s1.stiffness_n_m=1e-6", "analysis.end_after_release_s=0.7",
             "analysis.times_after_release_s=[0.7]", "integration.timestep_s=0.001"]  # fmt: skip
     sc = scenario.load(f, sets)
@@ -389,19 +390,7 @@ start_time_s = 0.1
 
 
 def test_a_thruster_has_one_law(tmp_path):
-    f = tmp_path / "t.toml"
-    f.write_text(
-        SPRING
-        + """
-[[thrusters]]
-name = "retro"
-body = "lower"
-site = "lower_base"
-time_s = [0.0, 0.5]
-thrust_n = [10.0, 10.0]
-level_n = 1000.0
-"""
-    )
+    f = _retro(tmp_path, "time_s = [0.0, 0.5]\nthrust_n = [10.0, 10.0]\nlevel_n = 1000.0\n")
     with pytest.raises(ScenarioError) as e:
         scenario.load(f)
     assert e.value.key == "thrusters.retro.level_n" and "one law" in e.value.reason
