@@ -217,6 +217,10 @@ def monte_carlo(
         st = json.loads((d / store.STATS).read_text())
         with np.load(d / store.SAMPLES_NPZ) as z:
             samples = {k: z[k] for k in z.files}
+    except SepmjError as e:
+        if not temporary:
+            raise
+        raise SepmjError(without_resume_hint(str(e), d)) from e.__cause__
     finally:
         if temporary:
             shutil.rmtree(d, ignore_errors=True)
@@ -229,6 +233,19 @@ def monte_carlo(
         table=stats_table(st),
         p_unsafe=_p_unsafe(st),
         out=None if temporary else d,
+    )
+
+
+def without_resume_hint(message: str, out: Path) -> str:
+    """message without its advice to resume `out` (`sepmj mc --resume OUT`), for a
+    campaign in a temporary directory, which is removed: it says how to keep one."""
+    import re
+
+    advice = r"[;,:]?\s*(finished chunks are kept|resume it):\s*sepmj mc --resume "
+    bare = re.sub(advice + re.escape(str(out)), "", message)
+    return (
+        f"{bare}; the campaign ran in a temporary directory, now removed (pass out=DIR "
+        "to keep its finished chunks and resume it with `sepmj mc --resume DIR`)"
     )
 
 

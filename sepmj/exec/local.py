@@ -9,12 +9,12 @@ another's for the GIL.
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import os
 import signal
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 
 from sepmj.exec import worker
+from sepmj.exec.cleanspawn import CleanSpawnContext
 
 
 class InProcessExecutor(Executor):
@@ -74,12 +74,16 @@ def _pool_init(counter, stop) -> None:
 class ProcessExecutor(ProcessPoolExecutor):
     """A pool of `workers` spawned processes sharing a step counter and a stop flag.
 
+    The processes do not import the caller's `__main__` (`CleanSpawnContext`), so
+    a script without an `if __name__ == "__main__":` guard, `python -c` and a
+    notebook run a campaign as a guarded script does.
+
     Args:
         workers: processes (>= 1).
     """
 
     def __init__(self, workers: int) -> None:
-        ctx = mp.get_context("spawn")
+        ctx = CleanSpawnContext()
         self._counter, self._stop = ctx.Value("q", 0), ctx.Value("b", 0)
         # two tasks per worker in flight: a worker never waits for the next task
         self.window = 2 * workers
