@@ -175,6 +175,22 @@ def simulate(scenario: AnyScenario | str | Path | None = None) -> SimulationResu
     return run_simulation(resolve_scenario(scenario))
 
 
+def with_engine(s: dict, sc) -> dict:
+    """summary s with `engine` (which flew the run) after its description, and
+    `engine_note` when the scenario's overrides moved it (`sepmj.api.engines`)."""
+    from sepmj.api.engines import engine_change, engine_name
+
+    out: dict = {}
+    for k, v in s.items():
+        out[k] = v
+        if k == "description":
+            out["engine"] = engine_name(sc)
+            note = engine_change(sc)
+            if note:
+                out["engine_note"] = note
+    return out
+
+
 def run_simulation(
     sc: AnyScenario, inputs: Mapping[str, np.ndarray] | None = None
 ) -> SimulationResult:
@@ -191,7 +207,7 @@ def run_simulation(
 
     eng = engine.Engine(sc, 1, inputs or {}, nthread=1)
     res = eng.run(trace=True)
-    s = summary.summarize(res, sc)
+    s = with_engine(summary.summarize(res, sc), sc)
     tr = res.trace.arrays()
     t = tr.pop("t_s")
     series: dict[str, np.ndarray] = {"t_s": t}
@@ -232,7 +248,7 @@ def _vehicle(sc, inputs) -> SimulationResult:
     from sepmj.views import vsummary
 
     res = VehicleEngine(sc, 1, inputs or {}).run(trace=True)
-    s = vsummary.summarize(res)
+    s = with_engine(vsummary.summarize(res), sc)
     tr = res.trace
     t = tr["t_s"][:, 0]
     series: dict[str, np.ndarray] = {"t_s": t}

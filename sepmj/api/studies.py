@@ -218,9 +218,10 @@ def monte_carlo(
         with np.load(d / store.SAMPLES_NPZ) as z:
             samples = {k: z[k] for k in z.files}
     except SepmjError as e:
-        if not temporary:
+        bare = without_resume_hint(str(e), d) if temporary else str(e)
+        if bare == str(e):
             raise
-        raise SepmjError(without_resume_hint(str(e), d)) from e.__cause__
+        raise SepmjError(bare) from e.__cause__
     finally:
         if temporary:
             shutil.rmtree(d, ignore_errors=True)
@@ -238,11 +239,14 @@ def monte_carlo(
 
 def without_resume_hint(message: str, out: Path) -> str:
     """message without its advice to resume `out` (`sepmj mc --resume OUT`), for a
-    campaign in a temporary directory, which is removed: it says how to keep one."""
+    campaign in a temporary directory, which is removed: it says how to keep one
+    instead (message itself when it gives no such advice)."""
     import re
 
     advice = r"[;,:]?\s*(finished chunks are kept|resume it):\s*sepmj mc --resume "
     bare = re.sub(advice + re.escape(str(out)), "", message)
+    if bare == message:  # no such advice
+        return message
     return (
         f"{bare}; the campaign ran in a temporary directory, now removed (pass out=DIR "
         "to keep its finished chunks and resume it with `sepmj mc --resume DIR`)"

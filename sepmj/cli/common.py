@@ -17,6 +17,27 @@ DEFAULT_MC_OUT = "sepmj-mc"
 DEFAULT_SWEEP_OUT = "sepmj-sweep"
 
 
+def engine_notice(sc):
+    """Print on stderr the notice of `sepmj.api.engines.engine_change` when sc's
+    overrides move it to another engine than its file alone; returns sc."""
+    import sys
+
+    from sepmj.api.engines import engine_change
+
+    note = engine_change(sc)
+    if note:
+        print(f"sepmj: note: {note}", file=sys.stderr)
+    return sc
+
+
+def load_scenario(args: argparse.Namespace):
+    """The scenario of SCENARIO with the --set overrides (`scenario.load`), after
+    `engine_notice`."""
+    from sepmj.core import scenario
+
+    return engine_notice(scenario.load(args.scenario, args.set))
+
+
 def check_writable(out: Path) -> None:
     """Fail early, before any work, if `out` cannot become a writable directory."""
     if out.exists() and not out.is_dir():
@@ -66,12 +87,14 @@ def replay(args: argparse.Namespace):
     sc = store.campaign_scenario(src, cfg)
     table = store.load_samples(src)
     is_vehicle = vehicle.is_vehicle(sc)
+    chosen = None
     if args.worst and is_vehicle:  # the good sample with the smallest clearance of any pair
-        ok = ~table["failed"].astype(bool)
-        c = np.where(ok, table["any.min_clearance_m"], np.inf)
-        k = int(table["index"][int(np.argmin(c))]) if ok.any() else None
-        if k is None:
+        from sepmj.views.vcampaign_record import worst_sample
+
+        w = worst_sample(table)
+        if w is None:
             raise SepmjError(f"{src}: every sample failed; no worst-clearance sample")
+        k, chosen = w.index, w.as_dict()
     elif args.worst:
         k = mcstats.worst_sample(table)
         if k is None:
@@ -83,8 +106,8 @@ def replay(args: argparse.Namespace):
     params = uncertainty.resolve(sc)
     x = table["inputs"][k]
     ov = {q.path: np.array([x[i]]) for i, q in enumerate(params)}
-    if is_vehicle:
-        return sc, ov, k, None
+    if is_vehicle:  # stored: how --worst chose the sample
+        return sc, ov, k, None if chosen is None else {"worst": chosen}
     return (
         sc,
         ov,
@@ -261,7 +284,9 @@ def sample_args(p: argparse.ArgumentParser, verb: str) -> None:
     p.add_argument(
         "--worst",
         action="store_true",
-        help=f"{verb} the sample with the smallest clearance after the spring stroke",
+        help=f"{verb} the sample with the smallest clearance after the spring stroke (a "
+        "vehicle campaign: the smallest minimum clearance of any pair, failed samples left "
+        "out; summary.json's replay.worst says which value chose it and how many share it)",
     )
     p.add_argument(
         "--design-point",
@@ -274,7 +299,6 @@ def sample_args(p: argparse.ArgumentParser, verb: str) -> None:
 def run_inputs(args: argparse.Namespace):
     """Scenario, per-world overrides, sample index and stored outputs of a run:
     the scenario (with --set), or one campaign sample (--from)."""
-    from sepmj.core import scenario
 
     if STRICT_TABLES_SET in args.set and (args.from_dir or getattr(args, "design_point", False)):
         # a replay takes no --set, but may be strict: its scenario, made strict
@@ -298,7 +322,7 @@ def run_inputs(args: argparse.Namespace):
         return replay(args)
     if args.sample is not None or args.worst:
         raise SepmjError("--sample and --worst need --from MC_DIR")
-    return scenario.load(args.scenario, args.set), {}, None, None
+    return load_scenario(args), {}, None, None
 
 
 def common_args(p: argparse.ArgumentParser, out_default: str) -> None:

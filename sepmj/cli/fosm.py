@@ -11,6 +11,7 @@ from sepmj.cli.common import (
     Staging,
     check_writable,
     common_args,
+    load_scenario,
     print_stats,
     table_warnings,
 )
@@ -31,10 +32,9 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from sepmj import api
-    from sepmj.core import scenario
     from sepmj.views import uqplots
 
-    sc = scenario.load(args.scenario, args.set)
+    sc = load_scenario(args)
     out = Path(args.out)
     check_writable(out)
     st = api.fosm(sc, threads=args.threads).stats

@@ -14,6 +14,7 @@ from sepmj.cli.common import (
     check_writable,
     cluster_args,
     common_args,
+    load_scenario,
     open_cluster,
     print_stats,
     table_warnings,
@@ -103,7 +104,6 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from sepmj.api.studies import run_campaign
-    from sepmj.core import scenario
     from sepmj.sim.tablerange import TablesOutsideGrid
     from sepmj.uq import runner, store, vehicle
     from sepmj.views import uqplots
@@ -122,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
         cfg = store.CampaignConfig.load(out)
         is_vehicle = vehicle.is_vehicle(store.campaign_scenario(out, cfg))
     else:
-        base = scenario.load(args.scenario, args.set)
+        base = load_scenario(args)
         is_vehicle = vehicle.is_vehicle(base)
         u = base.uncertainty
         out = Path(args.out)
@@ -139,11 +139,6 @@ def run(args: argparse.Namespace) -> int:
     progress = not (args.no_progress or args.quiet)
     from sepmj.views import live
 
-    if is_vehicle and (args.rrd or live.wanted(args)):
-        raise SepmjError(
-            "--rrd and the live viewer draw the paper case's campaign; a vehicle's campaign "
-            "writes samples.npz, samples.csv and stats.json (per pair)"
-        )
     existed = out.exists()
     try:
         # Connect first: an unreachable scheduler must leave nothing behind.
@@ -190,9 +185,11 @@ def run(args: argparse.Namespace) -> int:
     rrd = bool(args.rrd or live.wanted(args))
     if rrd:
         from sepmj.views.campaign_record import write_campaign_recording
+        from sepmj.views.vcampaign_record import write_vehicle_campaign_recording
 
         sinks = live.live_sinks(args)
-        write_campaign_recording(out / "campaign.rrd", out, sinks=sinks)
+        write = write_vehicle_campaign_recording if is_vehicle else write_campaign_recording
+        write(out / "campaign.rrd", out, sinks=sinks)
     st = json.loads((out / "stats.json").read_text())
     for line in table_warnings(st):
         print(line, file=sys.stderr)

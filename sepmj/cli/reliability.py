@@ -9,7 +9,14 @@ import shutil
 from pathlib import Path
 
 from sepmj.api.risk import DEFAULT_IS_RUNS, RARE
-from sepmj.cli.common import Staging, check_writable, cluster_args, common_args, open_cluster
+from sepmj.cli.common import (
+    Staging,
+    check_writable,
+    cluster_args,
+    common_args,
+    load_scenario,
+    open_cluster,
+)
 from sepmj.core.files import SCENARIO_COPY
 
 DEFAULT_RELIABILITY_OUT = "sepmj-reliability"
@@ -93,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
     from sepmj.core import scenario
 
     check_options(args)
-    sc = scenario.load(args.scenario, args.set)
+    sc = load_scenario(args)
     out = Path(args.out)
     check_writable(out)
     with open_cluster(args) as client:

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from sepmj.cli.common import Staging, check_writable, common_args
+from sepmj.cli.common import Staging, check_writable, common_args, load_scenario
 
 DEFAULT_SENSITIVITY_OUT = "sepmj-sensitivity"
 
@@ -49,10 +49,9 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from sepmj import api
-    from sepmj.core import scenario
     from sepmj.views import sensitivityplots
 
-    sc = scenario.load(args.scenario, args.set)
+    sc = load_scenario(args)
     out = Path(args.out)
     check_writable(out)
     res = api.sensitivity(

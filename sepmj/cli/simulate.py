@@ -75,7 +75,7 @@ def _run(args: argparse.Namespace, live) -> int:
     from sepmj.core.vschema import VehicleScenario
 
     if isinstance(sc, VehicleScenario):
-        return _run_vehicle(args, sc, out, ov, k)
+        return _run_vehicle(args, sc, out, live, ov, k, stored)
     sinks = live.live_sinks(args)
     sim = run_simulation(sc, ov)  # what sepmj.simulate() runs
     res, vehicle = sim.run, sim.model
@@ -135,13 +135,18 @@ def _run(args: argparse.Namespace, live) -> int:
     return 1 if res.failed[0] else 0
 
 
-def _run_vehicle(args: argparse.Namespace, sc, out: Path, ov=None, k=None) -> int:
+def _run_vehicle(
+    args: argparse.Namespace, sc, out: Path, live, ov=None, k=None, stored=None
+) -> int:
     """A vehicle scenario: summary.json, trajectory.csv, vehicle.xml, the recording
-    and the figures (`sepmj.views.vsummary`, `trajectory`, `vehicle_record`,
-    `vehicle_plots`). ov: a campaign sample's or design point's inputs (--from)."""
+    (with --frames, a rendered key frame per event; the live options as the paper
+    format's) and the figures (`sepmj.views.vsummary`, `trajectory`,
+    `vehicle_record`, `vehicle_plots`). ov: a campaign sample's or design point's
+    inputs (--from); stored: {"worst": how --worst chose sample k} or None."""
     from sepmj.api.simulation import run_simulation
     from sepmj.views import trajectory, vsummary
 
+    sinks = live.live_sinks(args)
     sim = run_simulation(sc, ov)  # what sepmj.simulate() runs
     res = sim.run
     s = dict(sim.summary)
@@ -150,27 +155,43 @@ def _run_vehicle(args: argparse.Namespace, sc, out: Path, ov=None, k=None) -> in
         s["design_point"] = {"from": str(args.from_dir), "inputs": inputs}
     elif k is not None:
         s["replay"] = {"from": str(args.from_dir), "sample": int(k), "inputs": inputs}
+        if stored and "worst" in stored:
+            w = s["replay"]["worst"] = stored["worst"]
+            if w["samples_sharing_the_value"] > 1:
+                print(
+                    f"warning: --worst: {w['samples_sharing_the_value']} good samples share "
+                    f"the smallest {w['chosen_by']} ({w['value_m']:.6g} m); replaying the "
+                    f"first, sample {k}",
+                    file=sys.stderr,
+                )
     written = ["summary.json", "trajectory.csv", "vehicle.xml"]
     with Staging(out) as tmp:
         (tmp / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
         trajectory.write_csv(res, tmp / "trajectory.csv")
         (tmp / "vehicle.xml").write_text(res.compiled.text)
-        written += _vehicle_views(res, tmp)
+        written += _vehicle_views(res, tmp, frames=args.frames, sinks=sinks)
     if not args.quiet:
         print(vsummary.format_text(s))
         print(f"  wrote {out}/: {', '.join(written)}")
+    live.finish(args, out / "separation.rrd", sinks)
     return 1 if res.failed[0] else 0
 
 
-def _vehicle_views(res, tmp: Path) -> list[str]:
-    """The recording and figures of a vehicle run; the names written."""
+def _vehicle_views(res, tmp: Path, *, frames: bool = False, sinks=()) -> list[str]:
+    """The recording (with a key frame per event if frames) and figures of a
+    vehicle run; the names written."""
     from sepmj.views import vehicle, vehicle_plots, vehicle_record
 
     model, bodies, pairs, trace, events = vehicle.from_result(res)
     safe = res.scenario.analysis.safe_distance_m
+    stills = []
+    if frames:
+        from sepmj.views.vehicle_video import key_frames
+
+        stills = key_frames(model, bodies, pairs, trace, events)
     vehicle_record.write_vehicle_recording(
         tmp / "separation.rrd", model, bodies, pairs, trace, events,
-        title=res.scenario.name, safe_distance_m=safe,
+        title=res.scenario.name, safe_distance_m=safe, frames=stills, sinks=sinks,
     )  # fmt: skip
     figs = vehicle_plots.write_vehicle_plots(
         tmp, bodies, pairs, trace, safe_distance_m=safe, title=res.scenario.name

@@ -11,6 +11,7 @@ from sepmj.cli.common import (
     check_writable,
     cluster_args,
     common_args,
+    load_scenario,
     open_cluster,
 )
 from sepmj.core.errors import SepmjError
@@ -105,12 +106,10 @@ def run(args: argparse.Namespace) -> int:
         base = sweep.point_scenario(out, sweep.SweepConfig.load(out), 0)
         cfg = None
     else:
-        from sepmj.core import scenario
-
         method = args.method or "fosm"
         if method == "fosm" and any(v is not None for v in (args.runs, args.seed, args.chunk_size)):
             raise SepmjError("--runs, --seed and --chunk-size apply to --method mc only")
-        base = scenario.load(args.scenario, args.set)
+        base = load_scenario(args)
         axes = sweep.parse_grid(args.grid, base)  # a vehicle's keys by name: bodies.NAME.FIELD
         out = Path(args.out)
         check_writable(out)

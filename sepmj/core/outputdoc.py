@@ -30,6 +30,8 @@ OUTPUTS: tuple[OutputFile, ...] = (
         {
             "scenario": "the scenario's name",
             "description": "its description",
+            "engine": "the engine that flew the run: `two-stage` or `general`",
+            "engine_note": "only when the overrides moved a vehicle-format file to the other engine than the file alone: which, and why (also printed on stderr)",
             "analysis_times[].t_after_release_s": "an analysis time",
             "analysis_times[].d_rel_m": "d_rel, CG to CG (paper Eq. 5.12), there",
             "analysis_times[].rel_pos_m.<axis>": "the payload's CG relative to the booster's, x, y, z, launch-site frame",
@@ -70,6 +72,8 @@ OUTPUTS: tuple[OutputFile, ...] = (
         {
             "scenario": "the scenario's name",
             "description": "its description",
+            "engine": "the engine that flew the run: `two-stage` or `general`",
+            "engine_note": "only when the overrides moved a vehicle-format file to the other engine than the file alone: which, and why (also printed on stderr)",
             "format": "`vehicle`",
             "earth": "the Earth model (flat or wgs84)",
             "end_s": "when the run ended, s from its start",
@@ -97,6 +101,15 @@ OUTPUTS: tuple[OutputFile, ...] = (
             "pairs[].safe_measure": "d_rel or clearance",
             "pairs[].t_reach_safe_s": "when safe_measure reached the safe distance (null: never)",
             "releases_s.<mechanism>": "each weld's, joint's and parachute's release (or ejection) time",
+            "replay.from": "`simulate --from DIR --sample K | --worst`: the campaign directory",
+            "replay.sample": "the sample's index",
+            "replay.inputs.<param>": "its inputs",
+            "replay.worst.chosen_by": "`--worst`: the samples column it chose by, `any.min_clearance_m` (each sample's smallest minimum clearance of any pair)",
+            "replay.worst.value_m": "the smallest value of that column over the good samples",
+            "replay.worst.failed_excluded": "the failed samples left out",
+            "replay.worst.samples_sharing_the_value": "how many good samples share it (more than 1: the first is replayed, with a warning)",
+            "design_point.from": "`simulate --from DIR --design-point`: the reliability directory",
+            "design_point.inputs.<param>": "the design point's inputs",
         },
     ),
     OutputFile(

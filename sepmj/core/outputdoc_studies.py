@@ -196,7 +196,9 @@ STUDY_FILES: tuple[OutputFile, ...] = (
     OutputFile(
         "campaign.rrd",
         "`sepmj record`, `sepmj mc --rrd`",
-        "The campaign's Rerun recording: envelope, trajectories, the min-clearance sample, histograms.",
+        "The campaign's Rerun recording: envelope, trajectories, the min-clearance sample, histograms "
+        "(a vehicle campaign: per pair, histograms of d_rel at each analysis time and of the minimum "
+        "clearance, the min-clearance sample and a summary).",
     ),
     OutputFile(
         "reliability.json", "`sepmj reliability`", "The rare-event probability.", dict(_RELIABILITY)

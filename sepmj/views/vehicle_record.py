@@ -112,6 +112,7 @@ def vehicle_blueprint(
     *,
     eyes: dict | None = None,
     mach: bool = False,
+    video: bool = False,
 ) -> rrb.Blueprint:
     """The viewer layout: left, the 3D scene over the events; right, d_rel with the
     safe distance, clearance, and Mach if recorded.
@@ -126,6 +127,7 @@ def vehicle_blueprint(
         eyes: "chase", "inertial" -> a `record_blueprint.Eye` for that view (see
             `view_eyes`); None or a missing key: Rerun's default eye.
         mach: add the Mach panel.
+        video: add a tab of the rendered key frames (`video/keyframe`).
     """
     eyes = eyes or {}
     ref = reference_body(bodies, pairs)
@@ -153,9 +155,10 @@ def vehicle_blueprint(
     ]
     if mach:
         plots.append(_series_view("Mach", [series_entity("mach", b) for b in bodies]))
+    stills = [rrb.Spatial2DView(name="rendered key frames", origin="video")] if video else []
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Vertical(rrb.Tabs(chase, inertial), events, row_shares=[3, 1]),
+            rrb.Vertical(rrb.Tabs(chase, inertial, *stills), events, row_shares=[3, 1]),
             rrb.Vertical(*plots),
             column_shares=[3, 2],
         ),
@@ -176,6 +179,8 @@ def write_vehicle_recording(
     title: str,
     safe_distance_m: float,
     application_id: str = "sepmj",
+    frames: Sequence[tuple[float, np.ndarray]] = (),
+    sinks: Sequence[rr.GrpcSink] = (),
 ) -> Path:
     """Write a separation of any number of bodies to an .rrd file (see the module docstring).
 
@@ -190,6 +195,10 @@ def write_vehicle_recording(
         title: the recording's name in the viewer.
         safe_distance_m: drawn as a constant line on the d_rel panel, m.
         application_id: the Rerun application id.
+        frames: rendered key frames, (time after release s, (H, W, 3) uint8) each,
+            logged as images under `video/keyframe` (`sepmj.views.vehicle_video`).
+        sinks: live Rerun sinks (a viewer over gRPC, see `sepmj.views.live`) that
+            get the same stream as the file.
 
     Returns:
         The path written, once the file is complete (flushed and closed).
@@ -209,12 +218,18 @@ def write_vehicle_recording(
     rel = pos - origin
     reach = max([body_radius_m(model, b) for b in ids] + [MIN_VIEW_M])
     eyes = view_eyes(bodies, pairs, rel, tr["quat_wxyz"], reach)
-    blueprint = vehicle_blueprint(bodies, pairs, eyes=eyes, mach="mach" in tr)
+    blueprint = vehicle_blueprint(bodies, pairs, eyes=eyes, mach="mach" in tr, video=bool(frames))
 
     rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
-    rec.save(path, default_blueprint=blueprint)
+    if sinks:
+        rec.set_sinks(rr.FileSink(path), *sinks, default_blueprint=blueprint)
+    else:
+        rec.save(path, default_blueprint=blueprint)
     try:
         rec.send_recording_name(title)
+        for t_f, img in frames:
+            rec.set_time(TIMELINE, duration=float(t_f))
+            rec.log("video/keyframe", rr.Image(img).compress(jpeg_quality=90))
         # ---------------------------------------------------- static scene
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         rec.log("world", rr.AnyValues(origin_m=origin), static=True)

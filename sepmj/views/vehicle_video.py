@@ -40,7 +40,7 @@ from sepmj.views.video.timeline import RenderSpec, frame_times
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["BG_RGB", "camera_views", "frame_samples", "render_vehicle_video"]
+__all__ = ["BG_RGB", "camera_views", "frame_samples", "key_frames", "render_vehicle_video"]
 
 BG_RGB = (34, 40, 52)  # the background, where no geom is drawn (GL clears to black)
 HEADLESS = ("egl", "osmesa")
@@ -186,6 +186,22 @@ def _render_here(path: Path, model, bodies, pairs, trace, events, spec: RenderSp
     try:
         _, ks = frame_samples(r.tr["t_s"], spec)
         return write_video(path, (r.frame(int(k)) for k in ks), spec.fps, (spec.width, spec.height))
+    finally:
+        r.close()
+
+
+def key_frames(
+    model, bodies, pairs, trace, events, width: int = 640, height: int = 360
+) -> list[tuple[float, np.ndarray]]:
+    """One rendered frame per event (its time s, (H, W, 3) uint8), at the first trace
+    sample at or after it; events on the same sample share one. Renders in this
+    process, whose GL backend must be headless (`sepmj.views.video.gl`)."""
+    spec = RenderSpec(width=width, height=height)
+    r = VehicleRenderer(model, bodies, pairs, trace, events, spec)
+    try:
+        t = r.tr["t_s"]
+        ks = sorted({int(min(np.searchsorted(t, e - 1e-9), len(t) - 1)) for e, _ in r.events})
+        return [(float(t[k]), r.frame(k)) for k in ks]
     finally:
         r.close()
 
