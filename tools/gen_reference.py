@@ -137,6 +137,7 @@ def cli_page() -> str:
         first = re.split(r"(?<=[a-z)\]])\. (?=[A-Z])", _cell(sp.description or ""))[0]
         lines.append(f"| [`sepmj {name}`](#sepmj-{name}) | {first.rstrip('.')}. |\n")
     lines.append("\n")
+    lines.append(matrix_section())
     for name, sp in subs.items():
         lines.append(f"## `sepmj {name}` {{#sepmj-{name}}}\n\n")
         lines.append(f"{_cell(sp.description or '')}\n\n")
@@ -151,6 +152,47 @@ def cli_page() -> str:
                 h += "."
             lines.append(f"| {_arg(a)} | {_default(a)} | {h}{choices} |\n")
         lines.append("\n")
+    return "".join(lines)
+
+
+def matrix_section() -> str:
+    """The table of every command's options against the kinds of scenario, from
+    `sepmj.cli.matrix` (tests/test_option_matrix.py holds it against the CLI)."""
+    from sepmj.cli import matrix
+    from sepmj.core import scenario
+
+    kinds = list(matrix.KINDS)
+    members: dict[str, list[str]] = {k: [] for k in kinds}
+    for name in scenario.packaged_names():
+        members[matrix.kind_of(scenario.load(name))].append(f"`{name}`")
+    lines = [
+        "## What works where {#what-works-where}\n\n",
+        "Every option of every command against the kinds of scenario "
+        "(`sepmj.cli.matrix`; tests/test_option_matrix.py runs each option on each "
+        'kind and fails if one exits 0 without an effect). "yes": it works; '
+        '"no (n)": it exits 2 with reason n below. The packaged scenarios of each kind:\n\n',
+    ]
+    for k in kinds:
+        lines.append(f"- **{k}**: {_cell(matrix.KINDS[k])}: {', '.join(members[k])}\n")
+    lines.append("\n| command | option | " + " | ".join(kinds) + " |\n")
+    lines.append("|---|---|" + "---|" * len(kinds) + "\n")
+    reasons: list[str] = []
+    for cmd, opts in matrix.OPTIONS.items():
+        for opt in opts:
+            cells = []
+            for k in kinds:
+                why = matrix.support(cmd, opt, k)
+                if why is None:
+                    cells.append("yes")
+                    continue
+                if why not in reasons:
+                    reasons.append(why)
+                cells.append(f"no ({reasons.index(why) + 1})")
+            lines.append(f"| `{cmd}` | `{opt}` | " + " | ".join(cells) + " |\n")
+    lines.append("\n")
+    for i, why in enumerate(reasons, 1):
+        lines.append(f"{i}. {_cell(why)}\n")
+    lines.append("\n")
     return "".join(lines)
 
 

@@ -178,9 +178,26 @@ def open_cluster(args: argparse.Namespace):
     """The Dask client of --scheduler / --workers (a context manager; None without them)."""
     from sepmj.exec import cluster
 
+    on_cluster = bool(args.scheduler or args.workers)
+    if args.connect_timeout is not None and not on_cluster:
+        raise SepmjError("--connect-timeout bounds the wait for --scheduler or --workers: give one")
+    if on_cluster and getattr(args, "threads", 0):
+        raise SepmjError(
+            f"--threads {args.threads} sets this machine's processes; with --scheduler or "
+            "--workers the cluster's workers run the batches"
+        )
+    timeout = DEFAULT_CONNECT_TIMEOUT_S if args.connect_timeout is None else args.connect_timeout
     return cluster.open_client(
-        scheduler=args.scheduler, workers=args.workers, connect_timeout_s=args.connect_timeout
+        scheduler=args.scheduler, workers=args.workers, connect_timeout_s=timeout
     )
+
+
+def check_live(args: argparse.Namespace) -> None:
+    """Refuse a live option that would do nothing: --url names where --connect streams."""
+    if getattr(args, "url", None) and not getattr(args, "connect", False):
+        raise SepmjError(
+            f"--url {args.url} is where --connect streams the recording: give --connect"
+        )
 
 
 def scenario_arg(p: argparse.ArgumentParser) -> None:
@@ -265,7 +282,7 @@ def cluster_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--connect-timeout",
         type=float,
-        default=DEFAULT_CONNECT_TIMEOUT_S,
+        default=None,
         metavar="S",
         help="give up on an unreachable scheduler, or one with no workers, after S seconds "
         f"(default {DEFAULT_CONNECT_TIMEOUT_S:g})",

@@ -38,6 +38,10 @@ def run(args: argparse.Namespace) -> int:
     from sepmj.core import scenario
 
     if args.list:
+        if args.path is not None or args.scenario != "paper" or args.force:
+            raise SepmjError(
+                "--list lists the packaged scenarios: give no PATH, --scenario or --force"
+            )
         for name in scenario.packaged_names():
             sc = scenario.load(scenario.packaged_scenario_path(name))
             print(f"{name:8s} {sc.description}")

@@ -11,6 +11,7 @@ from pathlib import Path
 from sepmj.api.studies import DEFAULT_REPLICATES
 from sepmj.cli.common import (
     DEFAULT_MC_OUT,
+    check_live,
     check_writable,
     cluster_args,
     common_args,
@@ -104,6 +105,8 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from sepmj.api.studies import run_campaign
+
+    check_live(args)
     from sepmj.sim.tablerange import TablesOutsideGrid
     from sepmj.uq import runner, store, vehicle
     from sepmj.views import uqplots
@@ -117,6 +120,10 @@ def run(args: argparse.Namespace) -> int:
         if args.until or args.min_runs is not None or args.sampler != "random" or args.replicates:
             raise SepmjError(
                 "--resume DIR continues a campaign: it keeps its --until, --sampler, --replicates"
+            )
+        if args.runs is not None or args.seed is not None or args.chunk_size is not None:
+            raise SepmjError(
+                "--resume DIR continues a campaign: it keeps its --runs, --seed and --chunk-size"
             )
         out = Path(args.resume)
         cfg = store.CampaignConfig.load(out)

@@ -49,10 +49,9 @@ def run(args: argparse.Namespace) -> int:
     src = Path(args.mc_dir)
     is_vehicle = vehicle.is_vehicle(store.campaign_scenario(src, store.CampaignConfig.load(src)))
     if is_vehicle and args.trajectories is not None:
-        raise SepmjError(
-            f"--trajectories: {src} is a vehicle campaign, which keeps no d_rel curves to "
-            "draw (its recording holds per-pair histograms and the min-clearance sample)"
-        )
+        from sepmj.cli.matrix import NO_CURVES
+
+        raise SepmjError(f"--trajectories: {src}: {NO_CURVES}")
     out = Path(args.out) if args.out else src / "campaign.rrd"
     check_writable(out.parent)
     tmp = out.with_name(f".{out.stem}.partial.rrd")

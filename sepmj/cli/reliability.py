@@ -17,6 +17,7 @@ from sepmj.cli.common import (
     load_scenario,
     open_cluster,
 )
+from sepmj.core.errors import SepmjError
 from sepmj.core.files import SCENARIO_COPY
 
 DEFAULT_RELIABILITY_OUT = "sepmj-reliability"
@@ -65,8 +66,8 @@ def add_parser(sub) -> None:
         type=int,
         default=None,
         metavar="N",
-        help=f"importance-sampling worlds (--method is; default {DEFAULT_IS_RUNS}; FORM's "
-        "worlds come on top)",
+        help=f"importance-sampling worlds (--method is only; default {DEFAULT_IS_RUNS}; "
+        "FORM's worlds come on top)",
     )
     p.add_argument(
         "--level-probability",
@@ -87,9 +88,10 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--seed",
         type=int,
-        default=0,
+        default=None,
         metavar="S",
-        help="importance-sampling seed, or the OpenTURNS seed of subset and nais (default 0)",
+        help="importance-sampling seed, or the OpenTURNS seed of subset and nais (default 0; "
+        "--method form and sorm draw nothing)",
     )
     cluster_args(p)
     p.set_defaults(func=run)
@@ -109,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
             args.event,
             method=args.method,
             runs=args.runs,
-            seed=args.seed,
+            seed=0 if args.seed is None else args.seed,
             level_probability=args.level_probability,
             runs_per_level=args.runs_per_level,
             threads=args.threads,
@@ -135,12 +137,20 @@ def check_options(args: argparse.Namespace):
     nothing (`sepmj.api.risk.rare_options`)."""
     from sepmj.api.risk import rare_options
 
+    if args.method in ("form", "sorm"):  # FORM's batches draw nothing
+        given = [f for f, v in (("--runs", args.runs), ("--seed", args.seed)) if v is not None]
+        if given:
+            raise SepmjError(
+                f"{' and '.join(given)}: --method {args.method} samples nothing (its batches "
+                "are fixed by the design-point search); they set the importance sampling of "
+                "--method is, and --seed the levels of subset and nais"
+            )
     return rare_options(
         args.method,
         runs=args.runs,
         level_probability=args.level_probability,
         runs_per_level=args.runs_per_level,
-        seed=args.seed,
+        seed=0 if args.seed is None else args.seed,
         distributed=bool(args.scheduler or args.workers),
     )
 

@@ -192,10 +192,9 @@ def _render_vehicle(args: argparse.Namespace, sc, out: Path) -> int:
     from sepmj.views import vehicle, vehicle_video
 
     if args.from_dir or args.keyframes or args.compare_nominal or args.start is not None:
-        raise SepmjError(
-            "a vehicle scenario's render takes --out, --set, --width, --height, --fps and "
-            "--end: --from, --keyframes, --compare-nominal and --start are the paper format's"
-        )
+        from sepmj.cli.matrix import RENDER_PAPER
+
+        raise SepmjError(RENDER_PAPER)
     res = VehicleEngine(sc, 1).run(trace=True)
     model, bodies, pairs, trace, events = vehicle.from_result(res)
     vehicle_video.render_vehicle_video(

@@ -10,6 +10,7 @@ from pathlib import Path
 from sepmj.cli.common import (
     DEFAULT_OUT,
     Staging,
+    check_live,
     check_writable,
     run_inputs,
     sample_args,
@@ -69,6 +70,7 @@ def _run(args: argparse.Namespace, live) -> int:
     from sepmj.api.simulation import run_simulation
     from sepmj.views import plots, record, summary, trajectory
 
+    check_live(args)
     sc, ov, k, stored = run_inputs(args)
     out = Path(args.out)
     check_writable(out)
