@@ -46,12 +46,19 @@ def _sets(*items: str) -> list[str]:
     return [a for s in items for a in ("--set", s)]
 
 
+def times_of(name: str) -> tuple[float, float]:
+    """The two analysis times of a short run of `name`, s."""
+    return (0.3, 0.6) if name in PAPER_FORMAT else (0.5, 1.0)
+
+
 def short(name: str) -> list[str]:
-    """--set overrides that make a run of `name` short: two analysis times."""
-    t = (0.3, 0.6) if name in PAPER_FORMAT else (0.5, 1.0)
-    return _sets(
-        f"analysis.end_after_release_s={t[1]}", f"analysis.times_after_release_s={list(t)}"
-    )
+    """--set overrides that make a run of `name` short: two analysis times (and a
+    clearance window inside them where the scenario states one)."""
+    t = times_of(name)
+    sets = [f"analysis.end_after_release_s={t[1]}", f"analysis.times_after_release_s={list(t)}"]
+    if getattr(scenario.load(name).analysis, "clearance_windows_s", ()):
+        sets.append(f"analysis.clearance_windows_s=[[0.1, {t[1]}]]")
+    return _sets(*sets)
 
 
 def event(name: str) -> str:
@@ -320,10 +327,9 @@ def test_resume_refuses_what_it_keeps(made, tmp_path):
 
 def _probes(kind: str, m: dict | None, o: Path) -> dict:
     """(command, option) -> (argv, check): argv uses the option on `kind`'s
-    scenario, and check(out_text) asserts its effect (after exit 0)."""
+    scenario, and check(stdout, stderr) asserts its effect (after exit 0)."""
     name = REP[kind]
     s = short(name)
-    t = s[-1].split("=", 1)[1]  # the analysis times, as set
     sim = ["simulate", name, *s, "--quiet", "--out"]
     fo = ["fosm", name, *s, "--threads", "1", "--quiet", "--out"]
     mc = ["mc", name, *s, "--runs", "4", "--chunk-size", "2", "--threads", "1", "--quiet", "--out"]
@@ -340,91 +346,167 @@ def _probes(kind: str, m: dict | None, o: Path) -> dict:
     ]
     re_ = ["reliability", name, *s, "--event", event(name), "--threads", "1", "--quiet", "--out"]
     se = ["sensitivity", name, *s, "--runs", "16", "--threads", "1", "--quiet", "--out"]
-    times = [float(x) for x in json.loads(t)]
+    times = list(times_of(name))
     rm = reliability_method(name)
 
     def exists(*paths):
-        return lambda _: all(Path(p).exists() for p in paths)
+        return lambda *_: all(Path(p).exists() for p in paths)
 
     def st_times(d):
-        return lambda _: js(Path(d) / "stats.json")["analysis_times_s"] == times
+        return lambda *_: js(Path(d) / "stats.json")["analysis_times_s"] == times
 
     p = {
         ("simulate", "--out"): ([*sim, o / "a"], exists(o / "a/summary.json")),
         ("simulate", "--set"): (
             [*sim, o / "b"],
-            lambda _: t.split(",")[0].strip("[ ") in (o / "b/summary.json").read_text(),
+            lambda *_: _ran_to(js(o / "b/summary.json"), times),
         ),
-        ("simulate", "--quiet"): ([*sim, o / "c"], lambda out: out == ""),
+        ("simulate", "--quiet"): ([*sim, o / "c"], lambda out, *_: out == ""),
         ("fosm", "--out"): ([*fo, o / "f"], exists(o / "f/stats.json")),
         ("fosm", "--set"): ([*fo, o / "f2"], st_times(o / "f2")),
         ("fosm", "--threads"): (
             [*fo, o / "f3", "--threads", "2"],
-            lambda _: js(o / "f3/stats.json")["outputs"] == js(o / "f/stats.json")["outputs"],
+            lambda *_: js(o / "f3/stats.json")["outputs"] == js(o / "f/stats.json")["outputs"],
         ),
-        ("fosm", "--quiet"): ([*fo, o / "f4"], lambda out: out == ""),
+        ("fosm", "--quiet"): ([*fo, o / "f4"], lambda out, *_: out == ""),
         ("mc", "--out"): ([*mc, o / "m"], exists(o / "m/samples.npz")),
         ("mc", "--set"): ([*mc, o / "m1"], st_times(o / "m1")),
         ("mc", "--threads"): (
             [*mc, o / "m2", "--threads", "2"],
-            lambda _: _same_samples(o / "m", o / "m2"),
+            lambda *_: _same_samples(o / "m", o / "m2"),
         ),
-        ("mc", "--quiet"): ([*mc, o / "m3"], lambda out: out == ""),
+        ("mc", "--quiet"): ([*mc, o / "m3"], lambda out, *_: out == ""),
         ("mc", "--runs"): (
             [*mc, o / "m4", "--runs", "2"],
-            lambda _: js(o / "m4/stats.json")["runs"] == 2,
+            lambda *_: js(o / "m4/stats.json")["runs"] == 2,
         ),
         ("mc", "--seed"): (
             [*mc, o / "m5", "--seed", "5"],
-            lambda _: not _same_samples(o / "m", o / "m5"),
+            lambda *_: not _same_samples(o / "m", o / "m5"),
         ),
         ("mc", "--chunk-size"): (
             [*mc, o / "m6", "--chunk-size", "1"],
-            lambda _: len(list((o / "m6/chunks").iterdir())) == 4,
+            lambda *_: len(list((o / "m6/chunks").iterdir())) == 4,
         ),
         ("mc", "--sampler"): (
             [*mc, o / "m7", "--sampler", "lhs", "--replicates", "2"],
-            lambda _: js(o / "m7/campaign.json")["sampler"] == "lhs",
+            lambda *_: js(o / "m7/campaign.json")["sampler"] == "lhs",
         ),
         ("mc", "--rrd"): ([*mc, o / "m8", "--rrd"], exists(o / "m8/campaign.rrd")),
         ("mc", "--save"): ([*mc, o / "m9", "--save", o / "m9.rrd"], exists(o / "m9.rrd")),
         ("mc", "--no-progress"): (
             [*mc[:-2], "--out", o / "m10", "--no-progress"],
-            lambda out: "runs" in out,
+            lambda out, err: "runs" in out and "ETA" not in err,
         ),
         ("sweep", "--out"): ([*sw, o / "w"], exists(o / "w/sweep.json")),
         ("sweep", "--grid"): (
             [*sw, o / "w1"],
-            lambda _: len(js(o / "w1/sweep.json")["points"]) == 2,
+            lambda *_: len(js(o / "w1/sweep.json")["points"]) == 2,
         ),
         ("sweep", "--method"): (
             [*sw, o / "w2", "--method", "mc", "--runs", "2"],
-            lambda _: js(o / "w2/sweep.json")["method"] == "mc",
+            lambda *_: js(o / "w2/sweep.json")["method"] == "mc",
         ),
-        ("sweep", "--quiet"): ([*sw, o / "w3"], lambda out: out == ""),
+        ("sweep", "--quiet"): ([*sw, o / "w3"], lambda out, *_: out == ""),
         ("reliability", "--method"): (
             [*re_, o / "r", *rm],
-            lambda _: js(o / "r/reliability.json")["method"] == rm[1],
+            lambda *_: js(o / "r/reliability.json")["method"] == rm[1],
         ),
         ("reliability", "--event"): (
             [*re_, o / "r1", *rm],
-            lambda _: js(o / "r1/reliability.json")["event"] == event(name),
+            lambda *_: js(o / "r1/reliability.json")["event"] == event(name),
         ),
         ("sensitivity", "--out"): ([*se, o / "n"], exists(o / "n/sensitivity.json")),
         ("sensitivity", "--seed"): (
             [*se, o / "n1", "--seed", "3"],
-            lambda _: js(o / "n1/sensitivity.json") != js(o / "n/sensitivity.json"),
+            lambda *_: js(o / "n1/sensitivity.json") != js(o / "n/sensitivity.json"),
         ),
     }
+    q = "d_rel@0.6" if name in PAPER_FORMAT else "stage1-stage2:d_rel@1"
+    p.update(
+        {
+            ("mc", "--until"): (
+                [*mc, o / "m11", "--until", "p_recontact=50%", "--min-runs", "2"],
+                lambda *_: "stopping" in js(o / "m11/stats.json"),
+            ),
+            ("mc", "--min-runs"): (
+                [*mc, o / "m12", "--until", "p_recontact=50%", "--min-runs", "2"],
+                lambda *_: js(o / "m12/stats.json")["stopping"]["runs_used"] >= 2,
+            ),
+            ("mc", "--replicates"): (
+                [*mc, o / "m13", "--sampler", "sobol", "--replicates", "4"],
+                lambda *_: js(o / "m13/campaign.json")["replicates"] == 4,
+            ),
+            ("sweep", "--event"): (
+                [*sw, o / "w4", "--event", event(name)],
+                lambda *_: event(name) in json.dumps(js(o / "w4/sweep.json")["points"][0]),
+            ),
+            ("sweep", "--target"): (
+                [*sw, o / "w5", "--target", "0.5"],
+                lambda *_: js(o / "w5/sweep.json")["target"] == 0.5,
+            ),
+            ("sweep", "--runs"): (
+                [
+                    *sw,
+                    o / "w6",
+                    "--method",
+                    "mc",
+                    "--runs",
+                    "2",
+                    "--seed",
+                    "3",
+                    "--chunk-size",
+                    "1",
+                ],
+                lambda *_: js(o / "w6/sweep.json")["runs_per_point"] == 2,
+            ),
+            ("sweep", "--seed"): (
+                [*sw, o / "w7", "--method", "mc", "--runs", "2", "--seed", "3"],
+                lambda *_: js(o / "w7/sweep.json")["seed"] == 3,
+            ),
+            ("sweep", "--resume"): (
+                ["sweep", "--resume", o / "w", "--threads", "1", "--quiet"],
+                exists(o / "w/sweep.json"),
+            ),
+            ("sensitivity", "--output"): (
+                [*se, o / "n2", "--output", q],
+                lambda *_: q in json.dumps(js(o / "n2/sensitivity.json")),
+            ),
+            ("sweep", "--no-progress"): (
+                [*sw[:-2], "--out", o / "w8", "--no-progress"],
+                lambda out, err: "ETA" not in err and out != "",
+            ),
+            ("reliability", "--threads"): (
+                [*re_, o / "r3", *rm, "--threads", "2"],
+                lambda *_: js(o / "r3/reliability.json")["p"] == js(o / "r1/reliability.json")["p"],
+            ),
+            ("sensitivity", "--threads"): (
+                [*se, o / "n3", "--threads", "2"],
+                lambda *_: (
+                    js(o / "n3/sensitivity.json")["first_order"]
+                    == js(o / "n/sensitivity.json")["first_order"]
+                ),
+            ),
+            ("init", "--scenario"): (
+                ["init", "--scenario", name, o / "i.toml"],
+                lambda *_: (o / "i.toml").read_text() == scenario.resolve(name).read_text(),
+            ),
+            ("init", "--force"): (
+                ["init", "--scenario", name, o / "i.toml", "--force"],
+                exists(o / "i.toml"),
+            ),
+            ("init", "--list"): (["init", "--list"], lambda out, *_: name in out.split()),
+        }
+    )
     if rm[1] == "form":  # importance sampling after FORM
         p[("reliability", "--runs")] = (
             [*re_, o / "r2", "--method", "is", "--runs", "20"],
-            lambda _: js(o / "r2/reliability.json")["is"]["runs"] == 20,
+            lambda *_: js(o / "r2/reliability.json")["is"]["runs"] == 20,
         )
     else:
         p[("reliability", "--runs-per-level")] = (
             [*re_, o / "r2", *rm],
-            lambda _: js(o / "r2/reliability.json")["subset"]["runs_per_level"] == 20,
+            lambda *_: js(o / "r2/reliability.json")["subset"]["runs_per_level"] == 20,
         )
     if m is not None:
         rel, mcd = m["rel"], m["mc"]
@@ -432,7 +514,7 @@ def _probes(kind: str, m: dict | None, o: Path) -> dict:
             {
                 ("simulate", "--from"): (
                     ["simulate", "--from", mcd, "--sample", "1", "--quiet", "--out", o / "s1"],
-                    lambda _: js(o / "s1/summary.json")["replay"]["sample"] == 1,
+                    lambda *_: js(o / "s1/summary.json")["replay"]["sample"] == 1,
                 ),
                 ("simulate", "--worst"): (
                     ["simulate", "--from", mcd, "--worst", "--quiet", "--out", o / "s2"],
@@ -440,11 +522,23 @@ def _probes(kind: str, m: dict | None, o: Path) -> dict:
                 ),
                 ("simulate", "--design-point"): (
                     ["simulate", "--from", rel, "--design-point", "--quiet", "--out", o / "s3"],
-                    lambda _: "design_point" in js(o / "s3/summary.json"),
+                    lambda *_: "design_point" in js(o / "s3/summary.json"),
                 ),
                 ("mc", "--resume"): (
                     ["mc", "--resume", mcd, "--quiet", "--threads", "1"],
                     exists(mcd / "stats.json"),
+                ),
+                ("record", "--quiet"): (
+                    ["record", mcd, "--out", o / "q.rrd", "--quiet"],
+                    lambda out, *_: out == "",
+                ),
+                ("compare", "--out"): (
+                    ["compare", m["fosm"], mcd, "--out", o / "cmp0", "--quiet"],
+                    exists(o / "cmp0/report.md"),
+                ),
+                ("compare", "--quiet"): (
+                    ["compare", m["fosm"], mcd, "--out", o / "cmp1", "--quiet"],
+                    lambda out, *_: out == "",
                 ),
                 ("record", "--out"): (
                     ["record", mcd, "--out", o / "rec.rrd", "--quiet"],
@@ -456,7 +550,7 @@ def _probes(kind: str, m: dict | None, o: Path) -> dict:
                         m["fosm"],
                         mcd,
                         "--reliability",
-                        rel,
+                        o / "r1",  # the --event probe's
                         "--out",
                         o / "cmp",
                         "--quiet",
@@ -468,9 +562,84 @@ def _probes(kind: str, m: dict | None, o: Path) -> dict:
     return p
 
 
+def _ran_to(summary: dict, times: list[float]) -> bool:
+    """Whether a summary.json is of a run cut short by `short`'s --set."""
+    if "end_s" in summary:  # the vehicle format
+        return summary["end_s"] == pytest.approx(times[-1])
+    return [a["t_after_release_s"] for a in summary["analysis_times"]] == times
+
+
 def _same_samples(a: Path, b: Path) -> bool:
     with np.load(a / "samples.npz") as x, np.load(b / "samples.npz") as y:
-        return all(np.array_equal(x[k], y[k]) for k in x.files if x[k].dtype.kind != "U")
+        keys = [k for k in x.files if x[k].dtype.kind != "U"]
+        return all(np.array_equal(x[k], y[k], equal_nan=x[k].dtype.kind == "f") for k in keys)
+
+
+RENDER_TESTS = (
+    "test_render_on_each_kind, test_render_refuses_the_paper_formats_options_on_a_vehicle, "
+    "tests/test_render.py"
+)
+# The options the probes above leave to other tests, and why.
+ELSEWHERE = {
+    **{
+        (c, "--strict-tables"): "tests/test_tablerange.py (a run outside a table's grid)"
+        for c in ("simulate", "fosm", "mc", "sweep", "reliability", "sensitivity", "render")
+    },
+    **{
+        (c, o): "tests/test_cluster.py, tests/test_sweep.py (a Dask cluster)"
+        for c in ("mc", "sweep", "reliability")
+        for o in ("--scheduler", "--workers", "--connect-timeout")
+    },
+    **{
+        ("simulate", o): "tests/test_vehicle_options.py, tests/test_live.py (the live viewer)"
+        for o in ("--headless", "--connect", "--serve", "--url", "--save", "--stdout", "--spawn")
+    },
+    **{
+        ("mc", o): "tests/test_live.py (the live viewer on the campaign recording)"
+        for o in ("--headless", "--connect", "--serve", "--url", "--stdout", "--spawn")
+    },
+    ("simulate", "--frames"): "tests/test_vehicle_options.py, tests/test_render.py (OpenGL)",
+    ("simulate", "--sample"): "the --from probe replays --sample 1",
+    ("sweep", "--chunk-size"): "the --runs probe (with --method mc)",
+    ("sweep", "--threads"): "tests/test_vehicle_sweep.py (the same whatever the threads)",
+    ("reliability", "--out"): "every reliability probe writes its --out",
+    ("reliability", "--set"): "every reliability probe runs with short's --set",
+    ("reliability", "--quiet"): "every reliability probe runs --quiet",
+    (
+        "reliability",
+        "--level-probability",
+    ): "the --runs-per-level probe (subset), tests/test_rare_events.py",
+    ("reliability", "--seed"): "tests/test_rare_events.py",
+    ("reliability", "--runs-per-level"): "tests/test_rare_events.py (the booster / payload format)",
+    ("reliability", "--runs"): "on a vehicle, FORM stalls on its event (issue #30 point 7, "
+    "another fix), so no importance sampling follows; tests/test_events.py runs "
+    "--method is --runs on the paper case",
+    ("sweep", "--set"): "every sweep probe runs with short's --set",
+    ("sensitivity", "--set"): "every sensitivity probe runs with short's --set",
+    ("sensitivity", "--quiet"): "every sensitivity probe runs --quiet",
+    ("sensitivity", "--runs"): "every sensitivity probe runs --runs 16 (the least for P = 6)",
+    ("record", "--trajectories"): "test_record_trajectories_where_it_is_refused",
+    **{
+        (
+            "render",
+            o,
+        ): RENDER_TESTS
+        for o in matrix.OPTIONS["render"]
+        if o != "--strict-tables"
+    },
+}
+
+
+@pytest.mark.parametrize("kind", list(matrix.KINDS))
+def test_every_option_is_probed_or_tested_elsewhere(kind, tmp_path):
+    probed = set(_probes(kind, {"rel": tmp_path, "mc": tmp_path, "fosm": tmp_path}, tmp_path))
+    missing = [
+        (c, o)
+        for c, opts in matrix.OPTIONS.items()
+        for o in opts
+        if (c, o) not in probed and (c, o) not in ELSEWHERE
+    ]
+    assert not missing
 
 
 @pytest.mark.slow
@@ -481,8 +650,9 @@ def test_each_option_on_each_kind(kind, made, tmp_path):
     for (command, opt), (argv, check) in _probes(kind, made.get(kind), tmp_path).items():
         why = matrix.support(command, opt, kind)
         if why is None:
-            out = ok(argv)
-            assert check(out), (command, opt, kind)
+            rc, out, err = call(argv)
+            assert rc == 0, f"{argv}: {err}"
+            assert check(out, err), (command, opt, kind)
         else:
             refused(argv, why)
 

@@ -139,3 +139,40 @@ def test_every_command_says_the_engine_moved(command, tmp_path, capsys):
     out = tmp_path / ("o.mp4" if command == "render" else "o")
     main([command, "paper-vehicle", *PV_SHORT, *MOVES_ENGINE, *extra, "--out", str(out), "--quiet"])
     assert "note: this run is flown by the general engine" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        ["--connect"],
+        ["--connect", "--url", "rerun+http://127.0.0.1:1/proxy"],
+        ["--spawn"],
+        ["--serve"],
+    ],  # noqa: E501
+)
+def test_live_options_reach_the_viewer_on_a_vehicle(extra, tmp_path, monkeypatch):
+    """The vehicle run hands its live options to the same sinks and finish as the
+    paper format's (`sepmj.views.live`, tests/test_live.py); here they are stubbed,
+    so that no viewer starts."""
+    from sepmj.views import live
+
+    seen = {}
+    monkeypatch.setattr(live, "live_sinks", lambda args: seen.setdefault("sinks", args) and [])
+    monkeypatch.setattr(live, "finish", lambda args, path, sinks: seen.setdefault("path", path))
+    out = tmp_path / "o"
+    assert main(["simulate", "staging", *SHORT, *extra, "--out", str(out), "--quiet"]) == 0
+    args = seen["sinks"]
+    assert all(getattr(args, o.lstrip("-")) for o in extra if o.startswith("--"))
+    assert seen["path"] == out / "separation.rrd" and seen["path"].exists()
+
+
+def test_stdout_carries_a_vehicles_recording(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "o"
+    argv = ["simulate", "staging", *SHORT, "--out", str(out), "--stdout"]
+    proc = subprocess.run([sys.executable, "-m", "sepmj", *argv], capture_output=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr.decode()
+    assert proc.stdout == (out / "separation.rrd").read_bytes()
+    assert b"wrote" in proc.stderr  # the summary went to stderr
