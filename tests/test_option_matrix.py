@@ -443,7 +443,7 @@ def _probes(kind: str, m: dict | None, o: Path) -> dict:
             ),
             ("sweep", "--target"): (
                 [*sw, o / "w5", "--target", "0.5"],
-                lambda *_: js(o / "w5/sweep.json")["target"] == 0.5,
+                lambda *_: js(o / "w5/sweep.json")["target"]["p"] == 0.5,
             ),
             ("sweep", "--runs"): (
                 [
@@ -470,7 +470,7 @@ def _probes(kind: str, m: dict | None, o: Path) -> dict:
             ),
             ("sensitivity", "--output"): (
                 [*se, o / "n2", "--output", q],
-                lambda *_: q in json.dumps(js(o / "n2/sensitivity.json")),
+                lambda *_: len(js(o / "n2/sensitivity.json")["outputs"]) == 1,  # q alone
             ),
             ("sweep", "--no-progress"): (
                 [*sw[:-2], "--out", o / "w8", "--no-progress"],
@@ -483,8 +483,8 @@ def _probes(kind: str, m: dict | None, o: Path) -> dict:
             ("sensitivity", "--threads"): (
                 [*se, o / "n3", "--threads", "2"],
                 lambda *_: (
-                    js(o / "n3/sensitivity.json")["first_order"]
-                    == js(o / "n/sensitivity.json")["first_order"]
+                    js(o / "n3/sensitivity.json")["outputs"]
+                    == js(o / "n/sensitivity.json")["outputs"]
                 ),
             ),
             ("init", "--scenario"): (
@@ -653,7 +653,7 @@ def test_each_option_on_each_kind(kind, made, tmp_path):
             rc, out, err = call(argv)
             assert rc == 0, f"{argv}: {err}"
             assert check(out, err), (command, opt, kind)
-        else:
+        elif REP[kind] in map(str, argv):  # not a --resume of what was refused
             refused(argv, why)
 
 
@@ -670,3 +670,11 @@ def test_simulate_and_a_study_on_every_packaged_scenario(name, tmp_path):
         ok(argv)
     else:
         refused(argv, why)
+
+
+def test_the_api_refuses_runs_on_form():
+    import sepmj
+    from sepmj.core.errors import SepmjError
+
+    with pytest.raises(SepmjError, match="samples nothing"):
+        sepmj.reliability("paper", "d_rel@3<safe", method="form", runs=10)

@@ -5,7 +5,8 @@ flown by the two-stage engine when that engine flies it exactly
 (`sepmj.core.twostage.lower`), else by the general one. An override can move
 it from one to the other (`paper-vehicle` with `--set bodies.booster.aero.cd=0.4`:
 the two-stage engine takes no drag coefficient), and the engines differ by
-their integration (d_rel(+0.6 s) of `paper-vehicle` by about 0.3 m), so a run
+their integration (d_rel(+0.6 s) of `paper-vehicle`: 32.639 m against 32.939 m
+at its 4 ms step), so a run
 that moved says so: every command prints `engine_change`'s notice on stderr,
 and summary.json names the engine (`engine`, and `engine_note` when moved).
 """

@@ -100,6 +100,11 @@ def rare_options(
         )
         rare.check_options(method, opts)
         return opts
+    if method in ("form", "sorm") and runs is not None:
+        raise SepmjError(
+            f"--runs: --method {method} samples nothing (its batches are fixed by the "
+            "design-point search); it sets the importance sampling of --method is"
+        )
     given = [
         f for f, v in (("--level-probability", level_probability),
                        ("--runs-per-level", runs_per_level)) if v is not None

@@ -84,7 +84,7 @@ def replay(args: argparse.Namespace):
 
     src = Path(args.from_dir)
     cfg = store.CampaignConfig.load(src)
-    sc = store.campaign_scenario(src, cfg)
+    sc = engine_notice(store.campaign_scenario(src, cfg))
     table = store.load_samples(src)
     is_vehicle = vehicle.is_vehicle(sc)
     chosen = None
@@ -316,7 +316,6 @@ def sample_args(p: argparse.ArgumentParser, verb: str) -> None:
 def run_inputs(args: argparse.Namespace):
     """Scenario, per-world overrides, sample index and stored outputs of a run:
     the scenario (with --set), or one campaign sample (--from)."""
-
     if STRICT_TABLES_SET in args.set and (args.from_dir or getattr(args, "design_point", False)):
         # a replay takes no --set, but may be strict: its scenario, made strict
         from sepmj.core.schema import replace_path
@@ -393,5 +392,5 @@ def design_point(src: Path):
         raise SepmjError(f"{f}: no design point ({why}: {rel.get('event')})")
     if "overrides" not in rel or not (src / SCENARIO_COPY).exists():
         raise SepmjError(f"{src} keeps no scenario copy: rerun `sepmj reliability` to replay it")
-    sc = scenario.load(src / SCENARIO_COPY, rel["overrides"])
+    sc = engine_notice(scenario.load(src / SCENARIO_COPY, rel["overrides"]))
     return sc, {path: np.array([float(v)]) for path, v in dp.items()}, None, None
