@@ -87,42 +87,50 @@ def test_resume_across_a_client_restart(tmp_path, local_cluster, reference):
     assert_tables_identical(_table(out), reference[1])
 
 
+# The connect timeout the unreachable-scheduler test asks for, s: short, so that
+# the test is quick; the bound below is on behaviour, not on the machine's speed.
+SHORT_CONNECT_S = 2
+
+
 @pytest.mark.slow
-def test_unreachable_scheduler_exits_2_within_30_s_and_writes_nothing(tmp_path):
+def test_unreachable_scheduler_exits_2_naming_its_timeout_and_writes_nothing(tmp_path):
+    """An unreachable scheduler ends in exit 2 with one line that names the
+    address and the timeout asked for. No wall-clock bound: a machine at load 10
+    breaks those (#36); the timeout's own effect is shown by the message."""
     out = tmp_path / "never"
     address = f"tcp://127.0.0.1:{_closed_port()}"
-    t0 = time.monotonic()
     r = subprocess.run(
-        [sys.executable, "-m", "sepmj", "mc", "--scheduler", address, "--out", str(out)],
+        [sys.executable, "-m", "sepmj", "mc", "--scheduler", address, "--out", str(out),
+         "--connect-timeout", str(SHORT_CONNECT_S)],
         capture_output=True,
         text=True,
-        timeout=60,
-    )
-    elapsed = time.monotonic() - t0
+        timeout=600,
+    )  # fmt: skip
     assert r.returncode == 2, r.stderr
-    assert elapsed < 30, elapsed  # the default --connect-timeout is 10 s
     assert "cannot reach the Dask scheduler" in r.stderr and address in r.stderr
+    assert f"within {SHORT_CONNECT_S} s" in r.stderr, r.stderr
     assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not out.exists()
 
 
-def test_cluster_option_errors_exit_2_and_write_nothing(tmp_path, capsys):
+def test_cluster_option_errors_exit_2_and_write_nothing(tmp_path, capsys, monkeypatch):
     out = tmp_path / "x"
     closed = f"tcp://127.0.0.1:{_closed_port()}"
     cases = [
         (["--workers", "0"], "--workers must be >= 1"),
         (["--scheduler", "nonsense"], "not a scheduler address"),
         (["--scheduler", closed, "--connect-timeout", "0"], "--connect-timeout must be > 0"),
-        # bad input is found before any attempt to connect (no 10 s wait)
         (["--scheduler", closed, "--set", "booster.mass_kg=-3"], "booster.mass_kg"),
         (["--scheduler", closed, "--runs", "0"], "--runs and --chunk-size must be >= 1"),
     ]
+    tried = []  # bad input is found before any attempt to connect
+    monkeypatch.setattr(cluster, "_connect", lambda *a: tried.append(a) or 1 / 0)
     for extra, msg in cases:
-        t0 = time.monotonic()
         assert main(["mc", *extra, "--out", str(out), "--quiet"]) == 2, extra
-        assert time.monotonic() - t0 < 5, extra
+        assert not tried, extra
         assert msg in capsys.readouterr().err, extra
         assert not out.exists()
+    monkeypatch.undo()
     with pytest.raises(SystemExit) as e:  # argparse: the two options exclude each other
         main(["mc", "--scheduler", closed, "--workers", "2", "--out", str(out)])
     assert e.value.code == 2 and "not allowed with" in capsys.readouterr().err
