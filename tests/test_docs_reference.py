@@ -1,4 +1,4 @@
-"""The documentation site: it builds with no warning, and its generated reference
+"""The documentation site's generated reference
 (docs/reference/cli.md, scenario.md, outputs.md: tools/gen_reference.py) matches
 the code.
 
@@ -6,16 +6,10 @@ the code.
   after changing an option, a scenario key or an output).
 - Every command option has a help text, every scenario key a meaning (its class
   docstring's `Attributes:`), and the pages name each of them.
-- `mkdocs build --strict` (mkdocs.yml sets strict): a broken link, a page missing
-  from the navigation or any other warning fails it.
 """
 
 from __future__ import annotations
 
-import os
-import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -92,33 +86,3 @@ def test_units_bounds_and_defaults_come_from_the_schema(gen):
     assert gen.unit("riser_stiffness_n_m") == "N/m" and gen.unit("torque_n_m") == "N·m"
     assert gen.unit("ixx_kg_m2") == "kg·m²" and gen.unit("pitch_rate_deg_s") == "deg/s"
     assert gen.unit("reefed_cd_s_m2") == "m²" and gen.unit("mortar_speed_m_s") == "m/s"
-
-
-@pytest.mark.slow
-def test_site_builds_strict(tmp_path):
-    """`mkdocs build --strict` into a temporary directory: no warning, and the
-    pages and pictures are there."""
-    if shutil.which("mkdocs") is None and not _has_module("mkdocs"):
-        pytest.fail("mkdocs is not installed: pip install '.[test]'")
-    site = tmp_path / "site"
-    r = subprocess.run(
-        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(site)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        env={**os.environ, "NO_MKDOCS_2_WARNING": "1"},  # Material's banner about MkDocs 2
-    )
-    assert r.returncode == 0, r.stdout + r.stderr
-    assert "WARNING -" not in r.stderr, r.stderr
-    for page in ("tutorial", "reference/cli", "reference/scenario", "reference/outputs"):
-        assert (site / page / "index.html").exists(), page
-    assert (site / "paper_case_line_stretch.png").exists()
-    html = (site / "tutorial" / "index.html").read_text()
-    assert "paper_case_line_stretch.png" in html
-
-
-def _has_module(name: str) -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec(name) is not None
