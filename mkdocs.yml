@@ -105,3 +105,4 @@ nav:
       - Verification: explanation/verification.md
       - Performance: explanation/performance.md
       - Limitations: explanation/limitations.md
+      - "Security: the sockets sepmj opens": explanation/security.md

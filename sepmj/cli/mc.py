@@ -144,6 +144,7 @@ def run(args: argparse.Namespace) -> int:
             "--rrd and the live viewer draw the paper case's campaign; a vehicle's campaign "
             "writes samples.npz, samples.csv and stats.json (per pair)"
         )
+    live.serve_bind(args, warn=False)  # a bad --serve-bind stops before the campaign
     existed = out.exists()
     try:
         # Connect first: an unreachable scheduler must leave nothing behind.
