@@ -39,7 +39,7 @@ cut = {"analysis.end_after_release_s": 1.0, "analysis.times_after_release_s": [0
 # %% [markdown]
 # ## A file of your own
 #
-# `sepmj init fairing my_vehicle.toml` writes the packaged fairing jettison to
+# `sepmj init my_vehicle.toml --scenario fairing` writes the packaged fairing jettison to
 # a file; here we copy it. Edit the file, or override its values when loading.
 
 # %%

@@ -11,6 +11,10 @@ comment just before a block changes it for the test (docs/how-to/index.md):
 After the run, each JSON and CSV file the commands wrote is checked against the
 output reference (`sepmj.core.outputdoc`, docs/reference/outputs.md): a key or a
 column that is not documented fails the test, and so does a file whose name is not.
+
+Every `sepmj ...` in the inline code of every page's prose and of the examples'
+markdown cells is checked too (`check_inline`, at the end): a full command runs
+up to its first flight, a synopsis or a mention through its command's parser.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ import re
 import shlex
 import subprocess
 import sys
+import tempfile
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -460,3 +465,240 @@ def test_every_output_written_by_the_pages_is_documented(tmp_path_factory):
                 problems += [f"{page.name}: {rel}: {k}" for k in undocumented_keys(f)]
     assert checked >= 10
     assert not problems, "undocumented outputs:\n" + "\n".join(problems)
+
+
+# ----------------------------------------------------------------------------
+# Every `sepmj ...` named in the prose (inline code) of the pages and of the
+# examples' markdown cells
+#
+# A command written out in full is run (`check_inline`): `sepmj init` for real,
+# every other command up to its first flight, where `reached_first_flight` stops
+# it (the engines' `run` and the campaign loop `sepmj.uq.runner.run_tasks`): its
+# options parsed, its scenario loaded with its --set, its events, outputs and
+# option combinations checked, as the command checks them before it computes.
+# A scenario file it names that is not there yet (`my_case.toml`) is first
+# written by `sepmj init`, as the reader would have. A command that takes the
+# output of an earlier one (`record`, `compare`, `--from`, `--resume`), or a
+# synopsis (`[--out DIR]`, `KEY=V`, `...`), is checked by its command's
+# parser alone: the command exists and takes each option it names.
+
+INLINE = re.compile(r"(?<!`)`(sepmj(?: [^`]*)?)`(?!`)")
+PLACEHOLDER = re.compile(
+    r"\.\.\.|[\[\]|]|<[a-z_]+>|(?:^|[^a-z0-9_])[A-Z][A-Z0-9_]*(?:$|[^a-z0-9_])"
+)
+NEEDS_OUTPUT = ("record", "compare")
+NEEDS_OUTPUT_OPTIONS = ("--from", "--resume")
+# What a command needs beyond argparse's required arguments: one of these options.
+REQUIRED = {"sweep": ("--grid",)}
+EXAMPLES_DIR = ROOT / "examples"
+PROSE_PAGES = sorted(DOCS.rglob("*.md"))
+EXAMPLES = sorted(EXAMPLES_DIR.glob("[0-9][0-9]_*.py"))
+
+
+def _prose(text: str) -> str:
+    """A page's text outside fenced blocks, each paragraph on one line."""
+    out, fenced = [], False
+    for ln in text.splitlines():
+        if re.match(r"^\s*(```|~~~)", ln):
+            fenced = not fenced
+            out.append("")
+            continue
+        out.append("" if fenced else ln.strip())
+    return "\n".join(" ".join(p.split("\n")) for p in "\n".join(out).split("\n\n"))
+
+
+def _markdown_cells(example: Path) -> str:
+    """The text of an example's markdown cells (jupytext percent format)."""
+    out, md = [], False
+    for ln in example.read_text().splitlines():
+        if ln.startswith("# %%"):
+            md = ln.strip() == "# %% [markdown]"
+            out.append("")
+        elif md:
+            out.append(ln[2:] if ln.startswith("# ") else ln.lstrip("#"))
+    return "\n".join(out)
+
+
+def inline_commands(text: str) -> list[str]:
+    """The `sepmj ...` commands in the inline code of markdown text (tables' \\| unescaped)."""
+    return [m.group(1).replace("\\|", "|") for m in INLINE.finditer(_prose(text))]
+
+
+def is_synopsis(cmd: str) -> bool:
+    return bool(PLACEHOLDER.search(cmd.split(None, 1)[1] if " " in cmd else ""))
+
+
+def _subparsers():
+    from sepmj.cli.main import build_parser
+
+    parser = build_parser()
+    return next(a for a in parser._actions if a.dest == "command").choices
+
+
+def synopsis_problems(cmd: str) -> list[str]:
+    """What the parser of cmd's command does not take: the command, or an option."""
+    words = cmd.replace("|", " ").replace("[", " ").replace("]", " ").split()[1:]
+    subs = _subparsers()
+    if not words:
+        return []
+    if words[0].startswith("-"):
+        return [] if words[0] in ("-h", "--help") else [f"{cmd}: sepmj itself takes no {words[0]}"]
+    if words[0] == "...":  # `sepmj ... --set`: an option of any command
+        name, parsers = "any command", list(subs.values())
+    elif words[0] not in subs:
+        return [f"{cmd}: no command {words[0]!r}"]
+    else:
+        name, parsers = f"sepmj {words[0]}", [subs[words[0]]]
+    opts = {o for sub in parsers for a in sub._actions for o in a.option_strings}
+    return [
+        f"{cmd}: {name} takes no {w.split('=')[0]}"
+        for w in words[1:]
+        if w.startswith("--") and w.split("=")[0] not in opts
+    ]
+
+
+class ReachedFirstFlight(BaseException):
+    """The command got past its checks to its first flight (a BaseException: no
+    `except Exception` on the way turns it into an error)."""
+
+
+@contextlib.contextmanager
+def reached_first_flight():
+    """Stop a command where it would fly its first world, in process or in a pool."""
+    from sepmj.sim.engine import Engine
+    from sepmj.sim.nbody.engine import VehicleEngine
+    from sepmj.uq import runner
+
+    def stop(*a, **k):
+        raise ReachedFirstFlight
+
+    saved = (Engine.run, VehicleEngine.run, runner.run_tasks)
+    Engine.run = VehicleEngine.run = runner.run_tasks = stop
+    try:
+        yield
+    finally:
+        Engine.run, VehicleEngine.run, runner.run_tasks = saved
+
+
+def _positionals(argv: list[str]) -> list[str]:
+    """The positional arguments of a command's argv (an option's value is not one)."""
+    sub = _subparsers()[argv[0]]
+    takes_value = {o for a in sub._actions if a.nargs != 0 for o in a.option_strings}
+    out, skip = [], False
+    for w in argv[1:]:
+        if skip:
+            skip = False
+        elif w.startswith("-"):
+            skip = w in takes_value
+        else:
+            out.append(w)
+    return out
+
+
+def _parses(argv: list[str]) -> tuple[bool, str | None]:
+    """(whether argv is a full command, the parser's error): a mention, which
+    lacks an argument its command requires (`sepmj reliability --event`, `sepmj
+    simulate --set`, `sepmj sweep --method fosm`), is not one; its error is None
+    if the parser takes what it gives."""
+    from sepmj.cli.main import build_parser
+
+    err = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(err):
+            build_parser().parse_args(argv)
+    except SystemExit as e:
+        msg = err.getvalue()
+        if not e.code:
+            return True, None  # --help
+        if re.search(r"arguments are required|expected one argument", msg):
+            return False, None
+        return False, msg.strip().splitlines()[-1]
+    needs = REQUIRED.get(argv[0], ())
+    return (not needs or bool(set(needs) & set(argv))), None
+
+
+def check_inline(cmd: str, work: Path, env: dict) -> str | None:
+    """Check one inline command: None, or what is wrong. A full command runs
+    (`sepmj init`) or runs to its first flight, in a fresh folder of work."""
+    if cmd.strip() == "sepmj":
+        return None
+    if is_synopsis(cmd):
+        return "; ".join(synopsis_problems(cmd)) or None
+    argv = shell_argv(cmd, work, env)
+    names = "; ".join(synopsis_problems(cmd))
+    if names or argv[0] in NEEDS_OUTPUT or set(argv) & set(NEEDS_OUTPUT_OPTIONS):
+        return names or None
+    full, why = _parses(argv)
+    if not full:
+        return f"{cmd}: exit 2, {why}" if why else None
+    run_dir = Path(tempfile.mkdtemp(prefix="cmd", dir=work))
+    if argv[0] != "init":
+        for a in _positionals(argv):
+            if a.endswith(".toml") and not (run_dir / a).exists():
+                rc, _, err = run_sepmj(["init", a], run_dir, env)
+                assert rc == 0, err
+    try:
+        with reached_first_flight():
+            rc, out, err = run_sepmj(argv, run_dir, env)
+    except ReachedFirstFlight:
+        return None
+    return None if rc == 0 else f"{cmd}: exit {rc}\n{(out + err)[-1500:]}"
+
+
+def test_inline_commands_are_found():
+    text = (
+        "Run `sepmj init --list`, then\n`sepmj mc fairing\n--runs 20`; not `sepmj.load`,\n\n"
+        "| a | `sepmj mc --sampler sobol\\|lhs` |\n\n```bash\nsepmj fosm\n```\n"
+    )
+    assert inline_commands(text) == [
+        "sepmj init --list", "sepmj mc fairing --runs 20", "sepmj mc --sampler sobol|lhs",
+    ]  # fmt: skip
+    assert is_synopsis("sepmj mc --until TARGET") and is_synopsis("sepmj fosm --set KEY=V ...")
+    assert not is_synopsis(
+        "sepmj reliability fairing --event 'payload-fairing_left:clearance@1<0.5'"
+    )
+    assert synopsis_problems("sepmj mc [--runs N] [--nosuch X]") == [
+        "sepmj mc [--runs N] [--nosuch X]: sepmj mc takes no --nosuch"
+    ]
+    assert "no command 'nosuch'" in synopsis_problems("sepmj nosuch")[0]
+    assert len(inline_commands(_markdown_cells(ROOT / "examples" / "02_your_vehicle.py"))) >= 2
+
+
+@pytest.mark.parametrize(
+    "cmd",
+    [
+        "sepmj init fairing my_vehicle.toml",  # example 02 on main: exit 2
+        "sepmj simulate --set nosuch.key=1",
+        "sepmj reliability fairing --event 'nosuch@1<0.5'",
+        "sepmj mc nosuch_scenario",
+    ],
+)
+def test_a_broken_inline_command_is_reported(cmd, tmp_path):
+    problem = check_inline(cmd, tmp_path, page_env(tmp_path))
+    assert problem is not None and "exit 2" in problem, problem
+
+
+def test_a_good_inline_command_passes_without_flying(tmp_path):
+    env = page_env(tmp_path)
+    assert check_inline("sepmj mc my_case.toml --runs 2000", tmp_path, env) is None
+    (case,) = tmp_path.glob("cmd*/my_case.toml")  # written by init first, as a reader would
+    assert not list(tmp_path.glob("cmd*/sepmj-mc/samples.npz"))  # stopped before any chunk
+    assert check_inline("sepmj init --list", tmp_path, env) is None
+    assert check_inline("sepmj reliability --event", tmp_path, env) is None  # a mention
+    assert "invalid choice" in check_inline("sepmj sweep --method nosuch", tmp_path, env)
+
+
+def _inline_sources() -> list[tuple[str, str]]:
+    pages = [(str(p.relative_to(ROOT)), p.read_text()) for p in PROSE_PAGES]
+    examples = [(str(p.relative_to(ROOT)), _markdown_cells(p)) for p in EXAMPLES]
+    return [(name, text) for name, text in pages + examples if inline_commands(text)]
+
+
+@pytest.mark.parametrize("source", _inline_sources(), ids=lambda s: s[0])
+def test_inline_commands_in_the_prose_run(source, tmp_path):
+    name, text = source
+    env = page_env(tmp_path)
+    problems = [
+        p for cmd in dict.fromkeys(inline_commands(text)) if (p := check_inline(cmd, tmp_path, env))
+    ]
+    assert not problems, f"{name}: commands in its prose that fail:\n" + "\n".join(problems)
