@@ -82,6 +82,16 @@ def test_inline_tables_and_a_csv_together_are_bad_input(tmp_path, capsys, paper)
         (lambda r: [*r[:4]], 4, "ragged grid"),
         (lambda r: [*r[:2], "0.5,10,1,1", *r[3:]], 3, "4 fields, the header has 5"),
         (lambda r: [r[0] + ",cx", *(x + ",0" for x in r[1:])], 1, "unknown column 'cx'"),
+        (
+            lambda r: [r[0], "0.5,0,1,0,0", "0.5,1e9,1,1,-1", *r[3:]],
+            3,
+            "column 'alpha_deg': 1e9 is out of range, it must lie in [0, 180] deg",
+        ),
+        (
+            lambda r: [r[0], "-0.5,0,1,0,0", "-0.5,10,1,1,-1", *r[3:]],
+            2,
+            "column 'mach': -0.5 is out of range, it must be >= 0",
+        ),
     ],
 )
 def test_bad_csv_names_file_line_and_reason(tmp_path, capsys, paper, edit, line, msg):

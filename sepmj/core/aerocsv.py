@@ -13,6 +13,7 @@ line and one row per (Mach, incidence) point:
   incidences (deg) increase strictly, and every Mach has the same incidences;
 * ca, cn, cm are required; cmq, clp and cl0 (per Mach, so equal on every row of
   one Mach) may be left out, and are then zero;
+* Mach is >= 0 and the total incidence lies in [0, 180] deg;
 * blank lines and lines starting with # are skipped; extra columns are an error
   (a misspelt column would otherwise be silently dropped).
 
@@ -32,6 +33,8 @@ from sepmj.core.errors import ScenarioError
 REQUIRED = ("mach", "alpha_deg", "ca", "cn", "cm")
 PER_MACH = ("cmq", "clp", "cl0")
 COLUMNS = REQUIRED + PER_MACH
+# The grid columns' physical ranges (lo, hi, unit), checked row by row.
+RANGES = {"mach": (0.0, math.inf, ""), "alpha_deg": (0.0, 180.0, " deg")}
 
 
 def read_table(path: Path, key: str) -> dict:
@@ -79,6 +82,10 @@ def read_table(path: Path, key: str) -> dict:
                 v = math.nan
             if not math.isfinite(v):
                 raise bad(n, f"column '{c}': {r[j].strip()!r} is not a finite number")
+            lo, hi, unit = RANGES.get(c, (-math.inf, math.inf, ""))
+            if not lo <= v <= hi:
+                span = f"lie in [{lo:g}, {hi:g}]{unit}" if math.isfinite(hi) else f"be >= {lo:g}"
+                raise bad(n, f"column '{c}': {r[j].strip()} is out of range, it must {span}")
             vals[c] = v
         data.append((n, vals))
     if not data:

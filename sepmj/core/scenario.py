@@ -156,22 +156,36 @@ AERO_STAGES = ("booster", "payload")
 _AERO_TABLE_KEYS = ("mach", "alpha_deg", "ca", "cn", "cm", "cmq", "clp", "cl0")
 
 
+def _aero_sections(raw: dict) -> list[tuple[dict, str]]:
+    """(the raw aero section, its table_csv key) of each stage ([aero.booster],
+    [aero.payload]) and each vehicle body ([bodies.aero]) that names a CSV file."""
+    out = []
+    aero = raw.get("aero")
+    for stage in AERO_STAGES if isinstance(aero, dict) else ():
+        out.append((aero.get(stage), f"aero.{stage}.table_csv"))
+    bodies = raw.get("bodies")
+    for i, b in enumerate(bodies if isinstance(bodies, list) else ()):
+        if isinstance(b, dict):
+            out.append((b.get("aero"), f"{_member_key('bodies', b, i)}.aero.table_csv"))
+    return [(t, key) for t, key in out if isinstance(t, dict) and "table_csv" in t]
+
+
 def _read_aero_csv(raw: dict, base: Path, fname: str) -> None:
-    """Fill each stage's `table_csv` tables into raw, in place; the path becomes
-    absolute (a relative one is relative to the scenario file)."""
+    """Fill the tables of each stage's and each body's `table_csv` into raw, in
+    place; the path becomes absolute (a relative one is relative to the scenario
+    file)."""
     from sepmj.core import aerocsv
 
-    for stage in AERO_STAGES:
-        t = raw.get("aero", {}).get(stage)
-        if not isinstance(t, dict) or "table_csv" not in t:
-            continue
-        key = f"aero.{stage}.table_csv"
+    for t, key in _aero_sections(raw):
         if not isinstance(t["table_csv"], str) or not t["table_csv"]:
             raise ScenarioError(fname, key, f"expected a CSV file's path, got {t['table_csv']!r}")
         inline = [k for k in _AERO_TABLE_KEYS if k in t]
         if inline:
             raise ScenarioError(
-                fname, key, f"the tables come from the CSV file: remove the inline {inline[0]!r}"
+                fname,
+                key,
+                f"conflicts with the inline table {inline[0]!r} beside it (the tables come "
+                f"from the CSV file): remove the inline {inline[0]!r} or table_csv",
             )
         path = Path(t["table_csv"])
         path = (path if path.is_absolute() else base / path).resolve()
