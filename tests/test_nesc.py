@@ -87,7 +87,7 @@ def _kernel_and_reference(name: str, n: int = 3):
     kernel.force_pass(
         0.05, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *pk["bodies"],
         *pk["thrusters"], pk["h_int"], pk["h_axis"], pk["h_torque"], on, *pk["env"], x_k,
-        mach, qd,
+        mach, qd, np.zeros((n, len(bodies), 2)),
     )  # fmt: skip
     return x_ref, x_k, out, mach, qd
 

@@ -224,7 +224,7 @@ def test_compiled_force_pass_equals_numpy_reference(name):
     kernel.force_pass(
         0.15, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *pk["bodies"],
         *pk["thrusters"], pk["h_int"], pk["h_axis"], pk["h_torque"], on, *pk["env"],
-        x_nb, mach, q,
+        x_nb, mach, q, np.zeros((3, len(bodies), 2)),
     )  # fmt: skip
     # the same formulas in another order of operations: round-off only
     assert np.max(np.abs(x_np - x_nb)) <= 1e-12 * np.max(np.abs(x_np))

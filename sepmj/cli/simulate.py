@@ -140,7 +140,7 @@ def _run_vehicle(args: argparse.Namespace, sc, out: Path, ov=None, k=None) -> in
     and the figures (`sepmj.views.vsummary`, `trajectory`, `vehicle_record`,
     `vehicle_plots`). ov: a campaign sample's or design point's inputs (--from)."""
     from sepmj.api.simulation import run_simulation
-    from sepmj.views import trajectory, vsummary
+    from sepmj.views import summary, trajectory, vsummary
 
     sim = run_simulation(sc, ov)  # what sepmj.simulate() runs
     res = sim.run
@@ -156,6 +156,9 @@ def _run_vehicle(args: argparse.Namespace, sc, out: Path, ov=None, k=None) -> in
         trajectory.write_csv(res, tmp / "trajectory.csv")
         (tmp / "vehicle.xml").write_text(res.compiled.text)
         written += _vehicle_views(res, tmp)
+    # a run that diverged says so instead (its last steps query anything)
+    for line in [] if res.failed[0] else summary.table_warnings(s["tables_outside_grid"]):
+        print(line, file=sys.stderr)
     if not args.quiet:
         print(vsummary.format_text(s))
         print(f"  wrote {out}/: {', '.join(written)}")

@@ -97,6 +97,7 @@ OUTPUTS: tuple[OutputFile, ...] = (
             "pairs[].safe_measure": "d_rel or clearance",
             "pairs[].t_reach_safe_s": "when safe_measure reached the safe distance (null: never)",
             "releases_s.<mechanism>": "each weld's, joint's and parachute's release (or ejection) time",
+            **_TABLES_SUMMARY,
         },
     ),
     OutputFile(

@@ -98,8 +98,9 @@ _REFERENCE = {
 
 _TABLES_SUMMARY = {
     "tables_outside_grid.<axis>.fraction_of_steps": (
-        "per table axis (e.g. aero.booster.mach): the fraction of the run's steps it "
-        "was queried outside its grid (held at the end value there)"
+        "per table axis (e.g. aero.booster.mach; a vehicle's bodies.NAME.aero.mach and "
+        "alpha_deg): the fraction of the run's steps it was queried outside its grid "
+        "(held at the end value there)"
     ),
     "tables_outside_grid.<axis>.grid": "the grid's ends",
     "tables_outside_grid.<axis>.queried": "the range queried [min, max]",

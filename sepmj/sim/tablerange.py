@@ -16,6 +16,10 @@ the parachute fly in). Values come from the force pass's diagnostics
 (`stepforces.OUT_COLUMNS`), compared in the table's own units (incidence in
 rad); reports give them in the scenario key's units (incidence in deg).
 
+A vehicle scenario (`sepmj.sim.nbody`) has its own axes (`vehicle_axes`: per
+body with tables its Mach and incidence, and the wind profile's altitude),
+counted by `sepmj.sim.nbody.tablecount` into the same results.
+
 `Counter.update` runs once per engine step, after the force pass, over the
 worlds still live; `Counter.result` gives the fractions and queried ranges a
 `RunResult` carries, and `check_strict` turns them into the error of
@@ -43,7 +47,8 @@ class Axis:
     Attributes:
         key: the scenario key of the grid, e.g. "aero.payload.mach".
         columns: the diagnostics columns (`stepforces.OUT_COLUMNS`) of the values
-            the force pass queried it with; a step is outside if any is.
+            the force pass queried it with; a step is outside if any is (a
+            vehicle's: the names of the bodies whose values count).
         lo, hi: the grid's ends, in the table's own units (incidence in rad).
         grid: the same ends as the scenario gives them, in the key's units.
         unit: the key's unit ("" for Mach, "deg", "m").
@@ -60,7 +65,10 @@ class Axis:
 
 
 def axes(sc: Scenario) -> tuple[Axis, ...]:
-    """The table axes a run of scenario sc queries, in a fixed order."""
+    """The table axes a run of scenario sc queries, in a fixed order (a vehicle
+    scenario's: `vehicle_axes`)."""
+    if hasattr(sc, "bodies"):
+        return vehicle_axes(sc)
     out = []
     deg = math.degrees(1.0)
     for stage in ("booster", "payload"):
@@ -84,6 +92,40 @@ def axes(sc: Scenario) -> tuple[Axis, ...]:
     if sc.aero.wake.enabled:
         m = (sc.aero.wake.mach[0], sc.aero.wake.mach[-1])
         out.append(Axis("aero.wake.mach", ("mach_payload",), *m, m))
+    return tuple(out)
+
+
+def vehicle_axes(sc) -> tuple[Axis, ...]:
+    """The table axes a vehicle run (`sepmj.sim.nbody`) queries, in a fixed order.
+
+    With the atmosphere on: per body with tables, in the scenario's order,
+    "bodies.NAME.aero.mach" and "bodies.NAME.aero.alpha_deg" (its columns: the
+    body's name; values from `sepmj.sim.nbody.tablecount`); with the wind on,
+    the wind profile's altitude, outside in a step if any body that flies in the
+    air (one with [bodies.aero], or a parachute's canopy) is. No atmosphere: no
+    aerodynamics, nothing queried.
+    """
+    if not sc.environment.atmosphere:
+        return ()
+    out = []
+    deg = math.degrees(1.0)
+    for b in sc.bodies:
+        a = b.aero
+        if a is None or not len(a.mach):
+            continue
+        key = f"bodies.{b.name}.aero"
+        m = (a.mach[0], a.mach[-1])
+        out.append(Axis(f"{key}.mach", (b.name,), *m, m))
+        al = np.radians(np.asarray(a.alpha_deg, dtype=float))
+        g = (a.alpha_deg[0], a.alpha_deg[-1])
+        out.append(Axis(f"{key}.alpha_deg", (b.name,), float(al[0]), float(al[-1]), g, "deg", deg))
+    if sc.environment.wind:
+        canopies = {p.body for p in sc.parachutes}
+        flying = tuple(b.name for b in sc.bodies if b.aero is not None or b.name in canopies)
+        w = sc.environment.wind_profile.altitude_m
+        g = (w[0], w[-1])
+        if flying:
+            out.append(Axis("environment.wind_profile.altitude_m", flying, *g, g, "m"))
     return tuple(out)
 
 

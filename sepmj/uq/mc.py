@@ -18,6 +18,11 @@ from sepmj.exec import worker
 from sepmj.sim import tablerange
 from sepmj.sim.engine import Engine, RunResult
 from sepmj.uq import samplers, uncertainty, vehicle
+from sepmj.uq.tablecols import (  # noqa: F401  (re-exported: mc.TABLE_OUTSIDE, ...)
+    TABLE_OUTSIDE,
+    TABLE_QUERIED,
+    table_columns,
+)
 
 # A running chunk reports its progress every this many steps.
 REPORT_EVERY_STEPS = 25
@@ -98,20 +103,6 @@ def sample_columns(res: RunResult) -> dict[str, np.ndarray]:
         **{f"model:{k}": v for k, v in res.model_values.items()},
         **table_columns(res),
     }
-
-
-# Samples-table columns of the tables queried outside their grids, per axis key
-# (`sepmj.sim.tablerange`): the (n,) fraction of steps, the (n, 2) range queried.
-TABLE_OUTSIDE, TABLE_QUERIED = "table_outside:", "table_queried:"
-
-
-def table_columns(res: RunResult) -> dict[str, np.ndarray]:
-    """The run's use of its tables outside their grids as named sample columns."""
-    out = {}
-    for k, f in res.table_outside_fraction.items():
-        out[TABLE_OUTSIDE + k] = f
-        out[TABLE_QUERIED + k] = res.table_queried_range[k]
-    return out
 
 
 def run_samples(

@@ -9,6 +9,7 @@ import numpy as np
 from sepmj.core.schema import Scenario
 from sepmj.uq import quantities, review, stats, stopping
 from sepmj.uq.store import CampaignConfig
+from sepmj.uq.tablecols import tables_outside_grid  # noqa: F401  (re-exported)
 
 
 def safe_distance(table: dict, params, sc: Scenario) -> np.ndarray:
@@ -127,48 +128,6 @@ def quantity_stats(table: dict, ok: np.ndarray, sc: Scenario, rep, replicates) -
         elif ok.sum() > 1:
             m["ci95_mean"] = list(stats.mean_ci(x[ok]))
         out[q.text] = m
-    return out
-
-
-def tables_outside_grid(table: dict, sc: Scenario) -> dict:
-    """Per table axis (`sepmj.sim.tablerange.axes`) the samples table measured:
-    the share of the good samples that queried it outside its grid (with the
-    count), and the worst of them (the largest fraction of steps: its index,
-    fraction and queried range); grid and ranges in the key's units.
-
-    A campaign older than the columns has none: {}.
-    """
-    from sepmj.sim import tablerange
-    from sepmj.uq.mc import TABLE_OUTSIDE, TABLE_QUERIED
-
-    ok = ~table["failed"].astype(bool)
-    n = int(ok.sum())
-    out = {}
-    for ax in tablerange.axes(sc):
-        if TABLE_OUTSIDE + ax.key not in table:
-            continue
-        f = np.where(ok, np.nan_to_num(table[TABLE_OUTSIDE + ax.key]), 0.0)
-        q = table[TABLE_QUERIED + ax.key]
-        hit = f > 0
-        k = int(hit.sum())
-        worst = None
-        if k:
-            i = int(np.argmax(f))
-            worst = {
-                "index": int(table["index"][i]),
-                "fraction_of_steps": float(f[i]),
-                "queried": [float(q[i, 0]), float(q[i, 1])],
-            }
-        qs = q[ok]
-        out[ax.key] = {
-            "samples_affected": k,
-            "n": n,
-            "share_of_samples": k / n if n else None,
-            "grid": list(ax.grid),
-            "unit": ax.unit,
-            "queried": [float(np.nanmin(qs[:, 0])), float(np.nanmax(qs[:, 1]))] if n else None,
-            "worst_sample": worst,
-        }
     return out
 
 

@@ -7,7 +7,9 @@ listed pair "A-B" gives the columns "A-B.FIELD" of the samples table, FIELD a
 analysis times, min_clearance_m, recontact, t_reach_safe_s, ... (n,). Beside
 them: "any.min_clearance_m" (the smallest of the pairs'), "recontact" (some
 pair recontacts), "release_s:NAME" (when each weld and joint released, nan:
-never), "failed", "fail_time_s", "fail_reason". The quantities and events on
+never), "failed", "fail_time_s", "fail_reason", and per table axis
+(`sepmj.sim.tablerange.vehicle_axes`) the paper format's "table_outside:KEY"
+and "table_queried:KEY" (`sepmj.uq.tablecols`). The quantities and events on
 them are `sepmj.uq.quantities`'s PAIR:QUANTITY.
 
 A Monte Carlo campaign's stats.json is `sepmj.uq.vmcstats`. The paper
@@ -26,6 +28,7 @@ import numpy as np
 from sepmj.core.errors import SepmjError
 from sepmj.core.vschema import VehicleScenario
 from sepmj.uq import quantities, review, uncertainty
+from sepmj.uq.tablecols import TABLE_OUTSIDE, TABLE_QUERIED, table_columns, tables_outside_grid
 
 PAIR_FIELDS = (
     "d_rel_m",
@@ -75,6 +78,7 @@ def columns(res) -> VehicleColumns:
     cols["failed"] = np.asarray(res.failed, bool)
     cols["fail_time_s"] = np.asarray(res.fail_time_s, float)
     cols["fail_reason"] = np.array(res.fail_reason, dtype="U200")
+    cols.update(table_columns(res))  # the paper format's columns of the same counts
     return VehicleColumns(cols)
 
 
@@ -111,6 +115,11 @@ def write_csv(path: Path, table: dict, params, sc: VehicleScenario) -> None:
                 cols.append((pre + f, table[pre + f], ".17g"))
     for k in (k for k in table if k.startswith(RELEASE)):
         cols.append((k, table[k], ".17g"))
+    for k in (k for k in table if k.startswith(TABLE_OUTSIDE)):
+        key = k[len(TABLE_OUTSIDE) :]
+        cols.append((k, table[k], ".17g"))
+        for c, end in enumerate(("min", "max")):
+            cols.append((f"{TABLE_QUERIED}{key}:{end}", table[TABLE_QUERIED + key][:, c], ".17g"))
     cols += [
         ("any.min_clearance_m", table["any.min_clearance_m"], ".17g"),
         ("recontact", table["recontact"].astype(int), "d"),
@@ -212,5 +221,5 @@ def run_fosm(sc: VehicleScenario, *, nthread: int = 0) -> dict:
         "p_recontact": p_any,
         "quantities": quantity_stats,
         "points": {"inputs": pts.tolist()},
-        "tables_outside_grid": {},
+        "tables_outside_grid": tables_outside_grid({"index": np.arange(len(pts)), **cols}, sc),
     }

@@ -99,5 +99,5 @@ def mc_stats(table: dict, params, sc: VehicleScenario, cfg) -> dict:
             ),
         },
         "quantities": quantity_stats,
-        "tables_outside_grid": {},
+        "tables_outside_grid": mcstats.tables_outside_grid(table, sc),
     }

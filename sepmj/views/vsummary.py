@@ -4,7 +4,10 @@
 mass, degrees of freedom and final state) and `pairs` (one entry per listed
 pair: its analysis times, d_rel and clearance there, the clearance minimum
 after first opening and when, recontact, and when the safe distance was
-reached), with the mechanisms' release times and the run's status. On the
+reached), with the mechanisms' release times, the run's status and
+`tables_outside_grid` (per table axis, `sepmj.sim.tablerange.vehicle_axes`: the
+fraction of steps it was queried outside its grid, as the paper case's summary
+has it, `sepmj.views.summary.tables_outside_grid`). On the
 WGS-84 Earth (`earth`: "wgs84") each body's final state also has `geodetic`:
 latitude, longitude, geodetic height and the NED velocity relative to the
 Earth (`sepmj.physics.wgs84.nesc_outputs`); `pos_m` and `vel_m_s` are ECI.
@@ -17,6 +20,7 @@ import math
 import numpy as np
 
 from sepmj.physics import wgs84
+from sepmj.views.summary import tables_outside_grid
 
 
 def _f(x) -> float | None:
@@ -82,6 +86,7 @@ def summarize(res, world: int = 0) -> dict:
         "fail_reason": res.fail_reason[w],
         "fail_time_s": _f(res.fail_time_s[w]),
         "releases_s": {k: _f(v[w]) for k, v in res.release_time_s.items()},
+        "tables_outside_grid": tables_outside_grid(res, sc, w),
         "bodies": bodies,
         "pairs": pairs,
     }

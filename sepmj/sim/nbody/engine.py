@@ -8,7 +8,8 @@ Each step, on `sims.BatchSim` (or the plain `sims.LoopSim`, bit for bit the same
    engaged from their engage time until their release time or angle;
 3. each pair's d_rel and clearance are measured (minima, recontact, the safe
    distance, analysis times), and every trace interval the bodies' states;
-4. the force pass (`sepmj.sim.nbody.forces`) writes `xfrc_applied`;
+4. the force pass (`sepmj.sim.nbody.forces`) writes `xfrc_applied`; the
+   tables it queried outside their grids are counted (`tablecount`);
 5. `mj_step` advances every live world; a world whose state stops being finite,
    or that MuJoCo rejects, is marked failed with its time and reason.
 
@@ -28,6 +29,7 @@ import numpy as np
 from sepmj.core import carried, vpaths
 from sepmj.core.errors import SepmjError
 from sepmj.core.vschema import VehicleScenario
+from sepmj.sim import tablerange
 from sepmj.sim.nbody import forces, kernel
 from sepmj.sim.nbody.build import Compiled, build
 from sepmj.sim.nbody.inputs import EngineInputs
@@ -38,6 +40,7 @@ from sepmj.sim.nbody.perworld import (  # noqa: F401  (re-exported)
 )
 from sepmj.sim.nbody.results import PairResult, VehicleResult
 from sepmj.sim.nbody.start import EngineStart
+from sepmj.sim.nbody.tablecount import VehicleCounter
 from sepmj.sim.nbody.watch import PairWatch
 
 
@@ -113,6 +116,8 @@ class VehicleEngine(EngineInputs, EngineStart):
         h_angle = np.zeros((n, len(hinges)))
         mach_k = np.zeros((n, len(bodies)))
         q_k = np.zeros((n, len(bodies)))
+        tab_k = np.zeros((n, len(bodies), 2))  # each body's table lookup (Mach, incidence)
+        tables = VehicleCounter(sc, n, c.body)  # tables queried outside their grids
         weld_t = {w.name: self.value(f"welds.{w.name}.release_time_s") for w in sc.welds}
         # a parachute's stowage pin releases at ejection, as a weld does
         weld_t.update(
@@ -199,8 +204,9 @@ class VehicleEngine(EngineInputs, EngineStart):
             kernel.force_pass(
                 t, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *packed["bodies"],
                 *packed["thrusters"], packed["h_int"], packed["h_axis"], packed["h_torque"],
-                engaged, *packed["env"], sim.xfrc_applied, mach_k, q_k,
+                engaged, *packed["env"], sim.xfrc_applied, mach_k, q_k, tab_k,
             )  # fmt: skip
+            tables.update(tab_k, sim.xipos, failed)
             if sc.parachutes:
                 kernel.parachute_pass(
                     t, sim.qvel, sim.xipos, sim.site_xpos, sim.ten_length, sim.ten_velocity,
@@ -236,6 +242,8 @@ class VehicleEngine(EngineInputs, EngineStart):
                 events.append((float(t_ls[0, pk]), f"{p.name} line stretch"))
         events.sort()
         pairs = watch.results()
+        frac, queried = tables.result()
+        tablerange.check_strict(sc, frac, queried, failed)  # analysis.strict_tables
         arrays = {key: np.stack(v) for key, v in tr.items()} if trace else None
         return VehicleResult(
             scenario=sc,
@@ -249,6 +257,8 @@ class VehicleEngine(EngineInputs, EngineStart):
             trace=arrays,
             events=events,
             line_stretch_s={p.name: t_ls[:, pk].copy() for pk, p in enumerate(sc.parachutes)},
+            table_outside_fraction=frac,
+            table_queried_range=queried,
         )
 
     def _record(self, tr, t, sim, bid, bodies, out, d_rel, clear) -> None:

@@ -44,7 +44,7 @@ def _add(xf, w, body, fx, fy, fz, px, py, pz, cx, cy, cz, mx, my, mz):
 def force_pass(
     t_s, qvel, xpos, xipos, xmat, site_xpos, bint, bprm, t_mach, t_alpha, t_planes, t_damp,
     thr_int, thr_dir, thr_tab, thr_start, thr_scale, thr_level, h_int, h_axis, h_torque, h_on,
-    env, const_t, const_rho, omega, wind_tab, xfrc, mach_out, q_out,
+    env, const_t, const_rho, omega, wind_tab, xfrc, mach_out, q_out, tab_out,
 ):  # fmt: skip
     """Every load of every body of every world into xfrc (N, nbody, 6), zeroed first.
 
@@ -67,6 +67,9 @@ def force_pass(
             are no apparent accelerations, the air moves with the Earth (v - OMEGA x r)
             and the altitude is the geodetic height (`wgs84.geodetic_alt_at`).
         mach_out, q_out: (N, B) each body's Mach number and dynamic pressure, written.
+        tab_out: (N, B, 2) the Mach number and total incidence (rad) each body's
+            table was looked up at, written (NaN: no table looked up;
+            `sepmj.sim.nbody.tablecount`).
     """
     n = qvel.shape[0]
     nb = bint.shape[0]
@@ -80,6 +83,7 @@ def force_pass(
                 xfrc[w, b, i] = 0.0
         for k in range(nb):
             bid, dof, d = bint[k, 0], bint[k, 1], bint[k, 2]
+            tab_out[w, k, 0] = tab_out[w, k, 1] = np.nan
             for i in range(3):
                 for j in range(3):
                     r[i, j] = xmat[w, bid, 3 * i + j]
@@ -142,11 +146,12 @@ def force_pass(
             tb = bint[k, 4]
             if tb >= 0:
                 nm, na = bint[k, 5], bint[k, 6]
-                stage_loads_at(
+                m_t, _, a_t, _, _ = stage_loads_at(
                     t_mach[tb, :nm], t_alpha[tb, :na], t_planes[tb, :, :nm, :na],
                     t_damp[tb, :, :nm], r, ux, uy, uz, p, q, rr, rho, sound, area, length,
                     bprm[w, k, 6], c6, fa, ma,
                 )  # fmt: skip
+                tab_out[w, k, 0], tab_out[w, k, 1] = m_t, a_t
                 # the moment reference, station s on the axis: body-frame point
                 # (x_cg - s, -y_cg, -z_cg) (the body frame's origin is the CG)
                 lx = bprm[w, k, 11] - bprm[w, k, 5]

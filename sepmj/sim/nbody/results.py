@@ -68,6 +68,10 @@ class VehicleResult:
         events: (time s, text) of world 0's mechanism releases, in time order.
         line_stretch_s: parachute name -> (N,) s, its riser first taut (inf: never);
             its ejection is its release time.
+        table_outside_fraction: table axis key (`sepmj.sim.tablerange.vehicle_axes`)
+            -> (N,) fraction of the steps it was queried outside its grid (nan: no
+            step counted); table_queried_range: key -> (N, 2) the queried min and
+            max, in the key's units (`tablerange.Counter.result`).
     """
 
     scenario: object
@@ -81,6 +85,8 @@ class VehicleResult:
     trace: dict | None
     events: list
     line_stretch_s: dict = None
+    table_outside_fraction: dict = None
+    table_queried_range: dict = None
 
     def pair(self, name: str) -> PairResult:
         """The pair named "a-b" (or "b-a")."""
