@@ -220,6 +220,17 @@ def test_the_fraction_is_the_traced_share_beyond_the_grid_end(tmp_path):
     assert 0.2 < share < 0.9  # it crosses the grid end within the run
     assert res.table_outside_fraction[MACH_KEY][0] == share
     assert res.table_queried_range[MACH_KEY][0, 1] == mach.max()
+    # per world in a batch, and the plain loop the same
+    from sepmj.sim.nbody.engine import VehicleEngine
+
+    ov = {"separation.mach": np.array([2.52, 1.5, 3.0])}
+    batch = VehicleEngine(sc, 3, ov).run(trace=False)
+    loop = VehicleEngine(sc, 3, ov, loop=True).run(trace=False)
+    f = batch.table_outside_fraction[MACH_KEY]
+    assert f[0] == share and f[1] == 0.0 and f[2] == 1.0
+    for k in (MACH_KEY, ALPHA_KEY):
+        assert np.array_equal(batch.table_outside_fraction[k], loop.table_outside_fraction[k])
+        assert np.array_equal(batch.table_queried_range[k], loop.table_queried_range[k])
 
 
 DISPERSED = """

@@ -97,6 +97,7 @@ OUTPUTS: tuple[OutputFile, ...] = (
             "pairs[].safe_measure": "d_rel or clearance",
             "pairs[].t_reach_safe_s": "when safe_measure reached the safe distance (null: never)",
             "releases_s.<mechanism>": "each weld's, joint's and parachute's release (or ejection) time",
+            "tables_outside_grid": "per table axis (below); empty when no body has tables or the atmosphere is off",
             **_TABLES_SUMMARY,
         },
     ),
