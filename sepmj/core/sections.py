@@ -124,6 +124,11 @@ class Analysis:
             distance always is).
         strict_tables: true: a run that queried a table outside its grid is an error,
             not a warning.
+        times_relative_to: a vehicle's clock of times_after_release_s and
+            clearance_windows_s: "run" (t = 0 the run's start) or "open" (after
+            each pair's own opening, once no mechanism joins its bodies). The
+            booster / payload format takes "run" only (its clock starts at the
+            clamp release).
     """
 
     times_after_release_s: Table1 = (0.6, 3.0)
@@ -140,6 +145,9 @@ class Analysis:
     # altitude, wake Mach) is held at its end value; true makes a run that did
     # so an error instead of a warning (`sepmj.sim.tablerange`, --strict-tables).
     strict_tables: bool = False
+    # A vehicle's clock of the analysis times and windows: "run" or "open"
+    # (after each pair's own opening; `sepmj.sim.nbody.watch`).
+    times_relative_to: str = "run"
 
 
 LAWS = ("normal", "truncnormal", "uniform")

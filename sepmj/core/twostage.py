@@ -113,6 +113,11 @@ def lower(sc: VehicleScenario) -> Scenario | str:
             f"weld '{weld.name}' releases at {weld.release_time_s:g} s: the two-stage engine's "
             "times count from the release, the vehicle format's from the run's start"
         )
+    if sc.analysis.times_relative_to != "run":
+        return (
+            f'analysis.times_relative_to = "{sc.analysis.times_relative_to}": the two-stage '
+            "engine's times count from the clamp release, not from the pair's opening"
+        )
     seats = {site_of(sc, s)[0]: s for s in (spring.site_a, spring.site_b)}
     if set(seats) != {BOOSTER, PAYLOAD}:
         return f"spring '{spring.name}' is not between booster and payload"

@@ -93,6 +93,12 @@ def validate(sc: Scenario, fname: str) -> None:
         raise ScenarioError(
             fname, "analysis.end_after_release_s", "must not come before the last analysis time"
         )
+    if a.times_relative_to != "run":
+        raise ScenarioError(
+            fname, "analysis.times_relative_to",
+            'the booster / payload format takes "run" only: its times already count from '
+            'the clamp release ("open" is a [[bodies]] vehicle\'s, after each pair\'s opening)',
+        )  # fmt: skip
     for w in a.clearance_windows_s:
         if len(w) != 2 or not 0 <= w[0] < w[1] <= a.end_after_release_s:
             raise ScenarioError(

@@ -251,8 +251,29 @@ def _validate_common(sc: VehicleScenario, fname: str) -> None:
         raise ScenarioError(
             fname, "analysis.end_after_release_s", "must not come before the last analysis time"
         )
+    _validate_clock(a, fname)
     w = sc.environment.wind_profile
     if len(w.altitude_m) < 2 or not _increasing(w.altitude_m):
         raise ScenarioError(
             fname, "environment.wind_profile.altitude_m", "needs >= 2 strictly increasing values"
         )
+
+
+TIMES_RELATIVE_TO = ("run", "open")
+
+
+def _validate_clock(a, fname: str) -> None:
+    """analysis.times_relative_to and the clearance windows of a vehicle."""
+    if a.times_relative_to not in TIMES_RELATIVE_TO:
+        raise ScenarioError(
+            fname, "analysis.times_relative_to",
+            f'must be "run" (the run\'s clock) or "open" (after each pair\'s opening), '
+            f"got {a.times_relative_to!r}",
+        )  # fmt: skip
+    for w in a.clearance_windows_s:
+        if len(w) != 2 or not 0 <= w[0] < w[1] <= a.end_after_release_s:
+            raise ScenarioError(
+                fname, "analysis.clearance_windows_s",
+                f"each window is [t0, t1] with 0 <= t0 < t1 <= end_after_release_s "
+                f"({a.end_after_release_s:g} s), got {list(w)}",
+            )  # fmt: skip

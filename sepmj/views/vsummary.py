@@ -2,9 +2,11 @@
 
 `summary.json` of a vehicle scenario holds `bodies` (one entry per body: its
 mass, degrees of freedom and final state) and `pairs` (one entry per listed
-pair: its analysis times, d_rel and clearance there, the clearance minimum
-after first opening and when, recontact, and when the safe distance was
-reached), with the mechanisms' release times and the run's status. On the
+pair: its analysis times and their clock (`times_relative_to`: "run" or
+"open", after the pair's opening), d_rel and clearance there, when it opened
+(no mechanism joins its bodies), the clearance minimum after the opening and
+when, recontact, when the safe distance was reached, and each clearance
+window's minimum), with the mechanisms' release times and the run's status. On the
 WGS-84 Earth (`earth`: "wgs84") each body's final state also has `geodetic`:
 latitude, longitude, geodetic height and the NED velocity relative to the
 Earth (`sepmj.physics.wgs84.nesc_outputs`); `pos_m` and `vel_m_s` are ECI.
@@ -70,6 +72,16 @@ def summarize(res, world: int = 0) -> dict:
                 "t_reach_safe_s": _f(p.t_reach_safe_s[w]),
                 "d_rel_end_m": _f(p.d_rel_end_m[w]),
                 "clearance_end_m": _f(p.clearance_end_m[w]),
+                "times_relative_to": p.times_relative_to,
+                "clearance_windows": [
+                    {
+                        "t0_s": float(t0),
+                        "t1_s": float(t1),
+                        "min_clearance_m": _f(p.min_clearance_window_m[w, j]),
+                        "time_s": _f(p.min_clearance_window_time_s[w, j]),
+                    }
+                    for j, (t0, t1) in enumerate(p.clearance_windows_s)
+                ],
             }
         )
     return {
@@ -118,11 +130,17 @@ def format_text(s: dict) -> str:
             else f"  {name}: never released"
         )
     for p in s["pairs"]:
+        after = " after its opening" if p.get("times_relative_to") == "open" else ""
         at = ", ".join(
-            f"{_n(d, '.3f')} m at +{t:g} s"
+            f"{_n(d, '.3f')} m at +{t:g} s{after}"
             for t, d in zip(p["analysis_times_s"], p["d_rel_m"], strict=True)
         )
         lines.append(f"  {p['name']}: d_rel {at}" if at else f"  {p['name']}:")
+        lines.append(
+            f"    opened at +{p['opened_time_s']:.3f} s (no mechanism joins it)"
+            if p["opened_time_s"] is not None
+            else "    never opened in the run (joined, or never beyond the threshold)"
+        )
         lines.append(
             f"    min clearance {_n(p['min_clearance_m'], '.4f')} m"
             f" at +{_n(p['min_clearance_time_s'], '.3f')} s"
@@ -134,6 +152,15 @@ def format_text(s: dict) -> str:
                 else "n/a (not in the run)"
             )
         )
+        for win in p.get("clearance_windows", ()):
+            lines.append(
+                f"    min clearance over [{win['t0_s']:g}, {win['t1_s']:g}] s{after}: "
+                + (
+                    f"{win['min_clearance_m']:.4f} m at +{win['time_s']:.3f} s"
+                    if win["min_clearance_m"] is not None
+                    else "n/a (the run does not reach it)"
+                )
+            )
     return "\n".join(lines)
 
 

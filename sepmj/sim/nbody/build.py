@@ -329,6 +329,8 @@ def build(sc: VehicleScenario) -> Compiled:
     Raises:
         SepmjError: if MuJoCo rejects the generated model (a bug, or geometry
             MuJoCo cannot use), naming the scenario file.
+        ScenarioError: two bodies' collision geometry interpenetrates at the
+            start (`sepmj.sim.nbody.overlap`).
     """
     from sepmj.core.errors import SepmjError
 
@@ -353,7 +355,7 @@ def build(sc: VehicleScenario) -> Compiled:
         )
     for p in sc.parachutes:
         eq[p.name] = (mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"{p.name}_stow"),)
-    return Compiled(
+    c = Compiled(
         model=m,
         text=text,
         body=body,
@@ -370,3 +372,7 @@ def build(sc: VehicleScenario) -> Compiled:
         body_quat0=np.array([m.body_quat[body[b]] for b in sc.body_names]).reshape(-1, 4),
         spring_length0_m=spring_lengths(sc),
     )
+    from sepmj.sim.nbody.overlap import check_start_overlap
+
+    check_start_overlap(sc, c)  # bodies interpenetrating at the start: refused
+    return c

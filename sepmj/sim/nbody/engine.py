@@ -38,7 +38,7 @@ from sepmj.sim.nbody.perworld import (  # noqa: F401  (re-exported)
 )
 from sepmj.sim.nbody.results import PairResult, VehicleResult
 from sepmj.sim.nbody.start import EngineStart
-from sepmj.sim.nbody.watch import PairWatch
+from sepmj.sim.nbody.watch import PairWatch, mechanism_links
 
 
 class VehicleEngine(EngineInputs, EngineStart):
@@ -128,7 +128,7 @@ class VehicleEngine(EngineInputs, EngineStart):
         released_at = {name: np.full(n, np.nan) for name in list(weld_t) + list(j_off)}
         angle_released = {j.name: np.zeros(n, bool) for j in sc.joints}
         a_cfg = sc.analysis
-        watch = PairWatch(sc, n, a_cfg)
+        watch = PairWatch(sc, n, a_cfg, mechanism_links(sc, c))
         steps = int(round(a_cfg.end_after_release_s / dt))
         every = max(1, int(round(a_cfg.trace_interval_s / dt)))
         failed = np.zeros(n, bool)
@@ -188,7 +188,7 @@ class VehicleEngine(EngineInputs, EngineStart):
                 else np.zeros((n, 0))
             )
             clear = sim.sensordata[:, sens_adr] if sc.pairs else np.zeros((n, 0))
-            watch.update(t, d_rel, clear, live)
+            watch.update(t, d_rel, clear, live, sim.eq_active)
             # hinge angles: release at an angle
             if hinges:
                 kernel.hinge_angles(sim.xquat, packed["h_int"], h_rel0, h_axis, h_angle)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -15,16 +15,26 @@ class PairResult:
         name, a, b: "a-b" and its bodies.
         safe_distance_m: the pair's safe distance, m.
         threshold_m: its recontact threshold, m.
-        analysis_times_s: (A,) run times, s.
-        d_rel_m: (N, A) CG-to-CG distance at the analysis times, m.
+        analysis_times_s: (A,) the analysis times, s: on the run's clock, or
+            after the pair's opening (times_relative_to "open").
+        d_rel_m: (N, A) CG-to-CG distance at the analysis times, m (nan: a time
+            the run does not reach).
         clearance_at_m: (N, A) surface-to-surface distance there, m.
-        opened_time_s: (N,) when the clearance first exceeded the threshold, s
-            (inf: never).
+        opened_time_s: (N,) run time s of the pair's opening: the first step at
+            which no mechanism (weld, engaged joint, stowage pin) joins its two
+            bodies, directly or through a chain of joined bodies, and its
+            clearance exceeds the threshold (inf: never).
         min_clearance_m, min_clearance_time_s: (N,) the smallest clearance from
-            its first opening on, refined between steps, and when; the clearance
-            at the start and time 0 if it never opened.
+            the opening on, refined between steps, and when (run time, s); the
+            clearance at the start and time 0 if it never opened.
         recontact: (N,) bool, min_clearance_m at or below the threshold once
             opened: the bodies came back together.
+        times_relative_to: "run" or "open": the clock of the analysis times and
+            the windows (`analysis.times_relative_to`).
+        clearance_windows_s: (W, 2) the windows [t0, t1], s, on that clock.
+        min_clearance_window_m, min_clearance_window_time_s: (N, W) the smallest
+            clearance of the piecewise-linear clearance over each window, m, and
+            when (run time, s); nan: a window the run does not reach.
         safe_measure: "d_rel" or "clearance", what the safe distance applies to.
         t_reach_safe_s: (N,) first time that measure reached the safe distance,
             s (interpolated; inf: never).
@@ -47,6 +57,10 @@ class PairResult:
     t_reach_safe_s: np.ndarray
     d_rel_end_m: np.ndarray
     clearance_end_m: np.ndarray
+    times_relative_to: str = "run"
+    clearance_windows_s: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    min_clearance_window_m: np.ndarray | None = None
+    min_clearance_window_time_s: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

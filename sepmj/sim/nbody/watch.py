@@ -1,10 +1,18 @@
 """Each listed pair's measurements, step by step: d_rel, clearance and their events.
 
-Recontact, for any pair, is the paper case's definition (docs/explanation/statistics.md,
-"Recontact"): the clearance falls to the threshold after it has first opened beyond it. The
-minimum is refined between steps by the parabola through the three samples
+A pair opens once no mechanism joins its two bodies (`joined_pairs`: no weld,
+engaged joint or parachute stowage pin links them, directly or through a chain
+of bodies still joined) and its clearance exceeds the recontact threshold; its
+`opened_time_s` is that step's time. Recontact, for any pair, is the paper
+case's definition (docs/explanation/statistics.md, "Recontact"): the clearance
+falls to the threshold after the pair has opened. The minimum is taken from the
+opening on, refined between steps by the parabola through the three samples
 around a sampled local minimum, so it does not move with where steps fall. A
 clearance is never below zero: a reading <= 0 is contact (sepmj.sim.minima).
+
+The analysis times and clearance windows are on the run's clock, or, with
+`analysis.times_relative_to = "open"`, after each pair's own opening (per world):
+a time or window the run does not reach after the opening reads nan.
 """
 
 from __future__ import annotations
@@ -15,20 +23,67 @@ from sepmj.core.schema import Analysis
 from sepmj.sim.nbody.results import PairResult
 
 
+def joined_pairs(
+    eq_active: np.ndarray, links: np.ndarray, pairs: np.ndarray, nb: int
+) -> np.ndarray:
+    """Whether each pair's two bodies are joined by the active mechanisms.
+
+    Args:
+        eq_active: (N, E) bool, each equality constraint on in each world.
+        links: (E, 2) int, the two body indices (0..nb-1) each constraint joins.
+        pairs: (P, 2) int, each pair's two body indices.
+        nb: number of bodies.
+
+    Returns:
+        (N, P) bool: the two bodies lie in one connected component of the graph
+        whose edges are the active constraints.
+    """
+    n = eq_active.shape[0]
+    r = np.zeros((n, nb, nb), bool)
+    r[:, np.arange(nb), np.arange(nb)] = True
+    for e, (i, j) in enumerate(links):
+        on = np.asarray(eq_active[:, e], bool)
+        r[on, i, j] = r[on, j, i] = True
+    for _ in range(max(1, int(np.ceil(np.log2(max(nb, 2)))))):  # transitive closure
+        r = np.matmul(r.astype(np.int32), r.astype(np.int32)) > 0
+    return r[:, pairs[:, 0], pairs[:, 1]] if len(pairs) else np.zeros((n, 0), bool)
+
+
+def mechanism_links(sc, compiled) -> np.ndarray:
+    """(E, 2) the two bodies (indices in sc's body order) each equality
+    constraint of the compiled vehicle joins, in the model's equality order: a
+    weld, a joint's pins, a parachute's stowage pin."""
+    m = compiled.model
+    idx = {compiled.body[b]: k for k, b in enumerate(sc.body_names)}
+    pairs = [(idx[int(m.eq_obj1id[e])], idx[int(m.eq_obj2id[e])]) for e in range(m.neq)]
+    return np.array(pairs, int).reshape(-1, 2)
+
+
 class PairWatch:
     """Running measurements of P pairs in N worlds.
 
     Args:
         sc: the vehicle scenario (its pairs); n: worlds; a: its analysis settings.
+        links: (E, 2) body indices (the scenario's body order) each equality
+            constraint of the model joins, in the model's equality order; None:
+            no mechanism joins any pair.
     """
 
-    def __init__(self, sc, n: int, a: Analysis) -> None:
+    def __init__(self, sc, n: int, a: Analysis, links: np.ndarray | None = None) -> None:
         self.pairs = sc.pairs
         p = len(self.pairs)
+        idx = {b: k for k, b in enumerate(sc.body_names)}
+        self.pair_idx = np.array([(idx[x.a], idx[x.b]) for x in self.pairs], int).reshape(-1, 2)
+        self.nb = len(sc.body_names)
+        self.links = np.zeros((0, 2), int) if links is None else np.asarray(links, int)
+        self.joined = np.zeros((n, p), bool)
+        self._eq_seen = None
         self.safe = np.array([x.safe_distance_m or a.safe_distance_m for x in self.pairs])
         self.on_clearance = np.array([x.safe_measure == "clearance" for x in self.pairs], bool)
         self.thr = a.recontact_threshold_m
+        self.relative = getattr(a, "times_relative_to", "run") == "open"
         self.times = np.asarray(a.times_after_release_s, dtype=float)
+        self.windows = np.asarray(a.clearance_windows_s, dtype=float).reshape(-1, 2)
         self.n, self.p = n, p
         self.opened_t = np.full((n, p), np.inf)
         self.min_c = np.full((n, p), np.inf)
@@ -37,21 +92,39 @@ class PairWatch:
         self.reach = np.full((n, p), np.inf)
         self.at_d = np.full((n, p, len(self.times)), np.nan)
         self.at_c = np.full((n, p, len(self.times)), np.nan)
+        self.win_c = np.full((n, p, len(self.windows)), np.inf)
+        self.win_t = np.full((n, p, len(self.windows)), np.nan)
         self.prev: list[tuple[float, np.ndarray, np.ndarray]] = []  # last two (t, d, c)
         self.last = None
 
-    def update(self, t: float, d: np.ndarray, c: np.ndarray, live: np.ndarray) -> None:
-        """Take the step's readings: d, c (N, P) m at run time t; live (N,) bool."""
+    def _update_joined(self, eq_active: np.ndarray | None) -> None:
+        if eq_active is None or not len(self.links):
+            return
+        if self._eq_seen is not None and np.array_equal(eq_active, self._eq_seen):
+            return
+        self._eq_seen = np.array(eq_active, bool, copy=True)
+        self.joined = joined_pairs(self._eq_seen, self.links, self.pair_idx, self.nb)
+
+    def _origin(self) -> np.ndarray:
+        """(N, P) s: where the analysis clock of each pair starts."""
+        return self.opened_t if self.relative else np.zeros((self.n, self.p))
+
+    def update(
+        self, t: float, d: np.ndarray, c: np.ndarray, live: np.ndarray, eq_active=None
+    ) -> None:
+        """Take the step's readings: d, c (N, P) m at run time t; live (N,) bool;
+        eq_active (N, E) bool, the mechanisms' constraints on for the step."""
         if self.p == 0:
             return
+        self._update_joined(eq_active)
         d = np.where(live[:, None], d, np.nan)
         c = np.where(live[:, None], c, np.nan)
         if self.first_c is None:
             self.first_c = c.copy()
         opened = np.isfinite(self.opened_t)
-        newly = ~opened & (c > self.thr)
+        newly = ~opened & ~self.joined & (c > self.thr)
         self.opened_t[newly] = t
-        # the sampled minimum, once opened (a reading that opens does not count);
+        # the sampled minimum, once opened (the opening reading included);
         # a reading <= 0 is contact, clearance 0 from where the line through the
         # last reading crosses zero (sepmj.sim.minima: overlap is not a clearance)
         cc = np.maximum(c, 0.0)
@@ -82,20 +155,52 @@ class PairWatch:
             with np.errstate(divide="ignore", invalid="ignore"):
                 f = (self.safe - dp) / (s - dp)
             self.reach[cross] = (tp + f * (t - tp))[cross]
-            d_prev = self.prev[-1][1]
-            for i, ta in enumerate(self.times):
-                if tp < ta <= t:
-                    w = (ta - tp) / (t - tp)
-                    self.at_d[:, :, i] = d_prev + w * (d - d_prev)
-                    self.at_c[:, :, i] = cp + w * (c - cp)
+            self._sample(tp, self.prev[-1][1], cp, t, d, c)
         else:
             self.reach[s >= self.safe] = t
+            self._window(t, c, None)
         self.prev = (self.prev + [(t, d, c)])[-2:]
         self.last = (d, c)
+
+    def _sample(self, tp, dp, cp, t, d, c) -> None:
+        """The analysis times and windows between the last reading (tp) and this (t)."""
+        o = self._origin()
+        with np.errstate(invalid="ignore"):
+            for i, ta in enumerate(self.times):
+                at = o + ta
+                hit = (tp < at) & (at <= t)
+                if hit.any():
+                    w = (at - tp) / (t - tp)
+                    self.at_d[:, :, i] = np.where(hit, dp + w * (d - dp), self.at_d[:, :, i])
+                    self.at_c[:, :, i] = np.where(hit, cp + w * (c - cp), self.at_c[:, :, i])
+        self._window(t, c, (tp, cp))
+
+    def _window(self, t, c, prev) -> None:
+        """Each window's minimum of the piecewise-linear clearance (clamped at
+        0): the readings inside it and the interpolated values at its edges."""
+        if not len(self.windows):
+            return
+        o = self._origin()
+        cc = np.maximum(c, 0.0)
+        with np.errstate(invalid="ignore"):
+            for j, (w0, w1) in enumerate(self.windows):
+                a, b = o + w0, o + w1
+                cand = [(np.where((a <= t) & (t <= b), cc, np.inf), np.full(c.shape, float(t)))]
+                if prev is not None:
+                    tp, cp = prev
+                    for edge in (a, b):
+                        inside = (tp < edge) & (edge < t)
+                        v = np.maximum(cp + (edge - tp) / (t - tp) * (c - cp), 0.0)
+                        cand.append((np.where(inside, v, np.inf), edge))
+                for v, tv in cand:
+                    better = np.isfinite(v) & (v < self.win_c[:, :, j])
+                    self.win_c[:, :, j] = np.where(better, v, self.win_c[:, :, j])
+                    self.win_t[:, :, j] = np.where(better, tv, self.win_t[:, :, j])
 
     def results(self) -> tuple[PairResult, ...]:
         """Each pair's outputs, once the run has ended."""
         out = []
+        win_c = np.where(np.isfinite(self.win_c), self.win_c, np.nan)
         for k, p in enumerate(self.pairs):
             never = ~np.isfinite(self.opened_t[:, k])
             min_c = np.where(never, self.first_c[:, k], self.min_c[:, k])
@@ -118,6 +223,10 @@ class PairWatch:
                     t_reach_safe_s=self.reach[:, k],
                     d_rel_end_m=self.last[0][:, k],
                     clearance_end_m=self.last[1][:, k],
+                    times_relative_to="open" if self.relative else "run",
+                    clearance_windows_s=self.windows,
+                    min_clearance_window_m=win_c[:, k],
+                    min_clearance_window_time_s=self.win_t[:, k],
                 )
             )
         return tuple(out)
