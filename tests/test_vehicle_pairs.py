@@ -278,3 +278,19 @@ def test_the_paper_format_takes_the_run_clock_only():
     with pytest.raises(ScenarioError) as e:
         scenario.load("paper", ['analysis.times_relative_to="open"'])
     assert e.value.key == "analysis.times_relative_to"
+
+
+def test_a_window_is_a_campaign_quantity(tmp_path):
+    """PAIR:min_clearance@T0..T1 reads the window's column of the samples."""
+    from sepmj.core.errors import SepmjError
+    from sepmj.uq import pairquantities, vehicle
+
+    sc = scenario.load(three_stage(tmp_path), ["analysis.clearance_windows_s=[[1.1, 1.3]]"])
+    res = VehicleEngine(sc, 2).run(trace=False)
+    cols = vehicle.columns(res)
+    q = pairquantities.parse_pair_quantity("s3-s2:min_clearance@1.1..1.3", sc)
+    assert q.text == "s2-s3:min_clearance@1.1..1.3"
+    np.testing.assert_array_equal(q.values(cols), res.pair("s2-s3").min_clearance_window_m[:, 0])
+    assert q.text in [x.text for x in pairquantities.pair_quantities(sc)]
+    with pytest.raises(SepmjError, match="not a declared window"):
+        pairquantities.parse_pair_quantity("s2-s3:min_clearance@0..1", sc)

@@ -25,6 +25,7 @@ STUDY_FILES: tuple[OutputFile, ...] = (
             "method": "`fosm`",
             "scenario": "the scenario's name",
             "analysis_times_s": "the analysis times",
+            "times_relative_to": "a vehicle's clock of the analysis times: `run` (from the run's start) or `open` (after each pair's opening)",
             "failed": "FOSM points that failed",
             "outputs.<output>.<t>.mean": "the second-order mean (Eq. 7.1) of an output (d_rel_m, rel_x_m ...) at a time",
             "outputs.<output>.<t>.first_order_mean": "the value at the nominal",
@@ -69,6 +70,7 @@ STUDY_FILES: tuple[OutputFile, ...] = (
             "method": "`mc`",
             "scenario": "the scenario's name",
             "analysis_times_s": "the analysis times",
+            "times_relative_to": "a vehicle's clock of the analysis times: `run` (from the run's start) or `open` (after each pair's opening)",
             "runs": "samples run",
             "seed": "the campaign seed",
             "chunk_size": "samples per chunk",
@@ -237,6 +239,7 @@ STUDY_FILES: tuple[OutputFile, ...] = (
             "scenario": "the scenario's name",
             "method": "fosm or mc",
             "analysis_times_s": "the critical times",
+            "times_relative_to": "a vehicle's clock of the analysis times: `run` (from the run's start) or `open` (after each pair's opening)",
             "grid[].key": "each grid key",
             "grid[].values": "its values",
             "overrides": "the --set overrides",
@@ -317,6 +320,7 @@ STUDY_FILES: tuple[OutputFile, ...] = (
         "FOSM against Monte Carlo (and the reference, and reliability results).",
         {
             "scenario": "the scenario's name",
+            "times_relative_to": "a vehicle's clock of the analysis times: `run` (from the run's start) or `open` (after each pair's opening)",
             "mc_runs": "the campaign's runs",
             "mc_failed": "its failed samples",
             "times.<t>.<field>": (

@@ -12,6 +12,7 @@ from sepmj.core.vschema import VehicleScenario
 from sepmj.uq.quantity_types import (
     _EVENT,
     ALIASES,
+    TIME_MATCH_S,
     Event,
     Quantity,
     _number,
@@ -28,6 +29,7 @@ _PAIR_PLAIN = {
 }
 PAIR_GRAMMAR = (
     "PAIR:d_rel@T, PAIR:clearance@T (T an analysis time, s), PAIR:min_clearance, "
+    "PAIR:min_clearance@T0..T1 (a declared clearance window), "
     "PAIR:t_reach@safe, PAIR:d_rel_end, PAIR:clearance_end, any:min_clearance"
 )
 ANY = "any"
@@ -75,6 +77,8 @@ def parse_pair_quantity(text: str, sc: VehicleScenario) -> Quantity:
         if name == "min_clearance" and not at:
             return Quantity("any:min_clearance", name, "m", "any.min_clearance_m", pair=ANY)
         raise SepmjError(f"{s!r}: 'any' qualifies min_clearance and recontact only")
+    if name == "min_clearance" and at and ".." in arg:
+        return _window_quantity(pair, arg, sc, where)
     if name in _PAIR_PLAIN and not at:
         field, unit = _PAIR_PLAIN[name]
         return Quantity(f"{pair}:{name}", name, unit, f"{pair}.{field}", pair=pair)
@@ -91,9 +95,27 @@ def parse_pair_quantity(text: str, sc: VehicleScenario) -> Quantity:
     raise SepmjError(f"{s!r}: {rest!r} is not a pair quantity{hint}; quantities: {PAIR_GRAMMAR}")
 
 
+def _window_quantity(pair: str, arg: str, sc: VehicleScenario, where: str) -> Quantity:
+    """PAIR:min_clearance@T0..T1, T0..T1 one of analysis.clearance_windows_s."""
+    lo, _, hi = arg.partition("..")
+    t0, t1 = _number(lo, "time", where), _number(hi, "time", where)
+    wins = [tuple(w) for w in sc.analysis.clearance_windows_s]
+    for j, (a, b) in enumerate(wins):
+        if abs(a - t0) <= TIME_MATCH_S and abs(b - t1) <= TIME_MATCH_S:
+            column = f"{pair}.min_clearance_window_m"
+            return Quantity(f"{pair}:min_clearance@{a:g}..{b:g}", "min_clearance", "m", column, j,
+                            pair=pair)  # fmt: skip
+    have = ", ".join(f"{a:g}..{b:g}" for a, b in wins) or "none"
+    raise SepmjError(
+        f"{where!r}: {t0:g}..{t1:g} s is not a declared window; add [{t0:g}, {t1:g}] to "
+        f"analysis.clearance_windows_s (the scenario's: {have})"
+    )
+
+
 def pair_quantities(sc: VehicleScenario) -> list[Quantity]:
     """Every quantity of a vehicle, pair by pair in the pairs' order: d_rel and
-    clearance at each analysis time, min_clearance, t_reach@safe, d_rel and
+    clearance at each analysis time, min_clearance, each window's minimum,
+    t_reach@safe, d_rel and
     clearance at the end; then any:min_clearance."""
     out = []
     for p in sc.pairs:
@@ -101,6 +123,8 @@ def pair_quantities(sc: VehicleScenario) -> list[Quantity]:
             for t in sc.analysis.times_after_release_s:
                 out.append(parse_pair_quantity(f"{p.name}:{name}@{t:g}", sc))
         out.append(parse_pair_quantity(f"{p.name}:min_clearance", sc))
+        for a, b in sc.analysis.clearance_windows_s:
+            out.append(parse_pair_quantity(f"{p.name}:min_clearance@{a:g}..{b:g}", sc))
         out.append(parse_pair_quantity(f"{p.name}:t_reach@safe", sc))
         out.append(parse_pair_quantity(f"{p.name}:d_rel_end", sc))
         out.append(parse_pair_quantity(f"{p.name}:clearance_end", sc))

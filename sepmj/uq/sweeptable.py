@@ -192,7 +192,8 @@ def summarize(out: Path, stats: list[dict], target: float | None) -> dict:
     head = {}
     if vehicle:  # the events as parsed ("recontact" reads any:recontact)
         ok = next(r for r in rows if r["ok"])
-        head = {"format": "vehicle", "pairs": list(good["pairs"]), "events": list(ok["p_events"])}
+        head = {"format": "vehicle", "pairs": list(good["pairs"]), "events": list(ok["p_events"]),
+                "times_relative_to": good.get("times_relative_to", "run")}  # fmt: skip
     return head | {
         "method": cfg.method,
         "scenario": good["scenario"] if good else None,

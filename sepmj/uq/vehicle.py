@@ -4,7 +4,8 @@ samples.csv and FOSM.
 A vehicle (`sepmj.core.vschema.VehicleScenario`) runs on `VehicleEngine`; each
 listed pair "A-B" gives the columns "A-B.FIELD" of the samples table, FIELD a
 `PairResult` field (`PAIR_FIELDS`): d_rel_m and clearance_at_m (n, A) at the
-analysis times, min_clearance_m, recontact, t_reach_safe_s, ... (n,). Beside
+analysis times, min_clearance_m, recontact, t_reach_safe_s, ... (n,), and
+min_clearance_window_m / _time_s (n, W) over the clearance windows. Beside
 them: "any.min_clearance_m" (the smallest of the pairs'), "recontact" (some
 pair recontacts), "release_s:NAME" (when each weld and joint released, nan:
 never), "failed", "fail_time_s", "fail_reason". The quantities and events on
@@ -38,6 +39,9 @@ PAIR_FIELDS = (
     "d_rel_end_m",
     "clearance_end_m",
 )
+# Each pair's clearance-window minima, (n, W): beside PAIR_FIELDS, one column
+# per window in samples.csv ("PAIR.min_clearance_window_m@T0..T1").
+WINDOW_FIELDS = ("min_clearance_window_m", "min_clearance_window_time_s")
 RELEASE = "release_s:"
 
 
@@ -61,7 +65,7 @@ def columns(res) -> VehicleColumns:
     n = len(res.failed)
     cols: dict[str, np.ndarray] = {}
     for p in res.pairs:
-        for f in PAIR_FIELDS:
+        for f in PAIR_FIELDS + WINDOW_FIELDS:
             cols[f"{p.name}.{f}"] = np.array(getattr(p, f), copy=True)
     if res.pairs:
         mins = np.stack([p.min_clearance_m for p in res.pairs], 1)
@@ -109,6 +113,9 @@ def write_csv(path: Path, table: dict, params, sc: VehicleScenario) -> None:
                 cols.append((pre + f, table[pre + f].astype(int), "d"))
             else:
                 cols.append((pre + f, table[pre + f], ".17g"))
+        for j, (t0, t1) in enumerate(sc.analysis.clearance_windows_s):
+            for f in WINDOW_FIELDS:
+                cols.append((f"{pre}{f}@{t0:g}..{t1:g}", table[pre + f][:, j], ".17g"))
     for k in (k for k in table if k.startswith(RELEASE)):
         cols.append((k, table[k], ".17g"))
     cols += [
@@ -200,6 +207,7 @@ def run_fosm(sc: VehicleScenario, *, nthread: int = 0) -> dict:
         "seed": None,
         "step_sigma": uncertainty.FOSM_STEP_SIGMA,
         "analysis_times_s": times,
+        "times_relative_to": sc.analysis.times_relative_to,
         "parameters": [asdict(q) for q in params],
         "dispersions": review.dispersion_table(sc),
         "reference": review.reference_of(sc),

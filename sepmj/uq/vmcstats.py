@@ -81,6 +81,7 @@ def mc_stats(table: dict, params, sc: VehicleScenario, cfg) -> dict:
         "seed": int(cfg.seed),
         "chunk_size": int(cfg.chunk_size),
         "analysis_times_s": times,
+        "times_relative_to": sc.analysis.times_relative_to,
         "parameters": [asdict(q) for q in params],
         "dispersions": review.dispersion_table(sc),
         "reference": review.reference_of(sc),

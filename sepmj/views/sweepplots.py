@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from sepmj.views.uqplots import _save  # also selects the Agg backend
+from sepmj.views.vehicle import time_words
 
 import matplotlib.pyplot as plt  # noqa: E402  isort: skip
 
@@ -71,7 +72,7 @@ def p_unsafe(path: Path, result: dict) -> Path:
             ax.axhline(target, color="r", ls="--", lw=1, label=f"target {target:g}")
         ax.set_xlabel(x_key)
         ax.set_ylabel("P(safe measure < safe distance)" if vehicle else "P(d_rel < safe distance)")
-        ax.set_title(f"+{t} s after separation ({result['method'].upper()})")
+        ax.set_title(f"+{t} s {time_words(result)} ({result['method'].upper()})")
         ax.grid(alpha=0.3)
         if others or target is not None or vehicle:
             ax.legend(fontsize=7)

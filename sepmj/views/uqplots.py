@@ -22,6 +22,7 @@ from scipy import stats as st  # noqa: E402
 
 from sepmj.uq import stats  # noqa: E402
 from sepmj.uq.envelope import Envelope, percentile_envelope  # noqa: E402
+from sepmj.views.vehicle import time_words  # noqa: E402
 
 
 def _save(fig, path: Path) -> Path:
@@ -114,7 +115,7 @@ def pair_envelopes(path: Path, c: dict) -> Path:
         ax.plot(t_s, col("fosm", 2), ":", lw=1, color="C3")
         safe = e["safe_distance_m"]
         ax.axhline(safe, color="r", lw=1, label=f"safe distance {safe:g} m")
-        ax.set_xlabel("time after separation [s]")
+        ax.set_xlabel(f"time {time_words(c)} [s]")
         ax.set_ylabel(f"{e['safe_measure']} [m]")
         ax.set_title(name)
         ax.grid(alpha=0.3)

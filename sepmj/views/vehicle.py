@@ -46,6 +46,17 @@ SAFE_RGB = (200, 40, 40)
 BIG_M = 1e30  # beyond float32, and far beyond any distance: drawn as missing
 
 
+def time_words(result: dict) -> str:
+    """What the analysis times of a stats, comparison or sweep result count
+    from: a vehicle's run clock or each pair's opening (`times_relative_to`),
+    the booster / payload format's clamp release."""
+    if result.get("format") != "vehicle":
+        return "after separation"
+    if result.get("times_relative_to") == "open":
+        return "after the pair's opening"
+    return "from the run's start"
+
+
 def rgb(i: int) -> tuple[int, int, int]:
     """The i-th colour of PALETTE, cycling."""
     return PALETTE[i % len(PALETTE)]

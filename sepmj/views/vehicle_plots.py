@@ -50,7 +50,7 @@ def pair_distances_figure(
     ax_d.axhline(safe_distance_m, color="r", lw=1, ls="--", label=f"safe {safe_distance_m:g} m")
     ax_d.set_ylabel("d_rel, CG to CG [m]")
     ax_c.set_ylabel("clearance, surface to surface [m]")
-    ax_c.set_xlabel("time after release [s]")
+    ax_c.set_xlabel("time from the run's start [s]")
     ax_d.set_title(title or "Distance between the bodies of each pair")
     for ax in (ax_d, ax_c):
         ax.grid(alpha=0.3)

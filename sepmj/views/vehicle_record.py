@@ -2,7 +2,7 @@
 
 `write_vehicle_recording` writes an `.rrd` file from the data contract of
 `sepmj.views.vehicle` (an MjModel, body and pair names, the trace, the events).
-Layout (timeline "sim_time", a duration: s after release):
+Layout (timeline "sim_time", a duration: s from the run's start):
 
 - `world`: static view coordinates (right-handed, z up) and `origin_m`, the
   first body's CG at the first sample: 3D positions are written relative to it,
@@ -186,7 +186,7 @@ def write_vehicle_recording(
         pairs: (pair name, body a, body b) each, in the order of the trace's pair axis.
         trace: the arrays of `sepmj.views.vehicle` ("t_s", "pos_m", "quat_wxyz",
             "d_rel_m", "clearance_m", optionally "mach").
-        events: (time after release s, text) each.
+        events: (time s from the run's start, text) each.
         title: the recording's name in the viewer.
         safe_distance_m: drawn as a constant line on the d_rel panel, m.
         application_id: the Rerun application id.

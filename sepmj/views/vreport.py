@@ -103,6 +103,7 @@ def compare(fosm: dict, mc: dict, dispersions: list[dict]) -> dict:
         "reference": None if not ref else {k: ref[k] for k in ("label", "source")},
         "dispersions": dispersions,
         "analysis_times_s": fosm["analysis_times_s"],
+        "times_relative_to": mc.get("times_relative_to", "run"),
         "pairs": pairs,
         "p_recontact_fosm": fosm["p_recontact"]["p"],
         "p_recontact_mc": mc["p_recontact"],
