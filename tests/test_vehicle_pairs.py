@@ -258,6 +258,21 @@ def test_summary_states_the_clock_and_windows(tmp_path, capsys):
     assert p["clearance_windows"][0]["min_clearance_m"] is not None
     text = capsys.readouterr().out
     assert "after its opening" in text
+    assert _undocumented(out / "summary.json", s) == []
+
+
+def _undocumented(path, data) -> list[str]:
+    """The keys of a JSON output that `sepmj.core.outputdoc` does not document."""
+    from sepmj.core import outputdoc
+
+    def keys(v, prefix=""):
+        if isinstance(v, dict):
+            return set().union(*(keys(x, f"{prefix}.{k}" if prefix else k) for k, x in v.items()))
+        if isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
+            return set().union(*(keys(x, prefix + "[]") for x in v))
+        return {prefix} if prefix else set()
+
+    return sorted(k for k in keys(data) if not outputdoc.documented(path, k))
 
 
 @pytest.mark.parametrize(
@@ -294,3 +309,14 @@ def test_a_window_is_a_campaign_quantity(tmp_path):
     assert q.text in [x.text for x in pairquantities.pair_quantities(sc)]
     with pytest.raises(SepmjError, match="not a declared window"):
         pairquantities.parse_pair_quantity("s2-s3:min_clearance@0..1", sc)
+
+
+def test_a_time_after_opening_past_the_run_is_refused(tmp_path, capsys):
+    # s2-s3 opens at +1.05 s: 0.6 s after it is +1.65 s, past the run's 1.5 s
+    args = ["simulate", str(three_stage(tmp_path)), "--out", str(tmp_path / "out"),
+            "--set", 'analysis.times_relative_to="open"',
+            "--set", "analysis.times_after_release_s=[0.6]"]  # fmt: skip
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "s2-s3 opened at +1.050 s" in err and "end_after_release_s" in err, err
+    assert "Traceback" not in err

@@ -235,6 +235,7 @@ class VehicleEngine(EngineInputs, EngineStart):
             if np.isfinite(t_ls[0, pk]):
                 events.append((float(t_ls[0, pk]), f"{p.name} line stretch"))
         events.sort()
+        watch.check_reached(steps * dt, ~failed)
         pairs = watch.results()
         arrays = {key: np.stack(v) for key, v in tr.items()} if trace else None
         return VehicleResult(

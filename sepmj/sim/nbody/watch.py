@@ -12,13 +12,15 @@ clearance is never below zero: a reading <= 0 is contact (sepmj.sim.minima).
 
 The analysis times and clearance windows are on the run's clock, or, with
 `analysis.times_relative_to = "open"`, after each pair's own opening (per world):
-a time or window the run does not reach after the opening reads nan.
+a pair that never opened reads nan there, and one that opened too late for the
+run to reach them is an error (`PairWatch.check_reached`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from sepmj.core.errors import SepmjError
 from sepmj.core.schema import Analysis
 from sepmj.sim.nbody.results import PairResult
 
@@ -196,6 +198,26 @@ class PairWatch:
                     better = np.isfinite(v) & (v < self.win_c[:, :, j])
                     self.win_c[:, :, j] = np.where(better, v, self.win_c[:, :, j])
                     self.win_t[:, :, j] = np.where(better, tv, self.win_t[:, :, j])
+
+    def check_reached(self, end_s: float, live: np.ndarray) -> None:
+        """SepmjError when, with times after the opening, a live world's pair
+        opened too late for the run to reach one of its analysis times or
+        windows: the run is too short for what the file asks (a pair that never
+        opened has no such times: they read nan)."""
+        if not self.relative or self.p == 0:
+            return
+        last = max([*self.times, *self.windows[:, 1]], default=0.0)
+        late = live[:, None] & np.isfinite(self.opened_t) & (self.opened_t + last > end_s + 1e-9)
+        if late.any():
+            w, k = (int(x[0]) for x in np.nonzero(late))
+            t_open = float(self.opened_t[w, k])
+            raise SepmjError(
+                f"pair {self.pairs[k].name} opened at +{t_open:.3f} s (world {w}): "
+                f"{last:g} s after its opening (+{t_open + last:.3f} s) is past the run's end "
+                f"(analysis.end_after_release_s = {end_s:g} s), so its analysis times or "
+                '"clearance_windows_s" (times_relative_to = "open") cannot be read; '
+                "lengthen the run or state earlier times"
+            )
 
     def results(self) -> tuple[PairResult, ...]:
         """Each pair's outputs, once the run has ended."""
