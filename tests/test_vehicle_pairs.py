@@ -124,7 +124,7 @@ def test_bodies_overlapping_at_the_start_are_refused(tmp_path, capsys):
     assert "'s2'" in err and "'s3'" in err and "overlap" in err
     assert "by 0.5 m" in err, err
     assert "Traceback" not in err
-    assert not (tmp_path / "out" / "summary.json").exists()
+    assert not (tmp_path / "out").exists()  # nothing written
 
 
 def test_overlap_names_the_set_that_placed_the_body(tmp_path):

@@ -19,10 +19,11 @@ import mujoco
 from sepmj.core.scenario import error_at
 
 # Interpenetration accepted at the start, m: 1 mm. Faces meant to touch are
-# placed to the file's digits (the packaged seats at 0 or 2 mm); the convex
-# solvers' distance between touching faces reads within 1e-9 m of zero, and
-# a stack overlapping by a millimetre or more is a placement mistake whose
-# contact push (k ~ 1 / timestep^2) dwarfs any mechanism's.
+# placed to the file's digits (the packaged vehicles' closest faces sit 2 mm
+# apart); the convex solver reads two touching cylinder faces at 4e-16 m and
+# 0.5 mm of overlap at -5.0e-4 m (measured), so the tolerance only forgives
+# rounding in a file's placements, and a stack overlapping by a millimetre or
+# more is a placement mistake whose contact push dwarfs any mechanism's.
 START_OVERLAP_TOL_M = 1.0e-3
 # Distances beyond this are not refined (only interpenetration matters), m.
 _DISTMAX_M = 0.01
