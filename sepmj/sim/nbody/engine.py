@@ -41,7 +41,7 @@ from sepmj.sim.nbody.perworld import (  # noqa: F401  (re-exported)
 from sepmj.sim.nbody.results import PairResult, VehicleResult
 from sepmj.sim.nbody.start import EngineStart
 from sepmj.sim.nbody.tablecount import VehicleCounter
-from sepmj.sim.nbody.watch import PairWatch
+from sepmj.sim.nbody.watch import PairWatch, mechanism_links
 
 
 class VehicleEngine(EngineInputs, EngineStart):
@@ -133,7 +133,7 @@ class VehicleEngine(EngineInputs, EngineStart):
         released_at = {name: np.full(n, np.nan) for name in list(weld_t) + list(j_off)}
         angle_released = {j.name: np.zeros(n, bool) for j in sc.joints}
         a_cfg = sc.analysis
-        watch = PairWatch(sc, n, a_cfg)
+        watch = PairWatch(sc, n, a_cfg, mechanism_links(sc, c))
         steps = int(round(a_cfg.end_after_release_s / dt))
         every = max(1, int(round(a_cfg.trace_interval_s / dt)))
         failed = np.zeros(n, bool)
@@ -193,7 +193,7 @@ class VehicleEngine(EngineInputs, EngineStart):
                 else np.zeros((n, 0))
             )
             clear = sim.sensordata[:, sens_adr] if sc.pairs else np.zeros((n, 0))
-            watch.update(t, d_rel, clear, live)
+            watch.update(t, d_rel, clear, live, sim.eq_active)
             # hinge angles: release at an angle
             if hinges:
                 kernel.hinge_angles(sim.xquat, packed["h_int"], h_rel0, h_axis, h_angle)
@@ -241,6 +241,7 @@ class VehicleEngine(EngineInputs, EngineStart):
             if np.isfinite(t_ls[0, pk]):
                 events.append((float(t_ls[0, pk]), f"{p.name} line stretch"))
         events.sort()
+        watch.check_reached(steps * dt, ~failed)
         pairs = watch.results()
         frac, queried = tables.result()
         tablerange.check_strict(sc, frac, queried, failed)  # analysis.strict_tables
