@@ -115,6 +115,75 @@ def test_form_non_convergence_is_detected():
     assert not r.converged and np.isnan(r.p), r.message
 
 
+def noisy_paraboloid(beta, kappa, scale, noise):
+    """scale * paraboloid(beta, kappa) + a rough deterministic term of amplitude noise * scale.
+
+    The rough term stands for an engine's integration noise: the same u gives the
+    same G, but G varies on scales far below the difference step. Near g = 0 it
+    stops the merit function's decrease, as the engine did at G = 7.4e-6 (issue 30).
+    """
+    smooth = paraboloid(beta, kappa)
+    rough = lambda u: np.sin(u @ (7919.0 * 11.0 ** np.arange(u.shape[1])))  # noqa: E731
+    return lambda u: scale * (smooth(u) + noise * rough(u))
+
+
+# The rough term moves g = 0 by up to `noise` sigma; with the gradient's error
+# (noise / FORM_STEP_U relative, second order in beta) beta is within 3 x noise.
+STALL_BETA_TOL_PER_NOISE = 3.0
+# IS at the stalled point is unbiased: its estimate lies within 4 standard errors.
+IS_SIGMAS = 4.0
+
+
+@pytest.mark.parametrize(("dim", "noise"), [(3, 1e-3), (6, 3e-4), (6, 1e-3)])
+def test_form_stall_on_the_limit_surface_is_convergence(dim, noise):
+    """A search stalled on g = 0 by noise gives its design point (issue 30 point 7)."""
+    beta = 1.57
+    g = noisy_paraboloid(beta, 0.1, 1e-2, noise)  # G in metres: |grad G| = 1 cm per sigma
+    r = form(g, dim)
+    assert r.converged and r.stalled, r.message
+    assert r.message.startswith("converged: stalled on the limit surface"), r.message
+    assert "|G|/scale" in r.message
+    assert r.beta == pytest.approx(beta, abs=STALL_BETA_TOL_PER_NOISE * noise)
+    assert r.p == pytest.approx(st.norm.cdf(-r.beta), rel=1e-12)
+    s = importance_sampling(g, r.u, runs=4000, seed=7)
+    exact = paraboloid_exact(beta, 0.1, dim - 1)
+    assert s.failures > 0 and abs(s.p - exact) <= IS_SIGMAS * s.std_error, (s.p, exact)
+
+
+def test_study_runs_is_after_a_stall_on_the_surface(monkeypatch):
+    """`sepmj reliability --method is`: a stalled FORM hands its point to IS, with a warning."""
+    from sepmj.core import scenario
+    from sepmj.uq import events
+    from sepmj.uq.reliability import study
+
+    beta, noise = 1.57, 1e-3
+    g = noisy_paraboloid(beta, 0.1, 1e-2, noise)
+
+    class Analytic(events.EngineLimitState):  # the paper scenario's 6 inputs, no engine
+        def __call__(self, u):
+            u = np.atleast_2d(u)
+            self.runs += len(u)
+            return g(u)
+
+    monkeypatch.setattr(study.events, "EngineLimitState", Analytic)
+    r = study.run_reliability(scenario.load(None, []), "d_rel@3<safe", method="is",
+                              runs=2000, seed=3)  # fmt: skip
+    assert r["form"]["message"].startswith("converged: stalled on the limit surface")
+    assert any(w.startswith("FORM: converged: stalled") for w in r["warnings"]), r["warnings"]
+    assert r["beta"] == pytest.approx(beta, abs=STALL_BETA_TOL_PER_NOISE * noise)
+    exact = paraboloid_exact(beta, 0.1, 5)
+    assert r["is"]["failures"] > 0
+    assert abs(r["p"] - exact) <= IS_SIGMAS * r["cov"] * r["p"], (r["p"], exact)
+
+
+def test_form_stall_far_from_the_surface_is_not_convergence():
+    """A stall where |G| / |grad G| is large is no design point, and says why."""
+    # g = 0 lies at beta = 1.57 but the rough term is 5% of sigma: the search stalls off it
+    r = form(noisy_paraboloid(1.57, 0.1, 1e-2, 5e-2), 3)
+    assert r.status == "not_converged" and np.isnan(r.beta) and not r.stalled
+    assert "not on the limit surface" in r.message, r.message
+
+
 def test_form_failed_evaluations_are_reported():
     r = form(lambda u: np.full(len(u), np.nan), 2)
     assert r.status == "failed_evaluation" and r.failed == r.runs == 5

@@ -11,6 +11,15 @@ Convergence, as FERUM: |G(u)| / |G(u0)| <= tol_g and |u - (alpha.u) alpha| <=
 tol_u, alpha = -grad G / |grad G| (u parallel to the gradient). Then
 beta = alpha.u (negative when the start point fails) and P = Phi(-beta).
 
+A search that stalls (the line search finds no decrease, or the steps run out)
+is judged on the scale of G in u: if the linearised distance to g = 0,
+|G| / |grad G|, is under `SURFACE_U` and u is within `STALL_OFF_LINE_U` of the
+gradient's line, u is on the limit surface at the design point to within the
+limit state's own noise (an engine's integration noise stops the merit
+function's decrease there). That counts as convergence, and the message says
+so ("converged: stalled on the limit surface, ..."). A stall farther from the
+surface is a non-convergence.
+
 What FORM cannot answer is said, never returned as a number: a search that does
 not converge, a flat limit state (zero gradient, or a linearised distance to
 g = 0 beyond `BETA_MAX`), failed evaluations; and after convergence, probes on
@@ -37,6 +46,13 @@ FORM_STEP_U = 0.1
 TOL_G = 1e-3
 TOL_U = 1e-3
 MAX_ITER = 50
+# A stalled search is on the limit surface when its linearised distance to g = 0,
+# |G| / |grad G|, is under a thousandth of a sigma (beta's error from it is that),
+# and at the design point when u lies within 0.05 sigma of the gradient's line:
+# on a surface of curvature kappa that moves beta by about kappa 0.05^2 / 2, 1e-3
+# for kappa up to 1.
+SURFACE_U = 1e-3
+STALL_OFF_LINE_U = 0.05
 # Line search: halve at most this often (a step of 2^-10 means no progress),
 # Armijo's sufficient-decrease fraction of the merit function's slope.
 MAX_HALVINGS = 10
@@ -90,6 +106,8 @@ class FormResult:
         failed: evaluations that returned NaN (an infinite margin is a value, not a failure).
         design_points: every distinct converged design point, nearest first.
         warnings: what the probability does not account for (several design points).
+        stalled: converged by a stall on the limit surface (see the module), not by
+            the tolerances tol_g and tol_u; the message gives the figures.
     """
 
     status: str
@@ -106,6 +124,7 @@ class FormResult:
     failed: int
     design_points: tuple[DesignPoint, ...]
     warnings: tuple[str, ...]
+    stalled: bool = False
 
     @property
     def converged(self) -> bool:
@@ -150,6 +169,7 @@ class _Search:
     g_value: float
     grad: np.ndarray
     iterations: int
+    stalled: bool = False
 
 
 def _flat(G: float, grad: np.ndarray) -> bool:
@@ -196,21 +216,41 @@ def _search(
                 break
             lam *= 0.5
         else:
-            return _Search(
-                "not_converged",
+            return _stalled(
                 f"the line search found no decrease from u = {_fmt(u)} after "
                 f"{MAX_HALVINGS} halvings (G = {G:.3g}): the limit state is noisy, "
                 "discontinuous or fails (NaN) near there",
-                u, G, grad, k,
+                u, G, grad, g0, k,
             )  # fmt: skip
         u, G, grad = un, Gn, gradn
-    return _Search(
-        "not_converged",
+    return _stalled(
         f"no convergence in {max_iter} steps: |G|/|G0| = {abs(G) / g0:.3g} (tolerance "
         f"{tol_g:g}), distance of u from the gradient's line {_off_line(u, grad):.3g} "
         f"(tolerance {tol_u:g}) at u = {_fmt(u)}; the failure region may be absent or "
         "the limit state too nonlinear",
-        u, G, grad, max_iter,
+        u, G, grad, g0, max_iter,
+    )  # fmt: skip
+
+
+def _stalled(why: str, u: np.ndarray, G: float, grad: np.ndarray, g0: float, k: int) -> _Search:
+    """A search that can go no further: converged if u is on the surface (see the module)."""
+    dist_u = abs(G) / float(np.linalg.norm(grad))
+    off = _off_line(u, grad)
+    if dist_u <= SURFACE_U and off <= STALL_OFF_LINE_U:
+        return _Search(
+            "converged",
+            f"converged: stalled on the limit surface after {k} steps, |G|/scale = "
+            f"{dist_u:.3g} (scale |grad G| x 1 sigma = {np.linalg.norm(grad):.3g}; "
+            f"tolerance {SURFACE_U:g}), |G|/|G0| = {abs(G) / g0:.3g}, distance of u "
+            f"from the gradient's line {off:.3g} (tolerance {STALL_OFF_LINE_U:g})",
+            u, G, grad, k, stalled=True,
+        )  # fmt: skip
+    return _Search(
+        "not_converged",
+        f"{why}; u is not on the limit surface: |G|/|grad G| = {dist_u:.3g} sigma "
+        f"(tolerance {SURFACE_U:g}), distance of u from the gradient's line {off:.3g} "
+        f"(tolerance {STALL_OFF_LINE_U:g})",
+        u, G, grad, k,
     )  # fmt: skip
 
 
@@ -315,4 +355,5 @@ def _result(s: _Search, ev: _Counter, found: tuple, warnings: tuple) -> FormResu
         failed=ev.failed,
         design_points=found,
         warnings=warnings,
+        stalled=s.stalled,
     )

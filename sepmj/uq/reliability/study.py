@@ -104,6 +104,8 @@ def run_reliability(
         },
         "warnings": list(fr.warnings),
     }
+    if fr.stalled:
+        out["warnings"].append(f"FORM: {fr.message}")
     if method == "sorm":
         s = sorm(g, fr)
         stages["sorm"] = s.runs
