@@ -79,13 +79,14 @@ def _kernel_and_reference(name: str, n: int = 3):
     pk = e._pack(bodies, thr, hin, env)
     on = np.ones((n, len(hin)), bool)
     x_ref, x_k = np.zeros_like(sim.xfrc_applied), np.zeros_like(sim.xfrc_applied)
+    dt = sc.integration.timestep_s
     out = forces.loads(
-        0.05, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, bodies, thr, hin, on, env,
-        x_ref,
+        0.05, dt, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, bodies, thr, hin, on,
+        env, x_ref,
     )  # fmt: skip
     mach, qd = np.zeros((n, len(bodies))), np.zeros((n, len(bodies)))
     kernel.force_pass(
-        0.05, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *pk["bodies"],
+        0.05, dt, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *pk["bodies"],
         *pk["thrusters"], pk["h_int"], pk["h_axis"], pk["h_torque"], on, *pk["env"], x_k,
         mach, qd, np.zeros((n, len(bodies), 2)),
     )  # fmt: skip
@@ -112,7 +113,8 @@ def test_wgs84_loads_are_j2_gravity_and_air_relative_drag():
     bodies = e._bodies()
     xf = np.zeros_like(sim.xfrc_applied)
     forces.loads(
-        0.0, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, bodies, (), (),
+        0.0, sc.integration.timestep_s, sim.qvel, sim.xpos, sim.xipos, sim.xmat,
+        sim.site_xpos, bodies, (), (),
         np.zeros((1, 0), bool), e._env(), xf,
     )  # fmt: skip
     b = bodies[0]
@@ -130,7 +132,9 @@ def test_flat_vehicle_runs_are_unchanged():
     """The flat Earth's force pass is untouched by the WGS-84 switch: the traces of
     `single` (2 s) and `staging` (0.5 s), two worlds each, are those the code
     wrote before it, bit for bit (tests/data/nbody_flat_trace.npz, written at
-    commit 6f58ae4)."""
+    commit 6f58ae4; staging's traces rewritten when its thrusters' force became
+    the law's mean over each step, issue 30: up to 1 mm and 3 mm/s at 0.5 s,
+    with no other change to the flat force pass)."""
     want = np.load(FLAT_FIXTURE)
     runs = {
         "single": ["analysis.end_after_release_s=2.0", "analysis.times_after_release_s=[1.0, 2.0]"],

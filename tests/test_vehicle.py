@@ -208,6 +208,7 @@ def test_compiled_force_pass_equals_numpy_reference(name):
     x_np, x_nb = np.zeros_like(sim.xfrc_applied), np.zeros_like(sim.xfrc_applied)
     out = forces.loads(
         0.15,
+        sc.integration.timestep_s,
         sim.qvel,
         sim.xpos,
         sim.xipos,
@@ -222,7 +223,8 @@ def test_compiled_force_pass_equals_numpy_reference(name):
     )
     mach, q = np.zeros((3, len(bodies))), np.zeros((3, len(bodies)))
     kernel.force_pass(
-        0.15, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *pk["bodies"],
+        0.15, sc.integration.timestep_s, sim.qvel, sim.xpos, sim.xipos, sim.xmat,
+        sim.site_xpos, *pk["bodies"],
         *pk["thrusters"], pk["h_int"], pk["h_axis"], pk["h_torque"], on, *pk["env"],
         x_nb, mach, q, np.zeros((3, len(bodies), 2)),
     )  # fmt: skip
@@ -322,10 +324,10 @@ def test_hinge_under_constant_torque_is_rotation_about_a_fixed_axis(tmp_path):
     assert np.ptp(rate[late]) < 1e-3 * rate[late].mean()
 
 
-# A thrust table sampled at each step's start (a zero-order hold) integrates
-# the ramps with an error of at most half a step of the peak thrust per ramp:
-# F dt / m = 1000 * 0.001 / 100 = 0.01 m/s for the two ramps, against 4.5 m/s.
-THRUSTER_DV_ABS = 0.01
+# Each step's thrust is the table's mean over the step, so the burn's impulse
+# is the table's integral exactly; left is round-off and the 1e-6 N/m spring's
+# push (measured 2e-11 relative): 1e-9 relative.
+THRUSTER_DV_RTOL = 1e-9
 
 
 def test_thruster_impulse(tmp_path):
@@ -350,14 +352,14 @@ start_time_s = 0.1
     res = VehicleEngine(sc, 1).run()
     v = res.trace["vel_m_s"][-1, 0, 0, 0]
     impulse = 1000.0 * (0.45 - 0.05) + 2 * 0.5 * 1000.0 * 0.05  # the table's integral, N s
-    assert v == pytest.approx(-impulse / 100.0, abs=THRUSTER_DV_ABS)
+    assert v == pytest.approx(-impulse / 100.0, rel=THRUSTER_DV_RTOL)
 
 
 # The exponential law (the paper case's residual thrust): a jump to the level at
-# the start and one down at the cutoff, each landing within one step: at most
-# F dt / m = 1000 * 0.001 / 100 = 0.01 m/s for the first, 0.0014 for the second;
-# the tail-off between is smooth (its quadrature error is O(dt^2)).
-EXP_THRUSTER_DV_ABS = 0.012
+# the start and one down at the cutoff; each step's thrust is the law's mean
+# over the step (its closed-form integral), so the impulse is exact as the
+# table's (measured 3e-11 relative): 1e-9 relative.
+EXP_THRUSTER_DV_RTOL = 1e-9
 
 
 def _retro(tmp_path, law: str):
@@ -386,7 +388,7 @@ def test_exponential_thruster_impulse(tmp_path):
     v = res.trace["vel_m_s"][-1, 0, 0, 0]
     # level for 0.1 s, then level * exp(-t' / 0.2) for the 0.4 s to the cutoff
     impulse = 1000.0 * (0.1 + 0.2 * (1.0 - np.exp(-0.4 / 0.2)))  # N s
-    assert v == pytest.approx(-impulse / 100.0, abs=EXP_THRUSTER_DV_ABS)
+    assert v == pytest.approx(-impulse / 100.0, rel=EXP_THRUSTER_DV_RTOL)
 
 
 def test_a_thruster_has_one_law(tmp_path):

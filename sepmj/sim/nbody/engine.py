@@ -5,7 +5,9 @@ Each step, on `sims.BatchSim` (or the plain `sims.LoopSim`, bit for bit the same
 1. MuJoCo's position and velocity stages at the state, the pairs' distance
    sensors with them;
 2. the mechanisms' events: welds off at their release times, hinges and balls
-   engaged from their engage time until their release time or angle;
+   engaged from their engage time until their release time or angle (the
+   angles measured at the step's start, so a hinge is off in the step whose
+   start finds it past its angle);
 3. each pair's d_rel and clearance are measured (minima, recontact, the safe
    distance, analysis times), and every trace interval the bodies' states;
 4. the force pass (`sepmj.sim.nbody.forces`) writes `xfrc_applied`; the
@@ -145,6 +147,15 @@ class VehicleEngine(EngineInputs, EngineStart):
         events: list[tuple[float, str]] = []
         for k in range(steps + 1):
             t = k * dt
+            # hinge angles at the step's start (the last step left the position stage
+            # computed; at k = 0 every angle is 0, as built): a hinge whose angle has
+            # reached its release angle is off for this step's constraints and forces
+            if hinges and k > 0:
+                kernel.hinge_angles(sim.xquat, packed["h_int"], h_rel0, h_axis, h_angle)
+                for jk, j in enumerate(sc.joints):
+                    if j.kind == "hinge" and j.release_angle_deg > 0:
+                        hit = np.abs(h_angle[:, jk]) >= j.release_angle_deg
+                        angle_released[j.name] |= hit
             # events: welds and joints
             eq_before = np.array(sim.eq_active, copy=True)
             for name, tr_s in weld_t.items():
@@ -194,15 +205,8 @@ class VehicleEngine(EngineInputs, EngineStart):
             )
             clear = sim.sensordata[:, sens_adr] if sc.pairs else np.zeros((n, 0))
             watch.update(t, d_rel, clear, live)
-            # hinge angles: release at an angle
-            if hinges:
-                kernel.hinge_angles(sim.xquat, packed["h_int"], h_rel0, h_axis, h_angle)
-                for jk, j in enumerate(sc.joints):
-                    if j.kind == "hinge" and j.release_angle_deg > 0:
-                        hit = np.abs(h_angle[:, jk]) >= j.release_angle_deg
-                        angle_released[j.name] |= hit
             kernel.force_pass(
-                t, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *packed["bodies"],
+                t, dt, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *packed["bodies"],
                 *packed["thrusters"], packed["h_int"], packed["h_axis"], packed["h_torque"],
                 engaged, *packed["env"], sim.xfrc_applied, mach_k, q_k, tab_k,
             )  # fmt: skip

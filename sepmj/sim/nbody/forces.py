@@ -11,7 +11,10 @@ Per body, from MuJoCo's state at the start of the step, into (N, nbody, 6)
 * its aerodynamics: the coefficient tables (`aero.aero_loads`, at the moment
   reference station), a constant drag coefficient along the air-relative
   velocity, constant damping derivatives;
-* thrusters at their sites, along their body axes, from thrust-time tables;
+* thrusters at their sites, along their body axes, from thrust-time tables or
+  the exponential law: each step gets the law's mean over the step (its exact
+  impulse), so a burn's impulse does not depend on where it starts or ends in
+  a step;
 * hinge torques about the hinge axis while the hinge is engaged, with their
   reaction on the parent.
 
@@ -106,17 +109,28 @@ class ThrusterLoads:
     tail_off_time_constant_s: float = 1.0
     cutoff_time_s: float = 0.0
 
-    def thrust_at(self, t_s: float) -> np.ndarray:
-        """(N,) N at run time t_s; zero outside the table, or before the start
-        and past the cutoff of the exponential law."""
+    def impulse_to(self, t_s: float) -> np.ndarray:
+        """(N,) N s, the law's impulse from its start to run time t_s (scale applied):
+        zero outside the table, or before the start and past the cutoff of the
+        exponential law."""
         tau = t_s - self.start_s
         if not len(self.time_s):
-            on = (tau >= 0) & (tau < self.cutoff_time_s)
-            decay = np.exp(-np.maximum(tau - self.tail_off_start_s, 0.0)
-                           / self.tail_off_time_constant_s)  # fmt: skip
-            return np.where(on, self.level_n * decay, 0.0) * self.scale
-        inside = (tau >= self.time_s[0]) & (tau <= self.time_s[-1])
-        return np.where(inside, np.interp(tau, self.time_s, self.thrust_n), 0.0) * self.scale
+            x = np.clip(tau, 0.0, self.cutoff_time_s)
+            flat = np.minimum(x, self.tail_off_start_s)
+            tail = np.maximum(x - self.tail_off_start_s, 0.0)
+            tc = self.tail_off_time_constant_s
+            return self.level_n * (flat + tc * (1.0 - np.exp(-tail / tc))) * self.scale
+        ts, fs = self.time_s, self.thrust_n
+        knots = np.concatenate([[0.0], np.cumsum(0.5 * np.diff(ts) * (fs[1:] + fs[:-1]))])
+        x = np.clip(tau, ts[0], ts[-1])
+        i = np.clip(np.searchsorted(ts, x, side="right") - 1, 0, len(ts) - 2)
+        part = 0.5 * (x - ts[i]) * (fs[i] + np.interp(x, ts, fs))
+        return (knots[i] + part) * self.scale
+
+    def mean_thrust(self, t_s: float, dt_s: float) -> np.ndarray:
+        """(N,) N: the law's mean over the step [t_s, t_s + dt_s], the force that
+        gives the step its exact impulse."""
+        return (self.impulse_to(t_s + dt_s) - self.impulse_to(t_s)) / dt_s
 
 
 @dataclass(frozen=True)
@@ -177,6 +191,7 @@ def com_velocity(b: BodyLoads, qvel, xpos, xipos, rot) -> tuple[np.ndarray, np.n
 
 def loads(
     t_s: float,
+    dt_s: float,
     qvel: np.ndarray,
     xpos: np.ndarray,
     xipos: np.ndarray,
@@ -192,7 +207,8 @@ def loads(
     """Write every load into xfrc (N, nbody, 6), zeroed first.
 
     Args:
-        t_s: run time, s. qvel (N, nv); xpos, xipos (N, nbody, 3); xmat (N, nbody, 9);
+        t_s: run time, s; dt_s: the step, s (a thruster's force is its mean over it).
+            qvel (N, nv); xpos, xipos (N, nbody, 3); xmat (N, nbody, 9);
         site_xpos (N, nsite, 3): MuJoCo's state at the step's start.
         hinge_on: (N, len(hinges)) bool, the hinges engaged.
 
@@ -263,7 +279,7 @@ def loads(
             )
             add(b.id, np.zeros((n, 3)), None, matvec(rot, mb * qs[:, None]))
     for th in thrusters:
-        f = th.thrust_at(t_s)[:, None] * matvec(rots[:, th.body], th.direction)
+        f = th.mean_thrust(t_s, dt_s)[:, None] * matvec(rots[:, th.body], th.direction)
         add(th.body, f, site_xpos[:, th.site])
     for k, h in enumerate(hinges):
         tau = (h.torque_n_m * hinge_on[:, k])[:, None] * matvec(rots[:, h.body], h.axis)

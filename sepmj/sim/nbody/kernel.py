@@ -42,15 +42,15 @@ def _add(xf, w, body, fx, fy, fz, px, py, pz, cx, cy, cz, mx, my, mz):
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def force_pass(
-    t_s, qvel, xpos, xipos, xmat, site_xpos, bint, bprm, t_mach, t_alpha, t_planes, t_damp,
+    t_s, dt_s, qvel, xpos, xipos, xmat, site_xpos, bint, bprm, t_mach, t_alpha, t_planes, t_damp,
     thr_int, thr_dir, thr_tab, thr_start, thr_scale, thr_level, h_int, h_axis, h_torque, h_on,
     env, const_t, const_rho, omega, wind_tab, xfrc, mach_out, q_out, tab_out,
 ):  # fmt: skip
     """Every load of every body of every world into xfrc (N, nbody, 6), zeroed first.
 
     Args:
-        t_s: run time, s. qvel (N, nv); xpos, xipos (N, nbody, 3); xmat (N, nbody, 9);
-            site_xpos (N, nsite, 3): the state at the step's start.
+        t_s: run time, s; dt_s: the step, s. qvel (N, nv); xpos, xipos (N, nbody, 3);
+            xmat (N, nbody, 9); site_xpos (N, nsite, 3): the state at the step's start.
         bint (B, 7), bprm (N, B, 14): the bodies (BODY_INTS, BODY_COLUMNS).
         t_mach (NT, M), t_alpha (NT, A) rad, t_planes (NT, 3, M, A), t_damp (NT, 3, M):
             the padded aerodynamic tables.
@@ -58,7 +58,9 @@ def force_pass(
             thr_tab (K, 2, L) time after start s and thrust N, or for the exponential
             law thr_tab[k, 0, :3] its tail-off start, time constant and cutoff, s after
             start; thr_start, thr_scale (N, K); thr_level (N, K) the exponential
-            law's level, N (`sepmj.physics.thrust.thrust_at`).
+            law's level, N (`sepmj.physics.thrust.thrust_at`). A thruster's force is its
+            law's mean over the step [t_s, t_s + dt_s] (the exact impulse over dt_s), so
+            a burn's impulse does not depend on where its start or end falls in a step.
         h_int (H, 2) body and parent ids; h_axis (H, 3) body frame; h_torque (N, H) N m;
             h_on (N, H) engaged.
         env (6,): atmosphere, us76, wind, gravity, earth rotation, WGS-84 switches;
@@ -177,22 +179,20 @@ def force_pass(
             bid, site, nt = thr_int[k, 0], thr_int[k, 1], thr_int[k, 2]
             tau = t_s - thr_start[w, k]
             if nt == 0:  # the exponential law
-                if tau < 0.0:
+                if tau + dt_s <= 0.0 or tau >= thr_tab[k, 0, 2]:
                     continue
-                f = thrust.thrust_at(
-                    tau, thr_level[w, k], thr_tab[k, 0, 0], thr_tab[k, 0, 1], thr_tab[k, 0, 2]
+                lv, t_off, tc = thr_level[w, k], thr_tab[k, 0, 0], thr_tab[k, 0, 1]
+                cut = thr_tab[k, 0, 2]
+                imp = thrust.impulse_at(tau + dt_s, lv, t_off, tc, cut) - thrust.impulse_at(
+                    tau, lv, t_off, tc, cut
                 )
             else:
-                if tau < thr_tab[k, 0, 0] or tau > thr_tab[k, 0, nt - 1]:
+                if tau + dt_s <= thr_tab[k, 0, 0] or tau >= thr_tab[k, 0, nt - 1]:
                     continue
-                i = 0
-                while i < nt - 2 and thr_tab[k, 0, i + 1] <= tau:
-                    i += 1
-                t0, t1 = thr_tab[k, 0, i], thr_tab[k, 0, i + 1]
-                f = thr_tab[k, 1, i] + (tau - t0) / (t1 - t0) * (
-                    thr_tab[k, 1, i + 1] - thr_tab[k, 1, i]
-                )
-            f *= thr_scale[w, k]
+                imp = thrust.table_impulse_at(
+                    tau + dt_s, thr_tab[k, 0], thr_tab[k, 1], nt
+                ) - thrust.table_impulse_at(tau, thr_tab[k, 0], thr_tab[k, 1], nt)
+            f = imp / dt_s * thr_scale[w, k]
             dx, dy, dz = thr_dir[k, 0], thr_dir[k, 1], thr_dir[k, 2]
             fx = f * (xmat[w, bid, 0] * dx + xmat[w, bid, 1] * dy + xmat[w, bid, 2] * dz)
             fy = f * (xmat[w, bid, 3] * dx + xmat[w, bid, 4] * dy + xmat[w, bid, 5] * dz)
