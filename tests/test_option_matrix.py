@@ -595,6 +595,10 @@ ELSEWHERE = {
         for o in ("--headless", "--connect", "--serve", "--url", "--save", "--stdout", "--spawn")
     },
     **{
+        (c, "--serve-bind"): "tests/test_sockets.py (the address a server listens on)"
+        for c in ("simulate", "mc")
+    },
+    **{
         ("mc", o): "tests/test_live.py (the live viewer on the campaign recording)"
         for o in ("--headless", "--connect", "--serve", "--url", "--stdout", "--spawn")
     },

@@ -57,7 +57,9 @@ COMMAND_REFUSED = MappingProxyType(
 )
 
 _ALL: dict = {}  # works on every kind the command runs on
-_LIVE = ("--headless", "--connect", "--serve", "--url", "--save", "--stdout", "--spawn")
+_LIVE = (
+    "--headless", "--connect", "--serve", "--url", "--save", "--stdout", "--spawn", "--serve-bind",
+)  # fmt: skip
 _CLUSTER = ("--scheduler", "--workers", "--connect-timeout")
 _COMMON = ("--out", "--set", "--strict-tables", "--threads", "--quiet")
 

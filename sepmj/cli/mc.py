@@ -146,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
     progress = not (args.no_progress or args.quiet)
     from sepmj.views import live
 
+    live.serve_bind(args, warn=False)  # a bad --serve-bind stops before the campaign
     existed = out.exists()
     try:
         # Connect first: an unreachable scheduler must leave nothing behind.

@@ -146,7 +146,7 @@ def _run_vehicle(
     `vehicle_record`, `vehicle_plots`). ov: a campaign sample's or design point's
     inputs (--from); stored: {"worst": how --worst chose sample k} or None."""
     from sepmj.api.simulation import run_simulation
-    from sepmj.views import trajectory, vsummary
+    from sepmj.views import summary, trajectory, vsummary
 
     sinks = live.live_sinks(args)
     sim = run_simulation(sc, ov)  # what sepmj.simulate() runs
@@ -172,6 +172,9 @@ def _run_vehicle(
         trajectory.write_csv(res, tmp / "trajectory.csv")
         (tmp / "vehicle.xml").write_text(res.compiled.text)
         written += _vehicle_views(res, tmp, frames=args.frames, sinks=sinks)
+    # a run that diverged says so instead (its last steps query anything)
+    for line in [] if res.failed[0] else summary.table_warnings(s["tables_outside_grid"]):
+        print(line, file=sys.stderr)
     if not args.quiet:
         print(vsummary.format_text(s))
         print(f"  wrote {out}/: {', '.join(written)}")

@@ -4,10 +4,13 @@ samples.csv and FOSM.
 A vehicle (`sepmj.core.vschema.VehicleScenario`) runs on `VehicleEngine`; each
 listed pair "A-B" gives the columns "A-B.FIELD" of the samples table, FIELD a
 `PairResult` field (`PAIR_FIELDS`): d_rel_m and clearance_at_m (n, A) at the
-analysis times, min_clearance_m, recontact, t_reach_safe_s, ... (n,). Beside
+analysis times, min_clearance_m, recontact, t_reach_safe_s, ... (n,), and
+min_clearance_window_m / _time_s (n, W) over the clearance windows. Beside
 them: "any.min_clearance_m" (the smallest of the pairs'), "recontact" (some
 pair recontacts), "release_s:NAME" (when each weld and joint released, nan:
-never), "failed", "fail_time_s", "fail_reason". The quantities and events on
+never), "failed", "fail_time_s", "fail_reason", and per table axis
+(`sepmj.sim.tablerange.vehicle_axes`) the paper format's "table_outside:KEY"
+and "table_queried:KEY" (`sepmj.uq.tablecols`). The quantities and events on
 them are `sepmj.uq.quantities`'s PAIR:QUANTITY.
 
 A Monte Carlo campaign's stats.json is `sepmj.uq.vmcstats`. The paper
@@ -26,6 +29,7 @@ import numpy as np
 from sepmj.core.errors import SepmjError
 from sepmj.core.vschema import VehicleScenario
 from sepmj.uq import quantities, review, uncertainty
+from sepmj.uq.tablecols import TABLE_OUTSIDE, TABLE_QUERIED, table_columns, tables_outside_grid
 
 PAIR_FIELDS = (
     "d_rel_m",
@@ -38,6 +42,9 @@ PAIR_FIELDS = (
     "d_rel_end_m",
     "clearance_end_m",
 )
+# Each pair's clearance-window minima, (n, W): beside PAIR_FIELDS, one column
+# per window in samples.csv ("PAIR.min_clearance_window_m@T0..T1").
+WINDOW_FIELDS = ("min_clearance_window_m", "min_clearance_window_time_s")
 RELEASE = "release_s:"
 
 
@@ -61,7 +68,7 @@ def columns(res) -> VehicleColumns:
     n = len(res.failed)
     cols: dict[str, np.ndarray] = {}
     for p in res.pairs:
-        for f in PAIR_FIELDS:
+        for f in PAIR_FIELDS + WINDOW_FIELDS:
             cols[f"{p.name}.{f}"] = np.array(getattr(p, f), copy=True)
     if res.pairs:
         mins = np.stack([p.min_clearance_m for p in res.pairs], 1)
@@ -75,6 +82,7 @@ def columns(res) -> VehicleColumns:
     cols["failed"] = np.asarray(res.failed, bool)
     cols["fail_time_s"] = np.asarray(res.fail_time_s, float)
     cols["fail_reason"] = np.array(res.fail_reason, dtype="U200")
+    cols.update(table_columns(res))  # the paper format's columns of the same counts
     return VehicleColumns(cols)
 
 
@@ -109,8 +117,16 @@ def write_csv(path: Path, table: dict, params, sc: VehicleScenario) -> None:
                 cols.append((pre + f, table[pre + f].astype(int), "d"))
             else:
                 cols.append((pre + f, table[pre + f], ".17g"))
+        for j, (t0, t1) in enumerate(sc.analysis.clearance_windows_s):
+            for f in WINDOW_FIELDS:
+                cols.append((f"{pre}{f}@{t0:g}..{t1:g}", table[pre + f][:, j], ".17g"))
     for k in (k for k in table if k.startswith(RELEASE)):
         cols.append((k, table[k], ".17g"))
+    for k in (k for k in table if k.startswith(TABLE_OUTSIDE)):
+        key = k[len(TABLE_OUTSIDE) :]
+        cols.append((k, table[k], ".17g"))
+        for c, end in enumerate(("min", "max")):
+            cols.append((f"{TABLE_QUERIED}{key}:{end}", table[TABLE_QUERIED + key][:, c], ".17g"))
     cols += [
         ("any.min_clearance_m", table["any.min_clearance_m"], ".17g"),
         ("recontact", table["recontact"].astype(int), "d"),
@@ -200,6 +216,7 @@ def run_fosm(sc: VehicleScenario, *, nthread: int = 0) -> dict:
         "seed": None,
         "step_sigma": uncertainty.FOSM_STEP_SIGMA,
         "analysis_times_s": times,
+        "times_relative_to": sc.analysis.times_relative_to,
         "parameters": [asdict(q) for q in params],
         "dispersions": review.dispersion_table(sc),
         "reference": review.reference_of(sc),
@@ -212,5 +229,5 @@ def run_fosm(sc: VehicleScenario, *, nthread: int = 0) -> dict:
         "p_recontact": p_any,
         "quantities": quantity_stats,
         "points": {"inputs": pts.tolist()},
-        "tables_outside_grid": {},
+        "tables_outside_grid": tables_outside_grid({"index": np.arange(len(pts)), **cols}, sc),
     }

@@ -5,10 +5,13 @@ Each step, on `sims.BatchSim` (or the plain `sims.LoopSim`, bit for bit the same
 1. MuJoCo's position and velocity stages at the state, the pairs' distance
    sensors with them;
 2. the mechanisms' events: welds off at their release times, hinges and balls
-   engaged from their engage time until their release time or angle;
+   engaged from their engage time until their release time or angle (the
+   angles measured at the step's start, so a hinge is off in the step whose
+   start finds it past its angle);
 3. each pair's d_rel and clearance are measured (minima, recontact, the safe
    distance, analysis times), and every trace interval the bodies' states;
-4. the force pass (`sepmj.sim.nbody.forces`) writes `xfrc_applied`;
+4. the force pass (`sepmj.sim.nbody.forces`) writes `xfrc_applied`; the
+   tables it queried outside their grids are counted (`tablecount`);
 5. `mj_step` advances every live world; a world whose state stops being finite,
    or that MuJoCo rejects, is marked failed with its time and reason.
 
@@ -28,6 +31,7 @@ import numpy as np
 from sepmj.core import carried, vpaths
 from sepmj.core.errors import SepmjError
 from sepmj.core.vschema import VehicleScenario
+from sepmj.sim import tablerange
 from sepmj.sim.nbody import forces, kernel
 from sepmj.sim.nbody.build import Compiled, build
 from sepmj.sim.nbody.inputs import EngineInputs
@@ -38,7 +42,8 @@ from sepmj.sim.nbody.perworld import (  # noqa: F401  (re-exported)
 )
 from sepmj.sim.nbody.results import PairResult, VehicleResult
 from sepmj.sim.nbody.start import EngineStart
-from sepmj.sim.nbody.watch import PairWatch
+from sepmj.sim.nbody.tablecount import VehicleCounter
+from sepmj.sim.nbody.watch import PairWatch, mechanism_links
 
 
 class VehicleEngine(EngineInputs, EngineStart):
@@ -113,6 +118,8 @@ class VehicleEngine(EngineInputs, EngineStart):
         h_angle = np.zeros((n, len(hinges)))
         mach_k = np.zeros((n, len(bodies)))
         q_k = np.zeros((n, len(bodies)))
+        tab_k = np.zeros((n, len(bodies), 2))  # each body's table lookup (Mach, incidence)
+        tables = VehicleCounter(sc, n, c.body)  # tables queried outside their grids
         weld_t = {w.name: self.value(f"welds.{w.name}.release_time_s") for w in sc.welds}
         # a parachute's stowage pin releases at ejection, as a weld does
         weld_t.update(
@@ -128,7 +135,7 @@ class VehicleEngine(EngineInputs, EngineStart):
         released_at = {name: np.full(n, np.nan) for name in list(weld_t) + list(j_off)}
         angle_released = {j.name: np.zeros(n, bool) for j in sc.joints}
         a_cfg = sc.analysis
-        watch = PairWatch(sc, n, a_cfg)
+        watch = PairWatch(sc, n, a_cfg, mechanism_links(sc, c))
         steps = int(round(a_cfg.end_after_release_s / dt))
         every = max(1, int(round(a_cfg.trace_interval_s / dt)))
         failed = np.zeros(n, bool)
@@ -140,6 +147,15 @@ class VehicleEngine(EngineInputs, EngineStart):
         events: list[tuple[float, str]] = []
         for k in range(steps + 1):
             t = k * dt
+            # hinge angles at the step's start (the last step left the position stage
+            # computed; at k = 0 every angle is 0, as built): a hinge whose angle has
+            # reached its release angle is off for this step's constraints and forces
+            if hinges and k > 0:
+                kernel.hinge_angles(sim.xquat, packed["h_int"], h_rel0, h_axis, h_angle)
+                for jk, j in enumerate(sc.joints):
+                    if j.kind == "hinge" and j.release_angle_deg > 0:
+                        hit = np.abs(h_angle[:, jk]) >= j.release_angle_deg
+                        angle_released[j.name] |= hit
             # events: welds and joints
             eq_before = np.array(sim.eq_active, copy=True)
             for name, tr_s in weld_t.items():
@@ -188,19 +204,13 @@ class VehicleEngine(EngineInputs, EngineStart):
                 else np.zeros((n, 0))
             )
             clear = sim.sensordata[:, sens_adr] if sc.pairs else np.zeros((n, 0))
-            watch.update(t, d_rel, clear, live)
-            # hinge angles: release at an angle
-            if hinges:
-                kernel.hinge_angles(sim.xquat, packed["h_int"], h_rel0, h_axis, h_angle)
-                for jk, j in enumerate(sc.joints):
-                    if j.kind == "hinge" and j.release_angle_deg > 0:
-                        hit = np.abs(h_angle[:, jk]) >= j.release_angle_deg
-                        angle_released[j.name] |= hit
+            watch.update(t, d_rel, clear, live, sim.eq_active)
             kernel.force_pass(
-                t, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *packed["bodies"],
+                t, dt, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *packed["bodies"],
                 *packed["thrusters"], packed["h_int"], packed["h_axis"], packed["h_torque"],
-                engaged, *packed["env"], sim.xfrc_applied, mach_k, q_k,
+                engaged, *packed["env"], sim.xfrc_applied, mach_k, q_k, tab_k,
             )  # fmt: skip
+            tables.update(tab_k, sim.xipos, failed)
             if sc.parachutes:
                 kernel.parachute_pass(
                     t, sim.qvel, sim.xipos, sim.site_xpos, sim.ten_length, sim.ten_velocity,
@@ -235,7 +245,10 @@ class VehicleEngine(EngineInputs, EngineStart):
             if np.isfinite(t_ls[0, pk]):
                 events.append((float(t_ls[0, pk]), f"{p.name} line stretch"))
         events.sort()
+        watch.check_reached(steps * dt, ~failed)
         pairs = watch.results()
+        frac, queried = tables.result()
+        tablerange.check_strict(sc, frac, queried, failed)  # analysis.strict_tables
         arrays = {key: np.stack(v) for key, v in tr.items()} if trace else None
         return VehicleResult(
             scenario=sc,
@@ -249,6 +262,8 @@ class VehicleEngine(EngineInputs, EngineStart):
             trace=arrays,
             events=events,
             line_stretch_s={p.name: t_ls[:, pk].copy() for pk, p in enumerate(sc.parachutes)},
+            table_outside_fraction=frac,
+            table_queried_range=queried,
         )
 
     def _record(self, tr, t, sim, bid, bodies, out, d_rel, clear) -> None:
