@@ -24,7 +24,7 @@ import pytest
 from sepmj.core import scenario
 from sepmj.core.errors import ScenarioError
 from sepmj.physics import wgs84
-from sepmj.sim.nbody import forces, kernel
+from sepmj.sim.nbody import forces, kernel, proximity
 from sepmj.sim.nbody.engine import VehicleEngine
 from sepmj.views import trajectory
 from tests.conftest import load_tool
@@ -88,7 +88,7 @@ def _kernel_and_reference(name: str, n: int = 3):
     kernel.force_pass(
         0.05, dt, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *pk["bodies"],
         *pk["thrusters"], pk["h_int"], pk["h_axis"], pk["h_torque"], on, *pk["env"], x_k,
-        mach, qd, np.zeros((n, len(bodies), 2)),
+        mach, qd, np.zeros((n, len(bodies), 2)), proximity.none(n, len(bodies)),
     )  # fmt: skip
     return x_ref, x_k, out, mach, qd
 

@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from sepmj.core import scenario
 from sepmj.core.errors import ScenarioError
-from sepmj.sim.nbody import forces, kernel
+from sepmj.sim.nbody import forces, kernel, proximity
 from sepmj.sim.nbody.engine import VehicleEngine
 
 VACUUM = [
@@ -226,7 +226,7 @@ def test_compiled_force_pass_equals_numpy_reference(name):
         0.15, sc.integration.timestep_s, sim.qvel, sim.xpos, sim.xipos, sim.xmat,
         sim.site_xpos, *pk["bodies"],
         *pk["thrusters"], pk["h_int"], pk["h_axis"], pk["h_torque"], on, *pk["env"],
-        x_nb, mach, q, np.zeros((3, len(bodies), 2)),
+        x_nb, mach, q, np.zeros((3, len(bodies), 2)), proximity.none(3, len(bodies)),
     )  # fmt: skip
     # the same formulas in another order of operations: round-off only
     assert np.max(np.abs(x_np - x_nb)) <= 1e-12 * np.max(np.abs(x_np))

@@ -1,7 +1,9 @@
-"""Write the paper case in the vehicle format: `sepmj/scenarios/paper-vehicle.toml`.
+"""Write the paper case in the vehicle format: `sepmj/scenarios/paper-vehicle.toml`,
+and the `wake` and `wake-spring` cases: `wake-vehicle.toml`, `wake-spring-vehicle.toml`.
 
-Every number comes from `sepmj/scenarios/paper.toml` and `mjcf/vehicle.xml` (the
-packaged paper case), translated once, here:
+Every number comes from `sepmj/scenarios/paper.toml` (`wake.toml`,
+`wake-spring.toml`) and `mjcf/vehicle.xml` (the packaged paper case), translated
+once, here:
 
 * booster and payload as 6-DOF bodies on the MJCF's airframe (read from it by
   `sepmj.core.twostage.airframe`: 0.35 m cylinders of 2.0 m and 4.5 m, four
@@ -10,22 +12,25 @@ packaged paper case), translated once, here:
 * the payload's mass properties as the paper gives them, with the stowed
   parachute inside (`in_carrier_mass`), and the parachute as a 3-DOF canopy body
   pinned at the stowage station;
-* the clamp as a weld released at release_time_s; the spring between the MJCF's
-  seats; the residual thrust as a thruster with the exponential law;
+* the clamp as a weld released at release_time_s, the booster's clamped C_A
+  factor as its covered face; the spring between the MJCF's seats; the residual
+  thrust as a thruster with the exponential law;
+* [aero.wake]'s switches as [[wakes]] (payload-booster, chute-booster,
+  payload-chute), each with [aero.wake]'s parameters;
 * the parachute's times on the run's clock (the launch clock less 4.9 s);
 * the paper's uncertainty, dispersions (on the vehicle's paths) and reference
   values, as paper.toml states them.
 
 The vehicle is inside the two-stage engine (`sepmj.core.twostage.lower`), so
-`sepmj` flies it there: bit for bit the paper case (tests/test_paper_vehicle.py);
-with integration.engine = "general" the general engine flies it.
-
-The booster's clamped C_A factor and the wake are the paper format's own
-(release at t = 0 makes the first moot; the wake is off in the paper case).
+`sepmj` flies paper-vehicle there: bit for bit the paper case
+(tests/test_paper_vehicle.py); with integration.engine = "general" the general
+engine flies it. The wake files say integration.engine = "general": the general
+engine flies them (tests/test_vehicle_wake.py compares them with the two-stage
+engine's wake and wake-spring).
 
     python tools/make_paper_vehicle.py [--check]
 
---check exits 1 if the packaged file differs from what this writes.
+--check exits 1 if a packaged file differs from what this writes.
 """
 
 from __future__ import annotations
@@ -39,8 +44,17 @@ sys.path.insert(0, str(ROOT))
 
 from sepmj.core import scenario, twostage  # noqa: E402
 
-OUT = ROOT / "sepmj" / "scenarios" / "paper-vehicle.toml"
-PAPER = ROOT / "sepmj" / "scenarios" / "paper.toml"
+SCENARIOS = ROOT / "sepmj" / "scenarios"
+# the paper-format source -> the vehicle file written from it
+SOURCES = {"paper": "paper-vehicle", "wake": "wake-vehicle", "wake-spring": "wake-spring-vehicle"}
+OUT = SCENARIOS / "paper-vehicle.toml"
+PAPER = SCENARIOS / "paper.toml"
+# [aero.wake]'s switches -> (leader, follower)
+WAKES = {
+    "booster_behind_payload": ("payload", "booster"),
+    "booster_behind_chute": ("chute", "booster"),
+    "chute_behind_payload": ("payload", "chute"),
+}
 # paper path -> the vehicle's (the inverse of `twostage.PATHS` for this vehicle)
 DISPERSED = {
     "thrust.level_n": "thrusters.residual.level_n",
@@ -80,10 +94,10 @@ def _aero(a) -> list[str]:
     return out
 
 
-def _tail() -> list[str]:
-    """paper.toml's [uncertainty], dispersions and [reference] as written there,
+def _tail(source: str) -> list[str]:
+    """The source's [uncertainty], dispersions and [reference] as written there,
     each dispersion's path the vehicle's."""
-    text = PAPER.read_text()
+    text = (SCENARIOS / f"{source}.toml").read_text()
     lines = text[text.index("[uncertainty]") :].rstrip("\n").split("\n")
     out = []
     for line in lines:
@@ -94,24 +108,67 @@ def _tail() -> list[str]:
     return out
 
 
-def text() -> str:
-    sc = scenario.load("paper")
+def _wakes(w) -> list[str]:
+    """[aero.wake] as [[wakes]] entries (none when it is off)."""
+    if not w.enabled:
+        return []
+    out = []
+    for key, (lead, foll) in WAKES.items():
+        if getattr(w, key):
+            out += [
+                f'[[wakes]]                    # [aero.wake] {key}\nleader = "{lead}"',
+                f'follower = "{foll}"',
+                f"beta = {_n(w.beta)}",
+                f"virtual_origin_diameters = {_n(w.virtual_origin_diameters)}",
+                f"min_q_ratio = {_n(w.min_q_ratio)}",
+                f"mach = {_row(w.mach)}",
+                f"spread_factor = {_row(w.spread_factor)}",
+            ]
+    return ["", *out]
+
+
+def _windows(windows) -> list[str]:
+    """analysis.clearance_windows_s, when the source declares any."""
+    return [f"clearance_windows_s = [{', '.join(_row(w) for w in windows)}]"] if windows else []
+
+
+def _header(source: str, name: str) -> list[str]:
+    if source == "paper":
+        return [
+            "# sepmj vehicle scenario: the seed paper's case, written in the vehicle format.",
+            "#",
+            "# Generated by tools/make_paper_vehicle.py from sepmj/scenarios/paper.toml and",
+            "# mjcf/vehicle.xml (see that tool for each translation); do not edit by hand.",
+            "# Its numbers, sources and reference values are paper.toml's (see the comments",
+            "# there). It is inside the two-stage engine (sepmj.core.twostage), which flies it",
+            "# bit for bit as the paper case; --set integration.engine=general flies it on",
+            "# the general engine (tests/test_paper_vehicle.py).",
+        ]
+    return [
+        f"# sepmj vehicle scenario: the `{source}` case, written in the vehicle format.",
+        "#",
+        f"# Generated by tools/make_paper_vehicle.py from sepmj/scenarios/{source}.toml and",
+        "# mjcf/vehicle.xml (see that tool for each translation); do not edit by hand.",
+        f"# Its numbers and sources are {source}.toml's (see the comments there). The wake is",
+        "# the [[wakes]] below, the booster's clamped C_A factor the clamp's covered face.",
+        '# The general engine flies it (integration.engine = "general"); --set',
+        "# integration.engine=auto gives it to the two-stage engine, which flies it as",
+        f"# {source}.toml (tests/test_vehicle_wake.py).",
+    ]
+
+
+def text(source: str = "paper") -> str:
+    name = SOURCES[source]
+    sc = scenario.load(source)
     b, p, pc, th = sc.booster, sc.payload, sc.parachute, sc.thrust
     a = twostage.airframe()
     site = {k: v[1] for k, v in a.sites.items()}
     clock = pc.launch_clock_at_release_s
     e, sep = sc.environment, sc.separation
     lines = [
-        "# sepmj vehicle scenario: the seed paper's case, written in the vehicle format.",
-        "#",
-        "# Generated by tools/make_paper_vehicle.py from sepmj/scenarios/paper.toml and",
-        "# mjcf/vehicle.xml (see that tool for each translation); do not edit by hand.",
-        "# Its numbers, sources and reference values are paper.toml's (see the comments",
-        "# there). It is inside the two-stage engine (sepmj.core.twostage), which flies it",
-        "# bit for bit as the paper case; --set integration.engine=general flies it on",
-        "# the general engine (tests/test_paper_vehicle.py).",
+        *_header(source, name),
         "",
-        'name = "paper-vehicle"',
+        f'name = "{name}"',
         f'description = "{sc.description}, in the vehicle format"',
         "",
         "[[bodies]]",
@@ -170,6 +227,8 @@ def text() -> str:
         "",
         '[[welds]]\nname = "clamp"\nbody_a = "booster"\nbody_b = "payload"',
         f"release_time_s = {_n(sc.clamp.release_time_s)}",
+        'covered_body = "booster"      # its forward face, covered by the payload while clamped',
+        f"covered_ca_factor = {_n(sc.clamp.booster_ca_factor_clamped)}",
         '[[springs]]\nname = "spring"\nsite_a = "booster_spring_seat"',
         'site_b = "payload_spring_seat"',
         f"stiffness_n_m = {_n(sc.spring.stiffness_n_m)}",
@@ -199,6 +258,7 @@ def text() -> str:
         f"riser_damping_ratio = {_n(pc.riser_damping_ratio)}",
         "",
         '[[pairs]]\na = "booster"\nb = "payload"',
+        *_wakes(sc.aero.wake),
         "",
         "[separation]",
         *[
@@ -233,6 +293,7 @@ def text() -> str:
         "[integration]",
         f"timestep_s = {_n(sc.integration.timestep_s)}",
         f'integrator = "{sc.integration.integrator}"',
+        *(['engine = "general"'] if source != "paper" else []),
         "",
         "[analysis]",
         f"times_after_release_s = {_row(sc.analysis.times_after_release_s)}",
@@ -240,8 +301,9 @@ def text() -> str:
         f"safe_distance_m = {_n(sc.analysis.safe_distance_m)}",
         f"trace_interval_s = {_n(sc.analysis.trace_interval_s)}",
         f"recontact_threshold_m = {_n(sc.analysis.recontact_threshold_m)}",
+        *_windows(sc.analysis.clearance_windows_s),
         "",
-        *_tail(),
+        *_tail(source),
     ]
     return "\n".join(lines) + "\n"
 
@@ -250,14 +312,17 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true")
     a = ap.parse_args(argv)
-    t = text()
-    if a.check:
-        same = OUT.is_file() and OUT.read_text() == t
-        print("identical" if same else f"{OUT} differs from what the tool writes")
-        return 0 if same else 1
-    OUT.write_text(t)
-    print(f"wrote {OUT}")
-    return 0
+    bad = 0
+    for source, name in SOURCES.items():
+        out, t = SCENARIOS / f"{name}.toml", text(source)
+        if a.check:
+            same = out.is_file() and out.read_text() == t
+            print("identical" if same else f"{out} differs from what the tool writes")
+            bad += not same
+            continue
+        out.write_text(t)
+        print(f"wrote {out}")
+    return 1 if bad else 0
 
 
 if __name__ == "__main__":

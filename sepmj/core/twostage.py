@@ -27,7 +27,11 @@ What the two-stage engine flies (each is a reason when it fails):
   sites, its mortar aft along the axis; one pair, booster-payload, its safe
   distance on d_rel;
 * the flat Earth, and dispersions only of paths with a two-stage counterpart
-  (`PATHS`).
+  (`PATHS`);
+* wakes only of the booster behind the payload and the canopy and of the
+  parachute behind the payload, at their default sites, with one set of
+  parameters (its [aero.wake]); a covered face only the booster's (its clamped
+  C_A factor).
 """
 
 from __future__ import annotations
@@ -51,6 +55,7 @@ from sepmj.core.schema import (
     Scenario,
     Stage,
     Thrust,
+    Wake,
 )
 from sepmj.core.schema import Parachute as PaperParachute
 from sepmj.core.schema import Spring as PaperSpring
@@ -148,6 +153,14 @@ def lower(sc: VehicleScenario) -> Scenario | str:
     for a in (aero_b, aero_p):
         if isinstance(a, str):
             return a
+    wake = _wake(sc, chute.name)
+    if isinstance(wake, str):
+        return wake
+    if weld.covered_body not in ("", BOOSTER):
+        return (
+            f"weld '{weld.name}' covers the {weld.covered_body}'s face: the two-stage engine's "
+            "clamped C_A factor is the booster's"
+        )
     names = {"chute": chute.name, "spring": spring.name, "thruster": thr.name,
              "parachute": para.name}  # fmt: skip
     mapping = vehicle_to_two_stage(names, para.in_carrier_mass)
@@ -184,8 +197,8 @@ def lower(sc: VehicleScenario) -> Scenario | str:
         ),
         payload=_stage(m_p, x_cg, inertia),
         spring=PaperSpring(stiffness_n_m=spring.stiffness_n_m, compression_m=spring.compression_m),
-        # the vehicle format has no covered-face drag factor: the whole C_A acts
-        clamp=Clamp(release_time_s=t_rel, booster_ca_factor_clamped=1.0),
+        # the weld's covered face: the booster's clamped C_A factor (1: none)
+        clamp=Clamp(release_time_s=t_rel, booster_ca_factor_clamped=weld.covered_ca_factor),
         separation=sc.separation,
         thrust=Thrust(
             level_n=thr.level_n,
@@ -212,7 +225,7 @@ def lower(sc: VehicleScenario) -> Scenario | str:
             riser_stiffness_n_m=para.riser_stiffness_n_m,
             riser_damping_ratio=para.riser_damping_ratio,
         ),
-        aero=AeroSet(booster=aero_b, payload=aero_p),
+        aero=AeroSet(booster=aero_b, payload=aero_p, wake=wake),
         environment=sc.environment,
         integration=sc.integration,
         analysis=dataclasses.replace(sc.analysis, safe_distance_m=safe),
@@ -222,6 +235,38 @@ def lower(sc: VehicleScenario) -> Scenario | str:
         mjcf="scene.xml",
         reference=sc.reference,
         origin=sc.origin,
+    )
+
+
+# The two-stage engine's wakes (`schema.Wake`'s switches): (leader, follower).
+WAKES = {
+    "booster_behind_payload": (PAYLOAD, BOOSTER),
+    "booster_behind_chute": ("{chute}", BOOSTER),
+    "chute_behind_payload": (PAYLOAD, "{chute}"),
+}
+
+
+def _wake(sc: VehicleScenario, chute: str) -> Wake | str:
+    """The two-stage engine's [aero.wake] of a vehicle's wakes, or the reason it has
+    none: its three wakes, at their default sites, with one set of parameters."""
+    if not sc.wakes:
+        return Wake()
+    pairs = {k: (a.format(chute=chute), b.format(chute=chute)) for k, (a, b) in WAKES.items()}
+    params = ("beta", "virtual_origin_diameters", "min_q_ratio", "mach", "spread_factor")
+    first = sc.wakes[0]
+    for w in sc.wakes:
+        if (w.leader, w.follower) not in pairs.values() or w.leader_site or w.follower_site:
+            return (
+                f"wake '{w.name}': the two-stage engine flies the booster behind the payload "
+                "and the canopy, and the parachute behind the payload, at their default sites"
+            )
+        if any(getattr(w, k) != getattr(first, k) for k in params):
+            return f"wake '{w.name}': the two-stage engine's wakes share one set of parameters"
+    on = {(w.leader, w.follower) for w in sc.wakes}
+    return Wake(
+        enabled=True,
+        **{k: pair in on for k, pair in pairs.items()},
+        **{k: getattr(first, k) for k in params},
     )
 
 

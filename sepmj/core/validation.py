@@ -213,7 +213,11 @@ def _validate_aero(a: Aero, key: str, fname: str) -> None:
 
 
 def _validate_wake(sc: Scenario, fname: str) -> None:
-    w, key = sc.aero.wake, "aero.wake"
+    validate_wake_tables(sc.aero.wake, "aero.wake", fname)
+
+
+def validate_wake_tables(w, key: str, fname: str) -> None:
+    """A wake's half-width factor against Mach (`schema.Wake`, `vparts.WakePair`)."""
     if len(w.mach) < 1 or not _increasing(w.mach) or w.mach[0] < 0:
         raise ScenarioError(
             fname, f"{key}.mach", "needs >= 1 non-negative, strictly increasing values"

@@ -1,6 +1,7 @@
 """What acts on and between a vehicle's bodies (`sepmj.core.vschema`, which
 re-exports every name here): named sites, welds that release, hinge and ball
-joints, springs, thrusters and parachutes. Frozen dataclasses in SI units.
+joints, springs, thrusters and parachutes, and the wakes between bodies.
+Frozen dataclasses in SI units.
 """
 
 from __future__ import annotations
@@ -37,16 +38,76 @@ class Site:
 class Weld:
     """A clamp: body_a and body_b held as built until release_time_s.
 
+    While it holds, the face of covered_body (one of the two) that the other
+    body covers feels no free stream: covered_body's table C_A is multiplied by
+    covered_ca_factor (the paper's booster, whose forward face the payload
+    covers in the clamped stack: base and fin drag only), in each world until
+    its weld lets go, then the whole C_A acts. The factor is on the table's
+    axial coefficient (after aero.ca_scale), not on a constant cd.
+
     Attributes:
         name: the weld's name (dispersions: welds.NAME.release_time_s).
         body_a, body_b: the two bodies held together.
         release_time_s: when it lets go.
+        covered_body: the body whose face the other covers while the weld holds,
+            body_a or body_b ("": none).
+        covered_ca_factor: the fraction of covered_body's table C_A that acts while
+            the weld holds (1: all of it).
     """
 
     name: str
     body_a: str
     body_b: str
     release_time_s: float = _nonneg(default=0.0)
+    covered_body: str = ""
+    covered_ca_factor: float = _range(0.0, 1.0, default=1.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class WakePair:
+    """The far wake of a leading body on a trailing one (`sepmj.physics.wake`:
+    Schlichting's wake of a body of revolution, the paper format's [aero.wake]).
+
+    Every aerodynamic load of `follower` (its tables, its cd, its damping; a
+    parachute's drag when the follower is a parachute's canopy) is multiplied by
+    q_wake / q_inf read at follower_site, behind leader_site along the leader's
+    air-relative velocity. The leader's wake has the diameter of its reference
+    area, sqrt(4 S / pi), and its drag coefficient on it, the table's C_A (with
+    ca_scale) plus cd, at the leader's Mach number; a parachute's canopy as the
+    leader has the canopy's nominal diameter from its drag area S C_D and C_D0 =
+    0.5, from line stretch on. The wake acts while no weld (nor a parachute's
+    stowage) holds the two together. Wakes on one follower multiply. Its name,
+    for dispersions, is "leader-follower".
+
+    Attributes:
+        leader: the leading body: a body with aerodynamics, or a parachute's canopy.
+        follower: the trailing body: a body with aerodynamics, or a parachute's canopy.
+        leader_site: the centre of the leader's base, a site of leader ("": its
+            NAME_base site, the aft end on its axis; a 3-DOF body's CG).
+        follower_site: where the follower reads the wake, a site of follower ("":
+            its NAME_nose site, the forward end on its axis; a 3-DOF body's CG).
+        beta: the mixing-length ratio l/b (Schlichting: 0.18).
+        virtual_origin_diameters: the wake's origin behind the leader's base, in
+            its base diameters.
+        min_q_ratio: the floor of q_wake / q_inf.
+        mach: the Mach grid of spread_factor.
+        spread_factor: factor on the wake's half-width, against mach (1: the
+            incompressible wake).
+    """
+
+    leader: str
+    follower: str
+    leader_site: str = ""
+    follower_site: str = ""
+    beta: float = _range(0.01, 1.0, default=0.18)
+    virtual_origin_diameters: float = _nonneg(default=1.0)
+    min_q_ratio: float = _range(0.0, 1.0, default=0.1)
+    mach: Table1 = (0.0, 5.0)
+    spread_factor: Table1 = (1.0, 1.0)
+
+    @property
+    def name(self) -> str:
+        return f"{self.leader}-{self.follower}"
 
 
 @dataclass(frozen=True, kw_only=True)

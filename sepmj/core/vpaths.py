@@ -8,7 +8,7 @@ so a path keeps meaning the same thing when a body is added or reordered:
   `bodies.NAME.placement.FIELD`;
 * `welds.NAME.FIELD`, `joints.NAME.FIELD`, `springs.NAME.FIELD`,
   `thrusters.NAME.FIELD`, `parachutes.NAME.FIELD`, `sites.NAME.FIELD`;
-* `pairs.A-B.FIELD`;
+* `pairs.A-B.FIELD`, `wakes.LEADER-FOLLOWER.FIELD`;
 * the single sections as in today's format: `separation.mach`,
   `environment.latitude_deg`, `analysis.safe_distance_m`, ...; and
   `geodetic.lat_deg`, `geodetic.alt_m`, ... on the WGS-84 Earth.
@@ -22,7 +22,9 @@ from typing import Any
 
 from sepmj.core.schema import scalar_paths as _scalar_paths
 
-NAMED = ("bodies", "sites", "welds", "joints", "springs", "thrusters", "parachutes", "pairs")
+NAMED = (
+    "bodies", "sites", "welds", "joints", "springs", "thrusters", "parachutes", "pairs", "wakes",
+)  # fmt: skip
 SINGLE = ("separation", "geodetic", "environment", "integration", "analysis")
 
 
@@ -120,4 +122,6 @@ def raw_node(raw: dict, parts: list[str]) -> tuple[dict, str] | None:
 def _raw_name(sec: str, item: dict) -> str | None:
     if sec == "pairs":
         return f"{item.get('a')}-{item.get('b')}"
+    if sec == "wakes":
+        return f"{item.get('leader')}-{item.get('follower')}"
     return item.get("name")

@@ -57,6 +57,7 @@ from sepmj.core.vparts import (  # noqa: F401 - the vehicle schema's names, as b
     Site,
     Spring,
     Thruster,
+    WakePair,
     Weld,
 )
 
@@ -274,6 +275,7 @@ class VehicleScenario:
     springs: tuple[Spring, ...] = ()
     thrusters: tuple[Thruster, ...] = ()
     parachutes: tuple[Parachute, ...] = ()
+    wakes: tuple[WakePair, ...] = ()
     # The start: [separation] on the flat Earth, [geodetic] on the WGS-84 one.
     separation: Separation | None = None
     geodetic: Geodetic | None = None

@@ -3,7 +3,8 @@
 Every failure raises `ScenarioError` naming the file, the key and the reason:
 two bodies of one name, a mechanism naming an unknown body or site, a pair
 naming one body twice or a body without collision geometry, a hinge without
-an axis, a thrust table whose times do not increase, a CG or a site off its
+an axis, a thrust table whose times do not increase, a wake or a covered face
+that cannot act (`sepmj.core.vwakes`), a CG or a site off its
 body, inertias no rigid body has, dispersions that cannot be sampled; an
 unknown Earth model, or a start that does not fit it (`[separation]` on the
 flat Earth, `[geodetic]` on the WGS-84 one, within -90..90 deg of latitude and
@@ -31,6 +32,7 @@ from sepmj.core.vmechanisms import (
 )
 from sepmj.core.vschema import NOSES, RATES_WRT, SHAPES, Body, VehicleScenario
 from sepmj.core.vsites import default_sites, site_of  # noqa: F401  (re-exported)
+from sepmj.core.vwakes import validate_covered, validate_wakes
 
 # A site or CG may sit this far outside its body's outline (a spring seat on a
 # face, a CG on a thin shell's midline): about a wall's thickness, m.
@@ -81,6 +83,8 @@ def validate_vehicle(sc: VehicleScenario, fname: str) -> None:
     _validate_mechanisms(sc, names, sites, fname)
     _validate_parachutes(sc, names, sites, fname)
     _validate_pairs(sc, names, fname)
+    validate_wakes(sc, names, sites, fname)
+    validate_covered(sc, names, fname)
     _validate_common(sc, fname)
     _validate_dispersions(sc, fname, known=set(vpaths.scalar_paths(sc)))
 

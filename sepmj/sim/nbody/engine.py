@@ -10,8 +10,10 @@ Each step, on `sims.BatchSim` (or the plain `sims.LoopSim`, bit for bit the same
    start finds it past its angle);
 3. each pair's d_rel and clearance are measured (minima, recontact, the safe
    distance, analysis times), and every trace interval the bodies' states;
-4. the force pass (`sepmj.sim.nbody.forces`) writes `xfrc_applied`; the
-   tables it queried outside their grids are counted (`tablecount`);
+4. the force pass (`sepmj.sim.nbody.forces`) writes `xfrc_applied`, each
+   follower of a wake at its q_wake and each covered face at its factor while its
+   weld holds (`proximity`); the tables it queried outside their grids are
+   counted (`tablecount`);
 5. `mj_step` advances every live world; a world whose state stops being finite,
    or that MuJoCo rejects, is marked failed with its time and reason.
 
@@ -40,6 +42,7 @@ from sepmj.sim.nbody.perworld import (  # noqa: F401  (re-exported)
     check_per_world,
     varies_per_world,
 )
+from sepmj.sim.nbody.proximity import Proximity
 from sepmj.sim.nbody.results import PairResult, VehicleResult
 from sepmj.sim.nbody.start import EngineStart
 from sepmj.sim.nbody.tablecount import VehicleCounter
@@ -126,6 +129,8 @@ class VehicleEngine(EngineInputs, EngineStart):
             {p.name: self.value(f"parachutes.{p.name}.eject_time_s") for p in sc.parachutes}
         )
         chutes = self._chutes()
+        prox = Proximity.build(sc, c, n, self.value)  # the wakes and covered faces
+        wake_k = np.ones((n, len(bodies)))  # each body's q_wake / q_inf
         ejected = np.zeros((n, len(sc.parachutes)), bool)
         t_ls = np.full((n, len(sc.parachutes)), np.inf)
         cds = np.zeros((n, len(sc.parachutes)))
@@ -209,13 +214,14 @@ class VehicleEngine(EngineInputs, EngineStart):
                 t, dt, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *packed["bodies"],
                 *packed["thrusters"], packed["h_int"], packed["h_axis"], packed["h_torque"],
                 engaged, *packed["env"], sim.xfrc_applied, mach_k, q_k, tab_k,
+                prox.args(t, sim.eq_active, t_ls, chutes["c_prm"], wake_k),
             )  # fmt: skip
             tables.update(tab_k, sim.xipos, failed)
             if sc.parachutes:
                 kernel.parachute_pass(
                     t, sim.qvel, sim.xipos, sim.site_xpos, sim.ten_length, sim.ten_velocity,
                     chutes["c_int"], chutes["c_prm"], ejected, t_ls, *packed["env"][:3],
-                    packed["env"][4], sim.xfrc_applied, cds,
+                    packed["env"][4], sim.xfrc_applied, cds, wake_k[:, prox.chute_body],
                 )  # fmt: skip
             out = {"mach": mach_k, "q_pa": q_k}
             if trace and k % every == 0:

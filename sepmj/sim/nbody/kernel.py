@@ -18,6 +18,7 @@ from sepmj.physics import atmosphere, earth, gravity, thrust, wgs84, wind
 from sepmj.physics.aero import stage_loads_at
 from sepmj.physics.gravity import R_EARTH_M
 from sepmj.physics.parachute import drag_area_at
+from sepmj.sim.nbody.proximity import follower_ratio
 
 # Per-body per-world parameters, columns of bprm (N, B, len(BODY_COLUMNS)).
 BODY_COLUMNS = (
@@ -44,7 +45,7 @@ def _add(xf, w, body, fx, fy, fz, px, py, pz, cx, cy, cz, mx, my, mz):
 def force_pass(
     t_s, dt_s, qvel, xpos, xipos, xmat, site_xpos, bint, bprm, t_mach, t_alpha, t_planes, t_damp,
     thr_int, thr_dir, thr_tab, thr_start, thr_scale, thr_level, h_int, h_axis, h_torque, h_on,
-    env, const_t, const_rho, omega, wind_tab, xfrc, mach_out, q_out, tab_out,
+    env, const_t, const_rho, omega, wind_tab, xfrc, mach_out, q_out, tab_out, prox,
 ):  # fmt: skip
     """Every load of every body of every world into xfrc (N, nbody, 6), zeroed first.
 
@@ -72,20 +73,32 @@ def force_pass(
         tab_out: (N, B, 2) the Mach number and total incidence (rad) each body's
             table was looked up at, written (NaN: no table looked up;
             `sepmj.sim.nbody.tablecount`).
+        prox: the wakes and covered faces (`sepmj.sim.nbody.proximity`): (order (B,)
+            the bodies' order, every wake's leader before its follower; ca_f (N, B) the
+            factor on each body's table C_A; w_int, w_prm, w_tab, w_on, w_cds the wakes;
+            wake_out (N, B) each body's q_wake / q_inf, written). A follower's every
+            aerodynamic load is at q_wake: its air density times the ratio.
     """
     n = qvel.shape[0]
     nb = bint.shape[0]
+    order, ca_f, w_int, w_prm, w_tab, w_on, w_cds, wake_out = prox
     c6 = np.empty(6)
     fa = np.empty(3)
     ma = np.empty(3)
     r = np.empty((3, 3))
+    lead_v = np.zeros((nb, 3))  # each body's air-relative velocity, Mach, C_D, base diameter
+    lead_m = np.zeros(nb)
+    lead_cd = np.zeros(nb)
+    lead_d = np.zeros(nb)
     for w in range(n):
         for b in range(xfrc.shape[1]):
             for i in range(6):
                 xfrc[w, b, i] = 0.0
-        for k in range(nb):
+        for kk in range(nb):
+            k = order[kk]
             bid, dof, d = bint[k, 0], bint[k, 1], bint[k, 2]
             tab_out[w, k, 0] = tab_out[w, k, 1] = np.nan
+            wake_out[w, k] = 1.0
             for i in range(3):
                 for j in range(3):
                     r[i, j] = xmat[w, bid, 3 * i + j]
@@ -141,18 +154,33 @@ def force_pass(
             qd = 0.5 * rho * speed * speed
             mach_out[w, k] = speed / sound
             q_out[w, k] = qd
+            area, length = bprm[w, k, 1], bprm[w, k, 2]
+            lead_v[k, 0], lead_v[k, 1], lead_v[k, 2] = ux, uy, uz
+            lead_m[k], lead_cd[k], lead_d[k] = (
+                speed / sound,
+                bprm[w, k, 7],
+                np.sqrt(4.0 * area / np.pi),
+            )
+            if w_int.shape[0]:
+                wake_out[w, k] = follower_ratio(
+                    w, k, site_xpos, w_int, w_prm, w_tab, w_on, w_cds, lead_v, lead_m, lead_cd,
+                    lead_d,
+                )  # fmt: skip
             if not bint[k, 3]:
                 continue
-            area, length = bprm[w, k, 1], bprm[w, k, 2]
             qs = qd * area
+            if wake_out[w, k] != 1.0:  # in a wake: every aerodynamic load at q_wake
+                qs *= wake_out[w, k]
+                rho *= wake_out[w, k]
             tb = bint[k, 4]
             if tb >= 0:
                 nm, na = bint[k, 5], bint[k, 6]
-                m_t, _, a_t, _, _ = stage_loads_at(
+                m_t, _, a_t, _, c_a = stage_loads_at(
                     t_mach[tb, :nm], t_alpha[tb, :na], t_planes[tb, :, :nm, :na],
                     t_damp[tb, :, :nm], r, ux, uy, uz, p, q, rr, rho, sound, area, length,
-                    bprm[w, k, 6], c6, fa, ma,
+                    bprm[w, k, 6] * ca_f[w, k], c6, fa, ma,
                 )  # fmt: skip
+                lead_cd[k] += c_a
                 tab_out[w, k, 0], tab_out[w, k, 1] = m_t, a_t
                 # the moment reference, station s on the axis: body-frame point
                 # (x_cg - s, -y_cg, -z_cg) (the body frame's origin is the CG)
@@ -275,7 +303,7 @@ CHUTE_INTS = ("body", "qvel_adr", "carrier", "attach_site", "riser_tendon")
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def parachute_pass(
     t_s, qvel, xipos, site_xpos, ten_length, ten_velocity, c_int, c_prm, ejected, t_ls,
-    env, const_t, const_rho, wind_tab, xfrc, cds_out,
+    env, const_t, const_rho, wind_tab, xfrc, cds_out, q_ratio,
 ):  # fmt: skip
     """Each ejected parachute's drag and its riser's damping, added to xfrc.
 
@@ -285,7 +313,8 @@ def parachute_pass(
     (dead-banded like the riser spring), on the canopy and, at the attachment,
     on the carrier. Args as `force_pass`, plus c_int (C, 5) and c_prm (N, C, 10)
     (CHUTE_INTS, CHUTE_COLUMNS), ejected (N, C) bool, t_ls (N, C) line-stretch
-    times (inf before), and cds_out (N, C) m^2, written.
+    times (inf before), cds_out (N, C) m^2, written, and q_ratio (N, C) the
+    q_wake / q_inf each canopy flies at (`force_pass`'s wake_out), on its drag.
     """
     for w in range(qvel.shape[0]):
         for k in range(c_int.shape[0]):
@@ -311,6 +340,8 @@ def parachute_pass(
                 ux, uy, uz = qvel[w, d] - wx, qvel[w, d + 1] - wy, qvel[w, d + 2]
                 speed = np.sqrt(ux * ux + uy * uy + uz * uz)
                 f = -0.5 * rho * speed * cds
+                if q_ratio[w, k] != 1.0:
+                    f *= q_ratio[w, k]
                 xfrc[w, bid, 0] += f * ux
                 xfrc[w, bid, 1] += f * uy
                 xfrc[w, bid, 2] += f * uz

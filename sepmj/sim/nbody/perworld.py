@@ -23,7 +23,8 @@ PER_WORLD = {
     "springs": frozenset(("stiffness_n_m", "compression_m")),
     "thrusters": frozenset(("start_time_s", "scale", "level_n")),
     "joints": frozenset(("torque_n_m", "engage_time_s", "release_time_s")),
-    "welds": frozenset(("release_time_s",)),
+    "welds": frozenset(("release_time_s", "covered_ca_factor")),
+    "wakes": frozenset(("beta", "virtual_origin_diameters", "min_q_ratio")),
     "parachutes": frozenset(
         (
             "eject_time_s",
@@ -54,7 +55,7 @@ def check_per_world(paths) -> None:
             raise SepmjError(
                 f"'{p}' is the same in every world of the vehicle engine: it cannot vary "
                 "between worlds (a dispersion); what can: separation.*, geodetic.*, and per body, "
-                "spring, thruster, joint, weld and parachute: "
+                "spring, thruster, joint, weld, parachute and wake: "
                 + "; ".join(f"{k}.NAME.{{{','.join(sorted(v))}}}" for k, v in PER_WORLD.items())
             )
 
