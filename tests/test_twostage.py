@@ -162,13 +162,21 @@ def test_a_change_in_python_is_checked_in_the_vehicle_s_paths():
     c = sepmj.check(stiffer)
     assert c.spring.stiffness_n_m == 25e3
     assert c.origin.overrides == ("springs.spring.stiffness_n_m=25000.0",)
-    # what the vehicle format cannot say is refused, naming the key
+    # the clamped C_A factor is the weld's covered face
     covered = dataclasses.replace(
-        sc, clamp=dataclasses.replace(sc.clamp, booster_ca_factor_clamped=0.4)
+        sc, clamp=dataclasses.replace(sc.clamp, booster_ca_factor_clamped=0.3)
+    )
+    c = sepmj.check(covered)
+    assert c.clamp.booster_ca_factor_clamped == 0.3
+    assert c.origin.overrides == ("welds.clamp.covered_ca_factor=0.3",)
+    # what the vehicle format cannot say as a path is refused, naming the key: the
+    # wake's numbers are its [[wakes]] entries'
+    wake = dataclasses.replace(
+        sc, aero=dataclasses.replace(sc.aero, wake=dataclasses.replace(sc.aero.wake, beta=0.2))
     )
     with pytest.raises(ScenarioError) as e:
-        sepmj.check(covered)
-    assert e.value.key == "clamp.booster_ca_factor_clamped" and "vehicle" in e.value.reason
+        sepmj.check(wake)
+    assert e.value.key == "aero.wake.beta" and "vehicle" in e.value.reason
 
 
 def test_a_sweep_of_it_takes_the_vehicle_s_keys(tmp_path):

@@ -73,8 +73,8 @@ def two_stage_path(path: str, mapping: dict[str, str], pair: str) -> str | None:
 
 
 # The two-stage paths that a vehicle's own paths say the same of, by prefix (the
-# inverse of `lower`); None: no counterpart (the clock's origin, the clamped
-# C_A factor, the wake, the MJCF). `vehicle_path` fills in the names.
+# inverse of `lower`); None: no counterpart (the clock's origin, the wake's
+# switches and numbers, which the vehicle says as [[wakes]], the MJCF). `vehicle_path` fills in the names.
 _BACK = (
     ("parachute.launch_clock_at_release_s", None),
     ("parachute.reefed_start_launch_s", "parachutes.{parachute}.eject_time_s"),
@@ -82,6 +82,7 @@ _BACK = (
     ("parachute.mass_kg", "bodies.{chute}.mass_kg"),
     ("parachute.", "parachutes.{parachute}."),
     ("clamp.release_time_s", "welds.{weld}.release_time_s"),
+    ("clamp.booster_ca_factor_clamped", "welds.{weld}.covered_ca_factor"),
     ("clamp.", None),
     ("aero.wake", None),
     ("aero.booster.", "bodies.booster.aero."),
