@@ -30,9 +30,8 @@ def test_paper_vehicle_is_flown_as_the_paper_case():
     # * the two-stage clock counts from the release: 5.5 - 4.9 on the paper's
     #   launch clock and 0.6 - 0 give the same ejection step, and disreef
     #   (3.1 s) is after the analysis ends (3.0 s);
-    # * the clamp's covered-face C_A factor acts only while clamped, and both
-    #   release at t = 0, before the first load;
     # * the wake is off: its other numbers are never read.
+    # (the clamp's covered-face C_A factor is the weld's: the same 0.4)
     dt = paper.integration.timestep_s
     pp, lp = paper.parachute, low.parachute
     assert np.rint((pp.reefed_start_launch_s - pp.launch_clock_at_release_s) / dt) == np.rint(
@@ -47,7 +46,6 @@ def test_paper_vehicle_is_flown_as_the_paper_case():
         low,
         name=paper.name,
         description=paper.description,
-        clamp=paper.clamp,
         parachute=paper.parachute,
         aero=dataclasses.replace(low.aero, wake=paper.aero.wake),
     )

@@ -24,7 +24,7 @@ from sepmj.core.schema import Scenario
 from sepmj.core.vschema import VehicleScenario
 from sepmj.physics import wake
 from sepmj.sim import engine
-from sepmj.sim.nbody import kernel
+from sepmj.sim.nbody import forces, kernel
 from sepmj.sim.nbody.engine import VehicleEngine
 from sepmj.sim.nbody.proximity import Proximity
 from tests.test_paper_vehicle import _d_rel_stage
@@ -283,6 +283,51 @@ def test_batch_equals_loop_with_wakes_varied_per_world():
     one = VehicleEngine(sc, 1, {k: v[1:2] for k, v in ov.items()}).run()
     for key in a.trace:
         assert np.array_equal(a.trace[key][:, 1:2], one.trace[key]), key
+
+
+def test_the_compiled_pass_equals_its_numpy_reference_with_every_wake_acting():
+    """wake-spring-vehicle at a perturbed start, three worlds of different wake
+    parameters, the canopy past line stretch and out of its stowage, the clamp
+    held in one world (its covered face, no payload-booster wake there)."""
+    ov = {
+        "wakes.payload-booster.min_q_ratio": np.array([0.1, 0.3, 0.1]),
+        "wakes.chute-booster.virtual_origin_diameters": np.array([2.0, 0.5, 4.0]),
+        "wakes.payload-chute.beta": np.array([0.18, 0.25, 0.1]),
+    }
+    sc = scenario.load("wake-spring-vehicle")
+    e = VehicleEngine(sc, 3, ov)
+    sim = e._sim()
+    e.initial_state(sim.qpos, sim.qvel, e.compiled.model)
+    sim.qvel[:] += np.random.default_rng(2).normal(0, 0.3, sim.qvel.shape)
+    sim.eq_active[:] = False
+    sim.eq_active[0, e.compiled.eq["clamp"][0]] = True
+    sim.forward()
+    bodies, thr, hin = e._bodies(), e._thrusters(), e._hinges()
+    env = e._env()
+    pk, chutes = e._pack(bodies, thr, hin, env), e._chutes()
+    prox = Proximity.build(e.sc, e.compiled, 3, e.value)
+    t_s, t_ls = 0.8, np.full((3, 1), 0.75)
+    n, nb, dt = 3, len(bodies), sc.integration.timestep_s
+    on = np.ones((n, len(hin)), bool)
+    ratio = np.ones((n, nb))
+    args = prox.args(t_s, sim.eq_active, t_ls, chutes["c_prm"], ratio)
+    assert args[5].all(axis=0)[1:].all() and not args[5][0, 0]  # w_on
+    x_np, x_nb = np.zeros_like(sim.xfrc_applied), np.zeros_like(sim.xfrc_applied)
+    out = forces.loads(
+        t_s, dt, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, bodies, thr, hin, on,
+        env, x_np, args,
+    )  # fmt: skip
+    mach, q = np.zeros((n, nb)), np.zeros((n, nb))
+    kernel.force_pass(
+        t_s, dt, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *pk["bodies"],
+        *pk["thrusters"], pk["h_int"], pk["h_axis"], pk["h_torque"], on, *pk["env"], x_nb,
+        mach, q, np.zeros((n, nb, 2)), args,
+    )  # fmt: skip
+    booster, chute = e.sc.body_names.index("booster"), e.sc.body_names.index("chute")
+    assert np.all(ratio[:, booster] < 1.0) and np.all(ratio[:, chute] < 1.0)
+    assert len(set(ratio[:, booster])) == 3  # each world's own parameters
+    np.testing.assert_allclose(ratio, out["q_ratio"], rtol=1e-12)
+    assert np.max(np.abs(x_np - x_nb)) <= 1e-12 * np.max(np.abs(x_np))
 
 
 # ------------------------------------------------------------------ bad input

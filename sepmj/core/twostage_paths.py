@@ -74,7 +74,8 @@ def two_stage_path(path: str, mapping: dict[str, str], pair: str) -> str | None:
 
 # The two-stage paths that a vehicle's own paths say the same of, by prefix (the
 # inverse of `lower`); None: no counterpart (the clock's origin, the wake's
-# switches and numbers, which the vehicle says as [[wakes]], the MJCF). `vehicle_path` fills in the names.
+# switches and numbers, which the vehicle says as [[wakes]], the MJCF).
+# `vehicle_path` fills in the names.
 _BACK = (
     ("parachute.launch_clock_at_release_s", None),
     ("parachute.reefed_start_launch_s", "parachutes.{parachute}.eject_time_s"),

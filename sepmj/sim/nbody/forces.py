@@ -16,7 +16,10 @@ Per body, from MuJoCo's state at the start of the step, into (N, nbody, 6)
   impulse), so a burn's impulse does not depend on where it starts or ends in
   a step;
 * hinge torques about the hinge axis while the hinge is engaged, with their
-  reaction on the parent.
+  reaction on the parent;
+* the wakes and covered faces (`sepmj.sim.nbody.proximity`): a follower's
+  aerodynamic loads at q_wake (`wake.q_ratio` at its site, behind its leader's,
+  leaders loaded first), a covered body's table C_A times its weld's factor.
 
 The same formulas serve one world or thousands; the numbers are numpy passes
 over the worlds, one body at a time (the paper case's fused kernel,
@@ -29,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sepmj.physics import atmosphere, earth, gravity, wgs84, wind
+from sepmj.physics import atmosphere, earth, gravity, wake, wgs84, wind
 from sepmj.physics.aero import AeroTable, aero_loads
 from sepmj.physics.gravity import R_EARTH_M
 
@@ -203,6 +206,7 @@ def loads(
     hinge_on: np.ndarray,
     env: Env,
     xfrc: np.ndarray,
+    prox: tuple | None = None,
 ) -> dict[str, np.ndarray]:
     """Write every load into xfrc (N, nbody, 6), zeroed first.
 
@@ -211,16 +215,25 @@ def loads(
             qvel (N, nv); xpos, xipos (N, nbody, 3); xmat (N, nbody, 9);
         site_xpos (N, nsite, 3): MuJoCo's state at the step's start.
         hinge_on: (N, len(hinges)) bool, the hinges engaged.
+        prox: the wakes and covered faces, as the compiled pass takes them
+            (`proximity.Proximity.args`; its wake_out is not written); None: none.
 
     Returns:
-        "mach" and "q_pa", each (N, len(bodies)): every body's Mach number and
-        dynamic pressure.
+        "mach", "q_pa" and "q_ratio", each (N, len(bodies)): every body's Mach
+        number, free-stream dynamic pressure and q_wake / q_inf.
     """
     n = len(qvel)
     xfrc[:] = 0.0
     mach = np.zeros((n, len(bodies)))
     qdyn = np.zeros((n, len(bodies)))
+    ratio = np.ones((n, len(bodies)))
     rots = xmat.reshape(n, -1, 3, 3)
+    if prox is None:
+        order, ca_f = range(len(bodies)), np.ones((n, len(bodies)))
+        w_int = np.zeros((0, 6), np.int64)
+    else:
+        order, ca_f, w_int, w_prm, w_tab, w_on, w_cds, _ = prox
+    lead: dict[int, tuple] = {}  # body index -> (v_air, Mach, C_D, base diameter)
 
     def add(body: int, f: np.ndarray, at: np.ndarray | None, m: np.ndarray | None = None) -> None:
         xfrc[:, body, :3] += f
@@ -229,7 +242,8 @@ def loads(
             mom = mom + cross(at - xipos[:, body], f)
         xfrc[:, body, 3:] += mom
 
-    for k, b in enumerate(bodies):
+    for k in order:
+        b = bodies[k]
         rot = rots[:, b.id]
         com = xipos[:, b.id]
         v, w_loc = com_velocity(b, qvel, xpos, xipos, rot)
@@ -255,13 +269,29 @@ def loads(
         speed = np.linalg.norm(v_air, axis=1)
         mach[:, k] = speed / sound
         qdyn[:, k] = 0.5 * rho * speed**2
+        for j in np.nonzero(w_int[:, 1] == k)[0]:  # the wakes this body flies in
+            lk, ls, fs, canopy, nm = w_int[j, 0], w_int[j, 2], w_int[j, 3], w_int[j, 4], w_int[j, 5]
+            v_l, m_l, cd_l, d_l = lead[lk]
+            if canopy:
+                cd_l = wake.CANOPY_CD0
+                d_l = wake.canopy_diameter_m(w_cds[:, j])
+            ax, rad = wake.offsets(site_xpos[:, fs], site_xpos[:, ls], v_l, d_l)
+            r_j = wake.q_ratio(
+                ax, rad, cd_l, m_l, w_prm[:, j, 0], w_prm[:, j, 1], w_prm[:, j, 2],
+                w_tab[j, 0, :nm], w_tab[j, 1, :nm],
+            )  # fmt: skip
+            ratio[:, k] *= np.where(w_on[:, j], r_j, 1.0)
+        cd_k = np.array(b.cd, dtype=float)
+        lead[k] = (v_air, speed / sound, cd_k, np.sqrt(4.0 * b.area_m2 / np.pi))
         if not b.has_aero:
             continue
-        qs = qdyn[:, k] * b.area_m2
+        qs = qdyn[:, k] * b.area_m2 * ratio[:, k]
         if b.table is not None:
             a = aero_loads(
-                b.table, rot, v_air, w_loc, rho, sound, b.area_m2, b.length_m, b.ca_scale
-            )
+                b.table, rot, v_air, w_loc, rho * ratio[:, k], sound, b.area_m2, b.length_m,
+                b.ca_scale * ca_f[:, k],
+            )  # fmt: skip
+            lead[k] = (*lead[k][:2], cd_k + a.ca, lead[k][3])
             local = np.stack([b.cg_x_m - b.moment_ref_m, -b.cg_y_m, -b.cg_z_m], axis=1)
             ref = xpos[:, b.id] + matvec(rot, local)
             add(b.id, a.force_n, ref, a.moment_nm)
@@ -285,4 +315,4 @@ def loads(
         tau = (h.torque_n_m * hinge_on[:, k])[:, None] * matvec(rots[:, h.body], h.axis)
         add(h.body, np.zeros((n, 3)), None, tau)
         add(h.parent, np.zeros((n, 3)), None, -tau)
-    return {"mach": mach, "q_pa": qdyn}
+    return {"mach": mach, "q_pa": qdyn, "q_ratio": ratio}
