@@ -82,6 +82,8 @@ class Proximity:
         canopy: per wake, the parachute index of a canopy leader, or -1.
         covered: per covered face, (body index, weld equality id, (N,) factor).
         chute_body: (C,) each parachute's canopy as an index into the bodies.
+        plain: `step`'s arrays when there is no wake and no covered face (they do
+            not change), else None.
     """
 
     order: np.ndarray
@@ -92,6 +94,7 @@ class Proximity:
     canopy: tuple[int, ...]
     covered: tuple[tuple[int, int, np.ndarray], ...]
     chute_body: np.ndarray
+    plain: tuple | None = None
 
     @classmethod
     def build(cls, sc, compiled, n: int, value) -> Proximity:
@@ -136,6 +139,9 @@ class Proximity:
             canopy=tuple(canopy),
             covered=covered,
             chute_body=np.array([names.index(b) for b in chutes], np.int64),
+            plain=None
+            if sc.wakes or covered
+            else (np.ones((n, len(names))), np.ones((n, 0), bool), np.zeros((n, 0))),
         )
 
     def step(self, t_s: float, eq_active: np.ndarray, t_ls: np.ndarray, c_prm: np.ndarray):
@@ -147,6 +153,8 @@ class Proximity:
             c_prm: (N, C, len(kernel.CHUTE_COLUMNS)) the parachutes' parameters.
         """
         n, nb = len(eq_active), len(self.order)
+        if self.plain is not None:  # no wake, no covered face: the same every step
+            return self.plain
         ca_f = np.ones((n, nb))
         for k, e, f in self.covered:
             ca_f[:, k] = np.where(eq_active[:, e], f, ca_f[:, k])
