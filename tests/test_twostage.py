@@ -30,9 +30,8 @@ def test_paper_vehicle_is_flown_as_the_paper_case():
     # * the two-stage clock counts from the release: 5.5 - 4.9 on the paper's
     #   launch clock and 0.6 - 0 give the same ejection step, and disreef
     #   (3.1 s) is after the analysis ends (3.0 s);
-    # * the clamp's covered-face C_A factor acts only while clamped, and both
-    #   release at t = 0, before the first load;
     # * the wake is off: its other numbers are never read.
+    # (the clamp's covered-face C_A factor is the weld's: the same 0.4)
     dt = paper.integration.timestep_s
     pp, lp = paper.parachute, low.parachute
     assert np.rint((pp.reefed_start_launch_s - pp.launch_clock_at_release_s) / dt) == np.rint(
@@ -47,7 +46,6 @@ def test_paper_vehicle_is_flown_as_the_paper_case():
         low,
         name=paper.name,
         description=paper.description,
-        clamp=paper.clamp,
         parachute=paper.parachute,
         aero=dataclasses.replace(low.aero, wake=paper.aero.wake),
     )
@@ -162,13 +160,21 @@ def test_a_change_in_python_is_checked_in_the_vehicle_s_paths():
     c = sepmj.check(stiffer)
     assert c.spring.stiffness_n_m == 25e3
     assert c.origin.overrides == ("springs.spring.stiffness_n_m=25000.0",)
-    # what the vehicle format cannot say is refused, naming the key
+    # the clamped C_A factor is the weld's covered face
     covered = dataclasses.replace(
-        sc, clamp=dataclasses.replace(sc.clamp, booster_ca_factor_clamped=0.4)
+        sc, clamp=dataclasses.replace(sc.clamp, booster_ca_factor_clamped=0.3)
+    )
+    c = sepmj.check(covered)
+    assert c.clamp.booster_ca_factor_clamped == 0.3
+    assert c.origin.overrides == ("welds.clamp.covered_ca_factor=0.3",)
+    # what the vehicle format cannot say as a path is refused, naming the key: the
+    # wake's numbers are its [[wakes]] entries'
+    wake = dataclasses.replace(
+        sc, aero=dataclasses.replace(sc.aero, wake=dataclasses.replace(sc.aero.wake, beta=0.2))
     )
     with pytest.raises(ScenarioError) as e:
-        sepmj.check(covered)
-    assert e.value.key == "clamp.booster_ca_factor_clamped" and "vehicle" in e.value.reason
+        sepmj.check(wake)
+    assert e.value.key == "aero.wake.beta" and "vehicle" in e.value.reason
 
 
 def test_a_sweep_of_it_takes_the_vehicle_s_keys(tmp_path):
