@@ -69,7 +69,7 @@ def test_pair_quantities_parse(fairing):
     [
         ("nope:min_clearance", "pairs: payload-fairing_left, payload-fairing_right"),
         ("min_clearance", "name their pair"),
-        (f"{LEFT}:rel_angle@0.5", "not a pair quantity"),
+        (f"{LEFT}:rel_x@0.5", "not a pair quantity"),  # rel_angle@T is one (issue 31)
         (f"{LEFT}:d_rel@3", "not an analysis time"),
     ],
 )

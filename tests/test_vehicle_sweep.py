@@ -130,7 +130,7 @@ def test_fosm_sweep_per_pair_in_the_normal_law(fosm_sweep):
     "args, says",
     [
         (["--event", "payload-fairng_left:recontact"], "payload-fairing_left"),
-        (["--event", f"{LEFT}:rel_angle@0.5<1"], "not a pair quantity"),
+        (["--event", f"{LEFT}:rel_x@0.5<1"], "not a pair quantity"),  # rel_angle@T is one
         (["--event", "clearance@0.8<1"], "name their pair"),
         (["--grid", "bodies.fairing_left.mass=100,110"], "bodies.fairing_left.mass_kg"),
         (["--grid", "spring.stiffness_n_m=1,2"], "not a numeric key of vehicle 'fairing'"),

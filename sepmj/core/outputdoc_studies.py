@@ -15,6 +15,42 @@ from sepmj.core.outputkeys import (
     _stat_block,
 )
 
+# A vehicle campaign's stats.json: per pair and per mechanism (`sepmj.uq.vmcstats`).
+_VEHICLE_MC = {
+    "pairs.<pair>.a": "a vehicle: each pair's first body",
+    "pairs.<pair>.b": "its second body",
+    "pairs.<pair>.safe_measure": "d_rel or clearance",
+    "pairs.<pair>.safe_distance_m": "the scenario's safe distance of the pair (nominal)",
+    **_stat_block(
+        "pairs.<pair>.safe_distance", "the samples' own safe distances (dispersed: varied)"
+    ),
+    **_stat_block(
+        "pairs.<pair>.<output>.<t>",
+        "d_rel_m, clearance_m, rel_angle_deg (deg) and rel_rate_deg_s (deg/s) at an analysis time",
+    ),
+    **_stat_block(
+        "pairs.<pair>.<output>", "min_clearance_m, d_rel_end_m, clearance_end_m, t_reach_safe_s"
+    ),
+    **_stat_block(
+        "pairs.<pair>.t_reach_s.<distance>", "when d_rel reached each analysis.reach_distances_m, s"
+    ),
+    **_proportion(
+        "pairs.<pair>.<reach>.never", "for a reach time: the share that never reached it"
+    ),
+    **_proportion(
+        "pairs.<pair>.p_unsafe.<t>",
+        "P(the safe measure < the safe distance) at a time, each sample against its own",
+    ),
+    **_proportion("pairs.<pair>.p_recontact", "P(the pair recontacts)"),
+    **_stat_block(
+        "mechanisms.<mechanism>.<event>",
+        "each spring's stroke_end_s and each parachute's line_stretch_s, s from the run's start",
+    ),
+    **_proportion(
+        "mechanisms.<mechanism>.<event>.never", "the share of samples where it never happened"
+    ),
+}
+
 STUDY_FILES: tuple[OutputFile, ...] = (
     OutputFile(
         "stats.json",
@@ -91,6 +127,7 @@ STUDY_FILES: tuple[OutputFile, ...] = (
             ),
             **_proportion("p_unsafe.<t>", "P(d_rel < safe distance) at a time"),
             **_proportion("p_recontact", "P(recontact) over the run"),
+            **_VEHICLE_MC,
             "worst_clearance_sample": "the sample with the smallest clearance after the stroke",
             "grid.t_s": "the envelope's time grid",
             "grid.mean": "E(d_rel) on it",
@@ -171,6 +208,13 @@ STUDY_FILES: tuple[OutputFile, ...] = (
             "payload_axial_n_at_sep": "the payload's axial force at separation",
             "d_rel_grid@<t>": "d_rel on the envelope's time grid",
             "<pair>:<quantity>": "a vehicle campaign: each pair's outputs",
+            "<pair>.<field>": (
+                "a vehicle campaign: each pair's fields (safe_distance_m: the sample's own, "
+                "opened_time_s, min_clearance_m, t_reach_safe_s, ...; at a time or a reach "
+                "distance D: <field>@T, t_reach_s@D)"
+            ),
+            "stroke_end_s:<spring>": "a vehicle: when each spring reached its free length, s (inf: never)",
+            "line_stretch_s:<parachute>": "a vehicle: when each riser first went taut, s (inf: never)",
             "table_outside:<axis>": "the fraction of steps a table axis was queried outside its grid",
             "table_queried:<axis>:<end>": "the range queried (min, max)",
         },

@@ -1,5 +1,6 @@
 """A vehicle's quantities and events, named by pair (`sepmj.uq.quantities`'s
-docstring has the grammar): PAIR:QUANTITY, PAIR:EVENT, any:recontact."""
+docstring has the grammar): PAIR:QUANTITY, PAIR:EVENT, any:recontact; and a
+mechanism's event times, SPRING:stroke_end and PARACHUTE:line_stretch."""
 
 from __future__ import annotations
 
@@ -21,16 +22,28 @@ from sepmj.uq.quantity_types import (
 )
 
 # A vehicle pair's quantities: name -> (PairResult field, unit); those at a time first.
-_PAIR_AT = {"d_rel": ("d_rel_m", "m"), "clearance": ("clearance_at_m", "m")}
+_PAIR_AT = {
+    "d_rel": ("d_rel_m", "m"),
+    "clearance": ("clearance_at_m", "m"),
+    "rel_angle": ("rel_angle_deg", "deg"),
+    "rel_rate": ("rel_rate_deg_s", "deg/s"),
+}
+# A mechanism's event times: name -> (its section, samples column prefix).
+_MECHANISM = {
+    "stroke_end": ("springs", "stroke_end_s:"),
+    "line_stretch": ("parachutes", "line_stretch_s:"),
+}
 _PAIR_PLAIN = {
     "min_clearance": ("min_clearance_m", "m"),
     "d_rel_end": ("d_rel_end_m", "m"),
     "clearance_end": ("clearance_end_m", "m"),
 }
 PAIR_GRAMMAR = (
-    "PAIR:d_rel@T, PAIR:clearance@T (T an analysis time, s), PAIR:min_clearance, "
-    "PAIR:min_clearance@T0..T1 (a declared clearance window), "
-    "PAIR:t_reach@safe, PAIR:d_rel_end, PAIR:clearance_end, any:min_clearance"
+    "PAIR:d_rel@T, PAIR:clearance@T, PAIR:rel_angle@T, PAIR:rel_rate@T (T an analysis "
+    "time, s), PAIR:min_clearance, PAIR:min_clearance@T0..T1 (a declared clearance "
+    "window), PAIR:t_reach@safe, PAIR:t_reach@D (D in analysis.reach_distances_m), "
+    "PAIR:d_rel_end, PAIR:clearance_end, any:min_clearance, SPRING:stroke_end, "
+    "PARACHUTE:line_stretch"
 )
 ANY = "any"
 
@@ -67,8 +80,28 @@ def split_pair(text: str, sc: VehicleScenario) -> tuple[str, str]:
     )
 
 
+def _mechanism_quantity(text: str, sc: VehicleScenario) -> Quantity | None:
+    """SPRING:stroke_end or PARACHUTE:line_stretch (run time s, inf: never), or
+    None when text is not one; SepmjError naming the mechanisms for an unknown name."""
+    head, colon, rest = (x.strip() for x in text.strip().partition(":"))
+    if not colon or rest not in _MECHANISM or head in pair_names(sc):
+        return None
+    section, prefix = _MECHANISM[rest]
+    names = [m.name for m in getattr(sc, section)]
+    if head not in names:
+        kind = section.removesuffix("s")
+        raise SepmjError(
+            f"{text.strip()!r}: {head!r} is not a {kind} of vehicle '{sc.name}'; "
+            f"{section}: {', '.join(names) or 'none'}"
+        )
+    return Quantity(f"{head}:{rest}", rest, "s", prefix + head, pair=head)
+
+
 def parse_pair_quantity(text: str, sc: VehicleScenario) -> Quantity:
     s = text.strip()
+    mq = _mechanism_quantity(s, sc)
+    if mq is not None:
+        return mq
     pair, rest = split_pair(s, sc)
     name, at, arg = (p.strip() for p in rest.partition("@"))
     name = ALIASES.get(name, name)
@@ -89,7 +122,9 @@ def parse_pair_quantity(text: str, sc: VehicleScenario) -> Quantity:
         return Quantity(f"{pair}:{name}@{tj:g}", name, unit, f"{pair}.{field}", j, None, tj, pair)
     if name == "t_reach" and arg == "safe":
         return Quantity(f"{pair}:t_reach@safe", name, "s", f"{pair}.t_reach_safe_s", pair=pair)
-    known = [*_PAIR_AT, *_PAIR_PLAIN, "t_reach"]
+    if name == "t_reach" and arg:
+        return _reach_quantity(pair, arg, sc, where)
+    known = [*_PAIR_AT, *_PAIR_PLAIN, "t_reach", *_MECHANISM]
     near = difflib.get_close_matches(name, known, n=1)
     hint = f" (did you mean {near[0]}?)" if near else ""
     raise SepmjError(f"{s!r}: {rest!r} is not a pair quantity{hint}; quantities: {PAIR_GRAMMAR}")
@@ -112,11 +147,27 @@ def _window_quantity(pair: str, arg: str, sc: VehicleScenario, where: str) -> Qu
     )
 
 
+def _reach_quantity(pair: str, arg: str, sc: VehicleScenario, where: str) -> Quantity:
+    """PAIR:t_reach@D, D one of analysis.reach_distances_m (m)."""
+    dist = _number(arg.removesuffix("m"), "distance", where)
+    have = list(sc.analysis.reach_distances_m)
+    for j, x in enumerate(have):
+        if abs(x - dist) <= 1e-9 * max(1.0, abs(x)):
+            return Quantity(f"{pair}:t_reach@{x:g}", "t_reach", "s", f"{pair}.t_reach_s", j,
+                            pair=pair)  # fmt: skip
+    listed = ", ".join(f"{x:g}" for x in have) or "none"
+    raise SepmjError(
+        f"{where!r}: {dist:g} m is not a reach distance; add it to "
+        f"analysis.reach_distances_m (the scenario's: {listed}), or use t_reach@safe"
+    )
+
+
 def pair_quantities(sc: VehicleScenario) -> list[Quantity]:
-    """Every quantity of a vehicle, pair by pair in the pairs' order: d_rel and
-    clearance at each analysis time, min_clearance, each window's minimum,
-    t_reach@safe, d_rel and
-    clearance at the end; then any:min_clearance."""
+    """Every quantity of a vehicle, pair by pair in the pairs' order: d_rel,
+    clearance, rel_angle and rel_rate at each analysis time, min_clearance, each
+    window's minimum, t_reach@safe and at each reach distance, d_rel and
+    clearance at the end; then any:min_clearance; then each spring's stroke end
+    and each parachute's line stretch."""
     out = []
     for p in sc.pairs:
         for name in _PAIR_AT:
@@ -126,10 +177,14 @@ def pair_quantities(sc: VehicleScenario) -> list[Quantity]:
         for a, b in sc.analysis.clearance_windows_s:
             out.append(parse_pair_quantity(f"{p.name}:min_clearance@{a:g}..{b:g}", sc))
         out.append(parse_pair_quantity(f"{p.name}:t_reach@safe", sc))
+        for dist in sc.analysis.reach_distances_m:
+            out.append(parse_pair_quantity(f"{p.name}:t_reach@{dist:g}", sc))
         out.append(parse_pair_quantity(f"{p.name}:d_rel_end", sc))
         out.append(parse_pair_quantity(f"{p.name}:clearance_end", sc))
     if sc.pairs:
         out.append(parse_pair_quantity("any:min_clearance", sc))
+    out += [parse_pair_quantity(f"{x.name}:stroke_end", sc) for x in sc.springs]
+    out += [parse_pair_quantity(f"{x.name}:line_stretch", sc) for x in sc.parachutes]
     return out
 
 
@@ -167,7 +222,9 @@ def parse_pair_event(text: str, sc: VehicleScenario, param_paths: list[str]) -> 
                 f"event {text!r}: 'safe' is a pair's distance: use it with PAIR:d_rel or "
                 "PAIR:clearance"
             )
-        # fixed: the vehicle engine takes no safe distance per world (it is not dispersed)
+        # per world: the pair's safe distance column of the samples (a dispersed
+        # one is each sample's own); threshold: the scenario's, for a reader of moments
         pr = next(p for p in sc.pairs if p.name == q.pair)
-        return Event(s, q, below, float(pr.safe_distance_m or sc.analysis.safe_distance_m), None)
+        nominal = float(pr.safe_distance_m or sc.analysis.safe_distance_m)
+        return Event(s, q, below, nominal, None, f"{pr.name}.safe_distance_m")
     return Event(s, q, below, read_threshold(text, thr_text, q.unit), None)

@@ -123,6 +123,9 @@ class Event:
         threshold: the fixed threshold in the quantity's unit (None when it is
             the dispersed safe distance).
         threshold_param: index of the dispersed safe distance in x (None if fixed).
+        threshold_column: a vehicle's 'safe': the samples column of the pair's
+            safe distance per world ("PAIR.safe_distance_m"), which the margin
+            reads (threshold is then the scenario's, for a reader of moments).
     """
 
     text: str
@@ -130,6 +133,7 @@ class Event:
     below: bool
     threshold: float | None
     threshold_param: int | None
+    threshold_column: str | None = None
 
     @property
     def output(self) -> str:
@@ -147,6 +151,11 @@ class Event:
         """
         v = self.quantity.values(source)
         thr = self.threshold if self.threshold_param is None else safe_m
+        if self.threshold_column is not None:  # per world, from the run itself
+            col = self.threshold_column
+            thr = np.asarray(
+                source[col] if isinstance(source, dict) else getattr(source, col), float
+            )
         g = v - thr if self.below else thr - v
         failed = source["failed"] if isinstance(source, dict) else source.failed
         with np.errstate(invalid="ignore"):

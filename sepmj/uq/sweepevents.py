@@ -48,7 +48,10 @@ def fosm_probability(st: dict, ev: quantities.Event) -> dict:
     from scipy.stats import norm
 
     mean, std = _fosm_moments(st, ev.quantity)
-    if ev.threshold_param is not None:
+    if ev.threshold_column is not None:  # a vehicle pair's safe distance, per world
+        e = st["pairs"][ev.quantity.pair]["safe_distance"]
+        thr, s_thr = e["mean"], e["std"]
+    elif ev.threshold_param is not None:
         thr, s_thr = st["safe_distance_m"]["mean"], st["safe_distance_m"]["std"]
     else:
         thr, s_thr = ev.threshold, 0.0

@@ -3,14 +3,17 @@ samples.csv and FOSM.
 
 A vehicle (`sepmj.core.vschema.VehicleScenario`) runs on `VehicleEngine`; each
 listed pair "A-B" gives the columns "A-B.FIELD" of the samples table, FIELD a
-`PairResult` field (`PAIR_FIELDS`): d_rel_m and clearance_at_m (n, A) at the
-analysis times, min_clearance_m, recontact, t_reach_safe_s, ... (n,), and
-min_clearance_window_m / _time_s (n, W) over the clearance windows. Beside
-them: "any.min_clearance_m" (the smallest of the pairs'), "recontact" (some
-pair recontacts), "release_s:NAME" (when each weld and joint released, nan:
-never), "failed", "fail_time_s", "fail_reason", and per table axis
-(`sepmj.sim.tablerange.vehicle_axes`) the paper format's "table_outside:KEY"
-and "table_queried:KEY" (`sepmj.uq.tablecols`). The quantities and events on
+`PairResult` field (`PAIR_FIELDS`): d_rel_m, clearance_at_m, rel_angle_deg
+and rel_rate_deg_s (n, A) at the analysis times, safe_distance_m (the
+sample's own), min_clearance_m, recontact, t_reach_safe_s, ... (n,),
+min_clearance_window_m / _time_s (n, W) over the clearance windows and
+t_reach_s (n, R) at analysis.reach_distances_m. Beside them:
+"any.min_clearance_m" (the smallest of the pairs'), "recontact" (some pair
+recontacts), "release_s:NAME" (when each weld and joint released, nan:
+never), "stroke_end_s:SPRING" and "line_stretch_s:PARACHUTE" (inf: never),
+"failed", "fail_time_s", "fail_reason", and per table axis
+(`sepmj.sim.tablerange.vehicle_axes`) the paper format's "table_outside:KEY" and
+"table_queried:KEY" (`sepmj.uq.tablecols`). The quantities and events on
 them are `sepmj.uq.quantities`'s PAIR:QUANTITY.
 
 A Monte Carlo campaign's stats.json is `sepmj.uq.vmcstats`. The paper
@@ -31,9 +34,15 @@ from sepmj.core.vschema import VehicleScenario
 from sepmj.uq import quantities, review, uncertainty
 from sepmj.uq.tablecols import TABLE_OUTSIDE, TABLE_QUERIED, table_columns, tables_outside_grid
 
+# Each pair's fields at the analysis times, (n, A): one column per time in samples.csv.
+AT_FIELDS = ("d_rel_m", "clearance_at_m", "rel_angle_deg", "rel_rate_deg_s")
+AT_CSV = {"clearance_at_m": "clearance_m"}  # its samples.csv name, where it differs
 PAIR_FIELDS = (
     "d_rel_m",
     "clearance_at_m",
+    "rel_angle_deg",
+    "rel_rate_deg_s",
+    "safe_distance_m",
     "opened_time_s",
     "min_clearance_m",
     "min_clearance_time_s",
@@ -45,7 +54,13 @@ PAIR_FIELDS = (
 # Each pair's clearance-window minima, (n, W): beside PAIR_FIELDS, one column
 # per window in samples.csv ("PAIR.min_clearance_window_m@T0..T1").
 WINDOW_FIELDS = ("min_clearance_window_m", "min_clearance_window_time_s")
+# Each pair's first-reach times of analysis.reach_distances_m, (n, R):
+# "PAIR.t_reach_s@D" in samples.csv.
+REACH_FIELD = "t_reach_s"
 RELEASE = "release_s:"
+# Each spring's stroke end and each parachute's line stretch, run time s (inf: never).
+STROKE_END = "stroke_end_s:"
+LINE_STRETCH = "line_stretch_s:"
 
 
 def is_vehicle(sc) -> bool:
@@ -68,7 +83,7 @@ def columns(res) -> VehicleColumns:
     n = len(res.failed)
     cols: dict[str, np.ndarray] = {}
     for p in res.pairs:
-        for f in PAIR_FIELDS + WINDOW_FIELDS:
+        for f in (*PAIR_FIELDS, *WINDOW_FIELDS, REACH_FIELD):
             cols[f"{p.name}.{f}"] = np.array(getattr(p, f), copy=True)
     if res.pairs:
         mins = np.stack([p.min_clearance_m for p in res.pairs], 1)
@@ -79,6 +94,9 @@ def columns(res) -> VehicleColumns:
         cols["recontact"] = np.zeros(n, bool)
     for name, ts in res.release_time_s.items():
         cols[RELEASE + name] = np.asarray(ts, dtype=float)
+    for prefix, d in ((STROKE_END, res.stroke_end_s), (LINE_STRETCH, res.line_stretch_s)):
+        for name, ts in (d or {}).items():
+            cols[prefix + name] = np.asarray(ts, dtype=float)
     cols["failed"] = np.asarray(res.failed, bool)
     cols["fail_time_s"] = np.asarray(res.fail_time_s, float)
     cols["fail_reason"] = np.array(res.fail_reason, dtype="U200")
@@ -110,9 +128,9 @@ def write_csv(path: Path, table: dict, params, sc: VehicleScenario) -> None:
     for p in sc.pairs:
         pre = p.name + "."
         for j, t in enumerate(times):
-            cols.append((f"{pre}d_rel_m@{t:g}", table[pre + "d_rel_m"][:, j], ".17g"))
-            cols.append((f"{pre}clearance_m@{t:g}", table[pre + "clearance_at_m"][:, j], ".17g"))
-        for f in PAIR_FIELDS[2:]:
+            for f in AT_FIELDS:
+                cols.append((f"{pre}{AT_CSV.get(f, f)}@{t:g}", table[pre + f][:, j], ".17g"))
+        for f in PAIR_FIELDS[len(AT_FIELDS) :]:
             if f == "recontact":
                 cols.append((pre + f, table[pre + f].astype(int), "d"))
             else:
@@ -120,7 +138,9 @@ def write_csv(path: Path, table: dict, params, sc: VehicleScenario) -> None:
         for j, (t0, t1) in enumerate(sc.analysis.clearance_windows_s):
             for f in WINDOW_FIELDS:
                 cols.append((f"{pre}{f}@{t0:g}..{t1:g}", table[pre + f][:, j], ".17g"))
-    for k in (k for k in table if k.startswith(RELEASE)):
+        for j, dist in enumerate(sc.analysis.reach_distances_m):
+            cols.append((f"{pre}{REACH_FIELD}@{dist:g}", table[pre + REACH_FIELD][:, j], ".17g"))
+    for k in (k for k in table if k.startswith((RELEASE, STROKE_END, LINE_STRETCH))):
         cols.append((k, table[k], ".17g"))
     for k in (k for k in table if k.startswith(TABLE_OUTSIDE)):
         key = k[len(TABLE_OUTSIDE) :]
@@ -192,7 +212,14 @@ def run_fosm(sc: VehicleScenario, *, nthread: int = 0) -> dict:
         pre = p.name + "."
         e: dict = {"a": p.a, "b": p.b, "safe_measure": p.safe_measure}
         e["safe_distance_m"] = float(p.safe_distance_m or sc.analysis.safe_distance_m)
-        for key, field in (("d_rel_m", "d_rel_m"), ("clearance_m", "clearance_at_m")):
+        # the per-world safe distance's moments (a dispersed one: its own law's)
+        e["safe_distance"] = _fosm_entry(cols[pre + "safe_distance_m"], params, sigma, corr)
+        for key, field in (
+            ("d_rel_m", "d_rel_m"),
+            ("clearance_m", "clearance_at_m"),
+            ("rel_angle_deg", "rel_angle_deg"),
+            ("rel_rate_deg_s", "rel_rate_deg_s"),
+        ):
             e[key] = {f"{t:g}": _fosm_entry(cols[pre + field][:, j], params, sigma, corr)
                       for j, t in enumerate(times)}  # fmt: skip
             outputs[pre + key] = e[key]
@@ -200,6 +227,15 @@ def run_fosm(sc: VehicleScenario, *, nthread: int = 0) -> dict:
             e[field] = _fosm_entry(cols[pre + field], params, sigma, corr)
         mc_ = e["min_clearance_m"]
         e["p_recontact"] = _below(thr, mc_) | {"basis": basis}
+        # P(unsafe): the normal law of the margin measure - safe distance, each
+        # point's own safe distance (a dispersed one moves with its input)
+        measure = cols[pre + ("d_rel_m" if p.safe_measure == "d_rel" else "clearance_at_m")]
+        margin = measure - cols[pre + "safe_distance_m"][:, None]
+        e["p_unsafe"] = {
+            f"{t:g}": _below(0.0, _fosm_entry(margin[:, j], params, sigma, corr))
+            | {"basis": "normal law of the FOSM mean and std of the safe measure's margin"}
+            for j, t in enumerate(times)
+        }
         pairs[p.name] = e
     any_c = _fosm_entry(cols["any.min_clearance_m"], params, sigma, corr)
     p_any = _below(thr, any_c)

@@ -1,7 +1,11 @@
 """stats.json of a vehicle's Monte Carlo campaign, per pair (`sepmj.uq.vehicle`):
-the moments, percentiles and 95% intervals of each pair's outputs, P(recontact)
-per pair and of any pair; the same interval rules as the paper format's
-(`sepmj.uq.mcstats`: i.i.d. or randomized-QMC replicates)."""
+the moments, percentiles and 95% intervals of each pair's outputs (d_rel,
+clearance, relative angle and rate at the analysis times, the reach times),
+P(recontact) and, at each analysis time, P(unsafe): the pair's safe measure
+below its safe distance, each sample's own (a dispersed safe distance varies
+per sample); P(recontact) of any pair; each spring's stroke end and each
+parachute's line stretch (`mechanisms`). The same interval rules as the paper
+format's (`sepmj.uq.mcstats`: i.i.d. or randomized-QMC replicates)."""
 
 from __future__ import annotations
 
@@ -29,6 +33,29 @@ def _probability(event: np.ndarray, ok: np.ndarray, rep, replicates) -> dict:
     return stats.probability(event, ok)
 
 
+# A pair's outputs at the analysis times: (stats.json key, samples field).
+AT_OUTPUTS = (
+    ("d_rel_m", "d_rel_m"),
+    ("clearance_m", "clearance_at_m"),
+    ("rel_angle_deg", "rel_angle_deg"),
+    ("rel_rate_deg_s", "rel_rate_deg_s"),
+)
+# The time quantities that may never happen in a run (inf): their "never" share.
+NEVER = ("t_reach", "stroke_end", "line_stretch")
+
+
+def _mechanisms(table: dict, sc: VehicleScenario, ok: np.ndarray) -> dict:
+    """Each spring's stroke_end_s and each parachute's line_stretch_s: moments
+    of the run times, s, and the share that never happened."""
+    out: dict = {}
+    for key, items in (("stroke_end_s", sc.springs), ("line_stretch_s", sc.parachutes)):
+        for m in items:
+            x = np.asarray(table[f"{key}:{m.name}"], float)
+            entry = stats.moments(x[ok]) | {"never": stats.probability(np.isinf(x), ok)}
+            out.setdefault(m.name, {})[key] = entry
+    return out
+
+
 def mc_stats(table: dict, params, sc: VehicleScenario, cfg) -> dict:
     """stats.json content of a vehicle's Monte Carlo campaign: per pair, the
     moments of each output and P(recontact); P(recontact) of any pair."""
@@ -44,10 +71,22 @@ def mc_stats(table: dict, params, sc: VehicleScenario, cfg) -> dict:
         col = lambda f, p=p: np.asarray(table[f"{p.name}.{f}"], dtype=float)  # noqa: E731
         e: dict = {"a": p.a, "b": p.b, "safe_measure": p.safe_measure}
         e["safe_distance_m"] = float(p.safe_distance_m or sc.analysis.safe_distance_m)
-        for key, field in (("d_rel_m", "d_rel_m"), ("clearance_m", "clearance_at_m")):
+        safe = col("safe_distance_m")
+        e["safe_distance"] = stats.moments(safe[ok])  # the samples' own
+        for key, field in AT_OUTPUTS:
             e[key] = {f"{t:g}": _moments(col(field)[:, j], ok, rep, replicates)
                       for j, t in enumerate(times)}  # fmt: skip
             outputs[f"{p.name}.{key}"] = e[key]
+        measure = col("d_rel_m" if p.safe_measure == "d_rel" else "clearance_at_m")
+        with np.errstate(invalid="ignore"):
+            e["p_unsafe"] = {f"{t:g}": _probability(measure[:, j] < safe, ok, rep, replicates)
+                             for j, t in enumerate(times)}  # fmt: skip
+        e["t_reach_s"] = {
+            f"{d:g}": (
+                lambda x: stats.moments(x[ok]) | {"never": stats.probability(np.isinf(x), ok)}
+            )(col("t_reach_s")[:, j])
+            for j, d in enumerate(sc.analysis.reach_distances_m)
+        }
         for field in ("min_clearance_m", "d_rel_end_m", "clearance_end_m"):
             e[field] = _moments(col(field), ok, rep, replicates)
         reach = col("t_reach_safe_s")
@@ -60,7 +99,7 @@ def mc_stats(table: dict, params, sc: VehicleScenario, cfg) -> dict:
     for q in quantities.pair_quantities(sc):
         x = q.values(table)
         m = stats.moments(x[ok]) | {"unit": q.unit}
-        if q.name == "t_reach":
+        if q.name in NEVER:
             m["never"] = stats.probability(np.isinf(x), ok)
         quantity_stats[q.text] = m
     return {
@@ -100,5 +139,6 @@ def mc_stats(table: dict, params, sc: VehicleScenario, cfg) -> dict:
             ),
         },
         "quantities": quantity_stats,
+        "mechanisms": _mechanisms(table, sc, ok),
         "tables_outside_grid": mcstats.tables_outside_grid(table, sc),
     }

@@ -5,8 +5,11 @@ mass, degrees of freedom and final state) and `pairs` (one entry per listed
 pair: its analysis times and their clock (`times_relative_to`: "run" or
 "open", after the pair's opening), d_rel and clearance there, when it opened
 (no mechanism joins its bodies), the clearance minimum after the opening and
-when, recontact, when the safe distance was reached, and each clearance
-window's minimum), with the mechanisms' release times, the run's status and
+when, recontact, the world's safe distance and when it was reached, the
+relative attitude angle and rate at the analysis times, when d_rel reached each
+`analysis.reach_distances_m`, and each clearance window's minimum), with the
+mechanisms' release times, each spring's stroke end and each parachute's line
+stretch (`events_s`), the run's status and
 `tables_outside_grid` (per table axis, `sepmj.sim.tablerange.vehicle_axes`: the
 fraction of steps it was queried outside its grid, as the paper case's summary
 has it, `sepmj.views.summary.tables_outside_grid`). On the
@@ -66,14 +69,20 @@ def summarize(res, world: int = 0) -> dict:
                 "analysis_times_s": [float(t) for t in p.analysis_times_s],
                 "d_rel_m": [_f(x) for x in p.d_rel_m[w]],
                 "clearance_at_m": [_f(x) for x in p.clearance_at_m[w]],
+                "rel_angle_deg": [_f(x) for x in p.rel_angle_deg[w]],
+                "rel_rate_deg_s": [_f(x) for x in p.rel_rate_deg_s[w]],
                 "opened_time_s": _f(p.opened_time_s[w]),
                 "min_clearance_m": _f(p.min_clearance_m[w]),
                 "min_clearance_time_s": _f(p.min_clearance_time_s[w]),
                 "recontact": bool(p.recontact[w]),
                 "recontact_threshold_m": p.threshold_m,
-                "safe_distance_m": p.safe_distance_m,
+                "safe_distance_m": float(p.safe_distance_m[w]),
                 "safe_measure": p.safe_measure,
                 "t_reach_safe_s": _f(p.t_reach_safe_s[w]),
+                "t_reach": [
+                    {"distance_m": float(dist), "t_s": _f(p.t_reach_s[w, j])}
+                    for j, dist in enumerate(p.reach_distances_m)
+                ],
                 "d_rel_end_m": _f(p.d_rel_end_m[w]),
                 "clearance_end_m": _f(p.clearance_end_m[w]),
                 "times_relative_to": p.times_relative_to,
@@ -98,6 +107,10 @@ def summarize(res, world: int = 0) -> dict:
         "fail_reason": res.fail_reason[w],
         "fail_time_s": _f(res.fail_time_s[w]),
         "releases_s": {k: _f(v[w]) for k, v in res.release_time_s.items()},
+        "events_s": {
+            "stroke_end": {k: _f(v[w]) for k, v in (res.stroke_end_s or {}).items()},
+            "line_stretch": {k: _f(v[w]) for k, v in (res.line_stretch_s or {}).items()},
+        },
         "tables_outside_grid": tables_outside_grid(res, sc, w),
         "bodies": bodies,
         "pairs": pairs,
@@ -134,6 +147,10 @@ def format_text(s: dict) -> str:
             if t is not None
             else f"  {name}: never released"
         )
+    for kind, what in (("stroke_end", "stroke end"), ("line_stretch", "line stretch")):
+        for name, t in s.get("events_s", {}).get(kind, {}).items():
+            lines.append(f"  {name} {what} at +{_n(t, '.3f')} s" if t is not None
+                         else f"  {name}: no {what} in the run")  # fmt: skip
     for p in s["pairs"]:
         after = " after its opening" if p.get("times_relative_to") == "open" else ""
         at = ", ".join(
@@ -157,6 +174,21 @@ def format_text(s: dict) -> str:
                 else "n/a (not in the run)"
             )
         )
+        if "rel_angle_deg" in p and p["analysis_times_s"]:
+            lines.append(
+                "    relative angle, rate: "
+                + ", ".join(
+                    f"{_n(a, '.2f')} deg, {_n(r, '.2f')} deg/s at +{t:g} s{after}"
+                    for t, a, r in zip(
+                        p["analysis_times_s"], p["rel_angle_deg"], p["rel_rate_deg_s"], strict=True
+                    )
+                )
+            )
+        for r in p.get("t_reach", ()):
+            lines.append(
+                f"    d_rel {r['distance_m']:g} m reached at "
+                + (f"+{r['t_s']:.3f} s" if r["t_s"] is not None else "n/a (not in the run)")
+            )
         for win in p.get("clearance_windows", ()):
             lines.append(
                 f"    min clearance over [{win['t0_s']:g}, {win['t1_s']:g}] s{after}: "

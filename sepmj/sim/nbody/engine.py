@@ -9,7 +9,9 @@ Each step, on `sims.BatchSim` (or the plain `sims.LoopSim`, bit for bit the same
    angles measured at the step's start, so a hinge is off in the step whose
    start finds it past its angle);
 3. each pair's d_rel and clearance are measured (minima, recontact, the safe
-   distance, analysis times), and every trace interval the bodies' states;
+   distance per world, reach distances, analysis times with the relative
+   attitude and rate there), each spring's stroke end (`strokes`), and every
+   trace interval the bodies' states;
 4. the force pass (`sepmj.sim.nbody.forces`) writes `xfrc_applied`; the
    tables it queried outside their grids are counted (`tablecount`);
 5. `mj_step` advances every live world; a world whose state stops being finite,
@@ -42,8 +44,9 @@ from sepmj.sim.nbody.perworld import (  # noqa: F401  (re-exported)
 )
 from sepmj.sim.nbody.results import PairResult, VehicleResult
 from sepmj.sim.nbody.start import EngineStart
+from sepmj.sim.nbody.strokes import StrokeEnds
 from sepmj.sim.nbody.tablecount import VehicleCounter
-from sepmj.sim.nbody.watch import PairWatch, mechanism_links
+from sepmj.sim.nbody.watch import PairAttitude, PairWatch, mechanism_links, safe_distances
 
 
 class VehicleEngine(EngineInputs, EngineStart):
@@ -135,7 +138,16 @@ class VehicleEngine(EngineInputs, EngineStart):
         released_at = {name: np.full(n, np.nan) for name in list(weld_t) + list(j_off)}
         angle_released = {j.name: np.zeros(n, bool) for j in sc.joints}
         a_cfg = sc.analysis
-        watch = PairWatch(sc, n, a_cfg, mechanism_links(sc, c))
+        watch = PairWatch(
+            sc, n, a_cfg, mechanism_links(sc, c),
+            safe=safe_distances(sc, self.value, self.overrides), dt=dt,
+        )  # fmt: skip
+        attitude = PairAttitude(sc, c)
+        strokes = StrokeEnds(
+            [c.tendon[s.name] for s in sc.springs],
+            np.stack([c.spring_length0_m[s.name] + self.value(f"springs.{s.name}.compression_m")
+                      for s in sc.springs], 1) if sc.springs else np.zeros((n, 0)),
+        )  # fmt: skip
         steps = int(round(a_cfg.end_after_release_s / dt))
         every = max(1, int(round(a_cfg.trace_interval_s / dt)))
         failed = np.zeros(n, bool)
@@ -204,7 +216,8 @@ class VehicleEngine(EngineInputs, EngineStart):
                 else np.zeros((n, 0))
             )
             clear = sim.sensordata[:, sens_adr] if sc.pairs else np.zeros((n, 0))
-            watch.update(t, d_rel, clear, live, sim.eq_active)
+            watch.update(t, d_rel, clear, live, sim.eq_active, lambda: attitude(sim.xmat, sim.qvel))
+            strokes.update(t, sim.ten_length)
             kernel.force_pass(
                 t, dt, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *packed["bodies"],
                 *packed["thrusters"], packed["h_int"], packed["h_axis"], packed["h_torque"],
@@ -244,6 +257,9 @@ class VehicleEngine(EngineInputs, EngineStart):
         for pk, p in enumerate(sc.parachutes):
             if np.isfinite(t_ls[0, pk]):
                 events.append((float(t_ls[0, pk]), f"{p.name} line stretch"))
+        for sk, s in enumerate(sc.springs):
+            if np.isfinite(strokes.t_end[0, sk]):
+                events.append((float(strokes.t_end[0, sk]), f"{s.name} stroke end"))
         events.sort()
         watch.check_reached(steps * dt, ~failed)
         pairs = watch.results()
@@ -264,6 +280,7 @@ class VehicleEngine(EngineInputs, EngineStart):
             line_stretch_s={p.name: t_ls[:, pk].copy() for pk, p in enumerate(sc.parachutes)},
             table_outside_fraction=frac,
             table_queried_range=queried,
+            stroke_end_s={s.name: strokes.t_end[:, sk].copy() for sk, s in enumerate(sc.springs)},
         )
 
     def _record(self, tr, t, sim, bid, bodies, out, d_rel, clear) -> None:

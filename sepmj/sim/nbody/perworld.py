@@ -41,7 +41,12 @@ PER_WORLD = {
             "riser_damping_ratio",
         )
     ),  # fmt: skip
+    # a pair's safe distance: what its outcome (t_reach_safe, unsafe) is judged against
+    "pairs": frozenset(("safe_distance_m",)),
 }
+# The single sections' fields read per world: the analysis' safe distance (each
+# pair without its own measures against it, world by world).
+PER_WORLD_SINGLE = frozenset(("analysis.safe_distance_m",))
 
 
 def check_per_world(paths) -> None:
@@ -53,8 +58,9 @@ def check_per_world(paths) -> None:
         if not varies_per_world(p):  # it would be read from the scenario, silently
             raise SepmjError(
                 f"'{p}' is the same in every world of the vehicle engine: it cannot vary "
-                "between worlds (a dispersion); what can: separation.*, geodetic.*, and per body, "
-                "spring, thruster, joint, weld and parachute: "
+                "between worlds (a dispersion); what can: separation.*, geodetic.*, "
+                "analysis.safe_distance_m, and per body, spring, thruster, joint, weld, "
+                "parachute and pair: "
                 + "; ".join(f"{k}.NAME.{{{','.join(sorted(v))}}}" for k, v in PER_WORLD.items())
             )
 
@@ -62,8 +68,8 @@ def check_per_world(paths) -> None:
 def varies_per_world(path: str) -> bool:
     """Whether the engine takes a numeric path's value per world (an override, a
     dispersion): the start state ([separation], or [geodetic] on the WGS-84
-    Earth) and the `PER_WORLD` fields."""
+    Earth), the analysis' safe distance and the `PER_WORLD` fields."""
     parts = path.split(".")
-    if parts[0] in ("separation", "geodetic"):
+    if parts[0] in ("separation", "geodetic") or path in PER_WORLD_SINGLE:
         return True
     return len(parts) >= 3 and ".".join(parts[2:]) in PER_WORLD.get(parts[0], ())

@@ -13,7 +13,8 @@ class PairResult:
 
     Attributes:
         name, a, b: "a-b" and its bodies.
-        safe_distance_m: the pair's safe distance, m.
+        safe_distance_m: (N,) the pair's safe distance in each world, m (a
+            dispersed one: the sample's own; `watch.safe_distances`).
         threshold_m: its recontact threshold, m.
         analysis_times_s: (A,) the analysis times, s: on the run's clock, or
             after the pair's opening (times_relative_to "open").
@@ -39,12 +40,18 @@ class PairResult:
         t_reach_safe_s: (N,) first time that measure reached the safe distance,
             s (interpolated; inf: never).
         d_rel_end_m, clearance_end_m: (N,) at the end of the run, m.
+        rel_angle_deg: (N, A) the angle between the two bodies' x axes at the
+            analysis times, deg in [0, 180] (nan: a time the run does not reach).
+        rel_rate_deg_s: (N, A) |omega_b - omega_a| (world frame) there, deg/s.
+        reach_distances_m: (R,) `analysis.reach_distances_m`.
+        t_reach_s: (N, R) first time d_rel reached each, run time s
+            (interpolated; inf: never).
     """
 
     name: str
     a: str
     b: str
-    safe_distance_m: float
+    safe_distance_m: np.ndarray
     safe_measure: str
     threshold_m: float
     analysis_times_s: np.ndarray
@@ -61,6 +68,10 @@ class PairResult:
     clearance_windows_s: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     min_clearance_window_m: np.ndarray | None = None
     min_clearance_window_time_s: np.ndarray | None = None
+    rel_angle_deg: np.ndarray | None = None
+    rel_rate_deg_s: np.ndarray | None = None
+    reach_distances_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    t_reach_s: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -82,6 +93,8 @@ class VehicleResult:
         events: (time s, text) of world 0's mechanism releases, in time order.
         line_stretch_s: parachute name -> (N,) s, its riser first taut (inf: never);
             its ejection is its release time.
+        stroke_end_s: spring name -> (N,) s, when it first reached its free
+            length, the end of its push (interpolated; inf: never).
         table_outside_fraction: table axis key (`sepmj.sim.tablerange.vehicle_axes`)
             -> (N,) fraction of the steps it was queried outside its grid (nan: no
             step counted); table_queried_range: key -> (N, 2) the queried min and
@@ -101,6 +114,7 @@ class VehicleResult:
     line_stretch_s: dict = None
     table_outside_fraction: dict = None
     table_queried_range: dict = None
+    stroke_end_s: dict = None
 
     def pair(self, name: str) -> PairResult:
         """The pair named "a-b" (or "b-a")."""

@@ -14,6 +14,15 @@ The analysis times and clearance windows are on the run's clock, or, with
 `analysis.times_relative_to = "open"`, after each pair's own opening (per world):
 a pair that never opened reads nan there, and one that opened too late for the
 run to reach them is an error (`PairWatch.check_reached`).
+
+At the analysis times a pair also reads its bodies' relative attitude angle
+(deg: between their body x axes, atan2(|a x b|, a . b), in [0, 180]) and
+relative rate (deg/s: |omega_b - omega_a|, world frame), interpolated between
+the two steps around the time as d_rel is (`PairAttitude`; read only at those
+steps). Each pair's safe distance is per world (`safe_distances`: a dispersed
+one is the sample's own), and d_rel's first-reach time of each
+`analysis.reach_distances_m` is kept beside the safe distance's, on the run's
+clock, interpolated between steps.
 """
 
 from __future__ import annotations
@@ -51,6 +60,51 @@ def joined_pairs(
     return r[:, pairs[:, 0], pairs[:, 1]] if len(pairs) else np.zeros((n, 0), bool)
 
 
+def safe_distances(sc, value, overrides) -> np.ndarray:
+    """(N, P) m: each pair's safe distance in each world: the pair's own
+    `pairs.A-B.safe_distance_m` where it states one (> 0) or it is varied per
+    world (an override: a dispersion), else `analysis.safe_distance_m`, each
+    read per world by value(path) -> (N,)."""
+    cols = [
+        value(f"pairs.{p.name}.safe_distance_m")
+        if p.safe_distance_m > 0 or f"pairs.{p.name}.safe_distance_m" in overrides
+        else value("analysis.safe_distance_m")
+        for p in sc.pairs
+    ]
+    return np.stack(cols, 1) if cols else np.zeros((len(value("analysis.safe_distance_m")), 0))
+
+
+class PairAttitude:
+    """Each pair's relative attitude angle and rate, from MuJoCo's state.
+
+    Args:
+        sc: the vehicle scenario; compiled: its `build.Compiled` (body ids and
+            qvel addresses). A 3-dof body does not rotate: rate 0.
+    """
+
+    def __init__(self, sc, compiled) -> None:
+        dof = {b.name: b.dof for b in sc.bodies}
+        ab = [(p.a, p.b) for p in sc.pairs]
+        self.ids = np.array([[compiled.body[x] for x in q] for q in ab], int).reshape(-1, 2)
+        self.adr = np.array([[compiled.qvel_adr[x] for x in q] for q in ab], int).reshape(-1, 2)
+        self.rot = np.array([[dof[x] == 6 for x in q] for q in ab], bool).reshape(-1, 2)
+
+    def __call__(self, xmat: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(angle deg, rate deg/s), each (N, P), from xmat (N, nbody, 9) and qvel (N, nv)."""
+        n = len(qvel)
+        r = np.asarray(xmat).reshape(n, -1, 3, 3)
+        ra, rb = r[:, self.ids[:, 0]], r[:, self.ids[:, 1]]  # (N, P, 3, 3) body to world
+        xa, xb = ra[..., 0], rb[..., 0]  # the body x axes, world frame
+        ang = np.arctan2(np.linalg.norm(np.cross(xa, xb), axis=-1), np.sum(xa * xb, axis=-1))
+        w = []
+        for side, rs in ((0, ra), (1, rb)):
+            loc = np.zeros((n, len(self.ids), 3))
+            for k in np.nonzero(self.rot[:, side])[0]:  # a free joint's rates, body axes
+                loc[:, k] = qvel[:, self.adr[k, side] + 3 : self.adr[k, side] + 6]
+            w.append(np.einsum("npij,npj->npi", rs, loc))  # to the world frame
+        return np.degrees(ang), np.degrees(np.linalg.norm(w[1] - w[0], axis=-1))
+
+
 def mechanism_links(sc, compiled) -> np.ndarray:
     """(E, 2) the two bodies (indices in sc's body order) each equality
     constraint of the compiled vehicle joins, in the model's equality order: a
@@ -69,9 +123,22 @@ class PairWatch:
         links: (E, 2) body indices (the scenario's body order) each equality
             constraint of the model joins, in the model's equality order; None:
             no mechanism joins any pair.
+        safe: (N, P) m, each pair's safe distance per world (`safe_distances`);
+            None: the scenario's, the same in every world.
+        dt: the step, s: the attitude is read at the steps within dt of an
+            analysis time (0: at every step it is given).
     """
 
-    def __init__(self, sc, n: int, a: Analysis, links: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        sc,
+        n: int,
+        a: Analysis,
+        links: np.ndarray | None = None,
+        *,
+        safe: np.ndarray | None = None,
+        dt: float = 0.0,
+    ) -> None:
         self.pairs = sc.pairs
         p = len(self.pairs)
         idx = {b: k for k, b in enumerate(sc.body_names)}
@@ -80,7 +147,16 @@ class PairWatch:
         self.links = np.zeros((0, 2), int) if links is None else np.asarray(links, int)
         self.joined = np.zeros((n, p), bool)
         self._eq_seen = None
-        self.safe = np.array([x.safe_distance_m or a.safe_distance_m for x in self.pairs])
+        nominal = [x.safe_distance_m or a.safe_distance_m for x in self.pairs]
+        self.safe = np.broadcast_to(
+            np.asarray(nominal if safe is None else safe, float), (n, p)
+        ).copy()
+        self.dt = float(dt)
+        self.reach_at = np.asarray(a.reach_distances_m, dtype=float)
+        self.t_reach = np.full((n, p, len(self.reach_at)), np.inf)
+        self.at_ang = np.full((n, p, len(a.times_after_release_s)), np.nan)
+        self.at_rate = np.full((n, p, len(a.times_after_release_s)), np.nan)
+        self.prev_att = None  # (angle, rate) at the last step, if read there
         self.on_clearance = np.array([x.safe_measure == "clearance" for x in self.pairs], bool)
         self.thr = a.recontact_threshold_m
         self.relative = getattr(a, "times_relative_to", "run") == "open"
@@ -112,10 +188,19 @@ class PairWatch:
         return self.opened_t if self.relative else np.zeros((self.n, self.p))
 
     def update(
-        self, t: float, d: np.ndarray, c: np.ndarray, live: np.ndarray, eq_active=None
+        self,
+        t: float,
+        d: np.ndarray,
+        c: np.ndarray,
+        live: np.ndarray,
+        eq_active=None,
+        attitude=None,
     ) -> None:
         """Take the step's readings: d, c (N, P) m at run time t; live (N,) bool;
-        eq_active (N, E) bool, the mechanisms' constraints on for the step."""
+        eq_active (N, E) bool, the mechanisms' constraints on for the step;
+        attitude: a callable () -> (angle deg, rate deg/s), each (N, P) (a
+        `PairAttitude` on the step's state), called only at the steps around an
+        analysis time (None: no attitude is read)."""
         if self.p == 0:
             return
         self._update_joined(eq_active)
@@ -149,6 +234,9 @@ class PairWatch:
             better = local & (vertex < self.min_c)
             self.min_c[better] = vertex[better]
             self.min_t[better] = (t1 + shift * (t1 - t0))[better]
+        att = None
+        if attitude is not None and self._near_a_time(t):
+            att = tuple(np.where(live[:, None], x, np.nan) for x in attitude())
         s = np.where(self.on_clearance, c, d)  # what the safe distance applies to
         if self.prev:
             tp, dp, cp = self.prev[-1]
@@ -157,16 +245,42 @@ class PairWatch:
             with np.errstate(divide="ignore", invalid="ignore"):
                 f = (self.safe - dp) / (s - dp)
             self.reach[cross] = (tp + f * (t - tp))[cross]
-            self._sample(tp, self.prev[-1][1], cp, t, d, c)
+            dp = self.prev[-1][1]
+            if len(self.reach_at):  # d_rel's reach distances
+                cross = (
+                    np.isinf(self.t_reach)
+                    & (dp[..., None] < self.reach_at)
+                    & (d[..., None] >= self.reach_at)
+                )
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    f = (self.reach_at - dp[..., None]) / (d - dp)[..., None]
+                self.t_reach[cross] = (tp + f * (t - tp))[cross]
+            self._sample(tp, dp, cp, t, d, c, att)
         else:
             self.reach[s >= self.safe] = t
+            self.t_reach[d[..., None] >= self.reach_at] = t
             self._window(t, c, None)
         self.prev = (self.prev + [(t, d, c)])[-2:]
+        self.prev_att = att
         self.last = (d, c)
 
-    def _sample(self, tp, dp, cp, t, d, c) -> None:
-        """The analysis times and windows between the last reading (tp) and this (t)."""
+    def _near_a_time(self, t: float) -> bool:
+        """Whether some world's analysis time lies within a step of t (this step
+        or the next brackets it), so the attitude is read here."""
+        if not len(self.times):
+            return False
+        if self.dt <= 0:
+            return True
+        at = self._origin()[..., None] + self.times
+        with np.errstate(invalid="ignore"):
+            return bool(np.any((at > t - 1.5 * self.dt) & (at <= t + 1.5 * self.dt)))
+
+    def _sample(self, tp, dp, cp, t, d, c, att=None) -> None:
+        """The analysis times and windows between the last reading (tp) and this
+        (t); att: this step's (angle, rate) (N, P), if read."""
         o = self._origin()
+        nan = np.full(d.shape, np.nan)
+        prev_att = self.prev_att or (nan, nan)
         with np.errstate(invalid="ignore"):
             for i, ta in enumerate(self.times):
                 at = o + ta
@@ -175,6 +289,12 @@ class PairWatch:
                     w = (at - tp) / (t - tp)
                     self.at_d[:, :, i] = np.where(hit, dp + w * (d - dp), self.at_d[:, :, i])
                     self.at_c[:, :, i] = np.where(hit, cp + w * (c - cp), self.at_c[:, :, i])
+                    if att is not None:
+                        for out, x0, x1 in zip(
+                            (self.at_ang, self.at_rate), prev_att, att, strict=True
+                        ):
+                            v = np.where(w >= 1.0, x1, x0 + w * (x1 - x0))
+                            out[:, :, i] = np.where(hit, v, out[:, :, i])
         self._window(t, c, (tp, cp))
 
     def _window(self, t, c, prev) -> None:
@@ -232,7 +352,7 @@ class PairWatch:
                     name=p.name,
                     a=p.a,
                     b=p.b,
-                    safe_distance_m=float(self.safe[k]),
+                    safe_distance_m=self.safe[:, k].copy(),
                     safe_measure=p.safe_measure,
                     threshold_m=float(self.thr),
                     analysis_times_s=self.times,
@@ -249,6 +369,10 @@ class PairWatch:
                     clearance_windows_s=self.windows,
                     min_clearance_window_m=win_c[:, k],
                     min_clearance_window_time_s=self.win_t[:, k],
+                    rel_angle_deg=self.at_ang[:, k],
+                    rel_rate_deg_s=self.at_rate[:, k],
+                    reach_distances_m=self.reach_at,
+                    t_reach_s=self.t_reach[:, k],
                 )
             )
         return tuple(out)
