@@ -22,10 +22,11 @@ class StrokeEnds:
         self.free = np.asarray(free_m, float)
         self.t_end = np.full(self.free.shape, np.inf)
         self.prev: tuple[float, np.ndarray] | None = None
+        self.pending = bool(len(self.tendons))
 
     def update(self, t: float, ten_length: np.ndarray) -> None:
         """Take the step's tendon lengths (N, ntendon), m, at run time t, s."""
-        if not len(self.tendons):
+        if not self.pending:  # every world's spring has ended its stroke (or none)
             return
         length = np.asarray(ten_length)[:, self.tendons]
         reached = np.isinf(self.t_end) & (length >= self.free)
@@ -37,4 +38,5 @@ class StrokeEnds:
                 with np.errstate(divide="ignore", invalid="ignore"):
                     f = np.clip((self.free - lp) / (length - lp), 0.0, 1.0)
                 self.t_end[reached] = np.where(lp >= self.free, t, tp + f * (t - tp))[reached]
+            self.pending = bool(np.isinf(self.t_end).any())
         self.prev = (t, length.copy())

@@ -271,7 +271,9 @@ class PairWatch:
             return False
         if self.dt <= 0:
             return True
-        at = self._origin()[..., None] + self.times
+        if not self.relative:  # the same times in every world: a test of scalars
+            return any(abs(x - t) <= 1.5 * self.dt for x in self.times.tolist())
+        at = self.opened_t[..., None] + self.times
         with np.errstate(invalid="ignore"):
             return bool(np.any((at > t - 1.5 * self.dt) & (at <= t + 1.5 * self.dt)))
 
@@ -279,8 +281,6 @@ class PairWatch:
         """The analysis times and windows between the last reading (tp) and this
         (t); att: this step's (angle, rate) (N, P), if read."""
         o = self._origin()
-        nan = np.full(d.shape, np.nan)
-        prev_att = self.prev_att or (nan, nan)
         with np.errstate(invalid="ignore"):
             for i, ta in enumerate(self.times):
                 at = o + ta
@@ -290,6 +290,7 @@ class PairWatch:
                     self.at_d[:, :, i] = np.where(hit, dp + w * (d - dp), self.at_d[:, :, i])
                     self.at_c[:, :, i] = np.where(hit, cp + w * (c - cp), self.at_c[:, :, i])
                     if att is not None:
+                        prev_att = self.prev_att or (np.full(d.shape, np.nan),) * 2
                         for out, x0, x1 in zip(
                             (self.at_ang, self.at_rate), prev_att, att, strict=True
                         ):
