@@ -275,3 +275,22 @@ def test_a_safe_event_reads_each_sample_s_safe_distance(tmp_path):
     ev = quantities.parse_event("s1-s2:d_rel@0.25<safe", sc, [d.path for d in sc.dispersions])
     d = res.pair("s1-s2").d_rel_m[:, 1]
     np.testing.assert_allclose(ev.margin(cols), d - safe, rtol=0, atol=1e-12)
+
+
+def test_fosm_unsafe_is_the_normal_law_of_the_margin_to_its_own_safe_distance(tmp_path):
+    """With only the safe distances dispersed, d_rel is the same at every FOSM
+    point: the margin d_rel - safe has the safe distance's sigma, and P(unsafe)
+    is the normal law's P(safe > d_rel)."""
+    from scipy.stats import norm
+
+    sc = scenario.load(stack_file(tmp_path, DISPERSED))
+    st = vehicle.run_fosm(sc)
+    e = st["pairs"]["s1-s2"]
+    sigma = 0.15 / math.sqrt(3)  # the uniform law's half width 0.15 m
+    assert e["safe_distance"]["mean"] == pytest.approx(2.3, abs=1e-12)
+    assert e["safe_distance"]["std"] == pytest.approx(sigma, rel=1e-9)
+    for t in TIMES_S:
+        d = e["d_rel_m"][f"{t:g}"]["mean"]
+        assert e["d_rel_m"][f"{t:g}"]["std"] == pytest.approx(0.0, abs=1e-12)
+        p = norm.cdf((2.3 - d) / sigma)
+        assert e["p_unsafe"][f"{t:g}"]["p"] == pytest.approx(p, rel=1e-9, abs=1e-15)
