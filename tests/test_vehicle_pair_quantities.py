@@ -294,3 +294,20 @@ def test_fosm_unsafe_is_the_normal_law_of_the_margin_to_its_own_safe_distance(tm
         assert e["d_rel_m"][f"{t:g}"]["std"] == pytest.approx(0.0, abs=1e-12)
         p = norm.cdf((2.3 - d) / sigma)
         assert e["p_unsafe"][f"{t:g}"]["p"] == pytest.approx(p, rel=1e-9, abs=1e-15)
+
+
+def test_paper_vehicle_runs_its_own_dispersions_on_the_general_engine(tmp_path, capsys):
+    """paper-vehicle disperses its safe distance; on the general engine each
+    sample reaches its own (the command was refused before issue 31)."""
+    out = tmp_path / "mc"
+    args = ["mc", "paper-vehicle", "--runs", "4", "--out", str(out),
+            "--set", 'integration.engine="general"',
+            "--set", "analysis.times_after_release_s=[0.6]",
+            "--set", "analysis.end_after_release_s=0.6"]  # fmt: skip
+    assert main(args) == 0, capsys.readouterr().err
+    s = _csv(out / "samples.csv")
+    safe = s["in:analysis.safe_distance_m"].astype(float)
+    np.testing.assert_array_equal(s["booster-payload.safe_distance_m"].astype(float), safe)
+    assert len(set(safe.tolist())) == 4
+    st = json.loads((out / "stats.json").read_text())
+    assert st["pairs"]["booster-payload"]["safe_distance"]["n"] == 4
