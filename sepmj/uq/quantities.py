@@ -45,20 +45,27 @@ vehicle QUANTITY               unit    meaning
 =============================  ======  ==========================================
 ``PAIR:d_rel@T``               m       the pair's CG-to-CG distance at T
 ``PAIR:clearance@T``           m       its surface-to-surface clearance at T
+``PAIR:rel_angle@T``           deg     the angle between its bodies' x axes at T
+``PAIR:rel_rate@T``            deg/s   their relative angular rate at T
 ``PAIR:min_clearance``         m       its smallest clearance once opened beyond
                                        the recontact threshold
 ``PAIR:t_reach@safe``          s       first time its safe measure (d_rel or
                                        clearance, the pair's ``safe_measure``)
                                        reaches its safe distance; +inf: never
+``PAIR:t_reach@D``             s       first time d_rel reaches D m (declared
+                                       in ``analysis.reach_distances_m``)
 ``PAIR:d_rel_end``,            m       d_rel and clearance at the end of the run
 ``PAIR:clearance_end``
 ``any:min_clearance``          m       the smallest min_clearance of all pairs
+``SPRING:stroke_end``          s       when the spring reaches its free length
+``PARACHUTE:line_stretch``     s       when the parachute's riser goes taut
 =============================  ======  ==========================================
 
 T is one of ``analysis.times_after_release_s``, on the run's clock (a vehicle's
 times are). Vehicle EVENTs: ``PAIR:QUANTITY<THRESHOLD`` and ``>``, ``safe``
-the pair's safe distance (its ``safe_distance_m``, else the analysis'; fixed:
-the vehicle engine takes no safe distance per world); ``PAIR:recontact``, the
+the pair's safe distance (its ``safe_distance_m``, else the analysis'), each
+world's own (a dispersed one: the sample's, column ``PAIR.safe_distance_m``,
+`Event.threshold_column`); ``PAIR:recontact``, the
 pair's recontact flag (``PAIR:min_clearance`` at or below the threshold), and
 ``any:recontact`` (or plain ``recontact``): some listed pair recontacts, i.e.
 ``any:min_clearance`` at or below it. A pair that never opens keeps its
