@@ -311,3 +311,20 @@ def test_paper_vehicle_runs_its_own_dispersions_on_the_general_engine(tmp_path, 
     assert len(set(safe.tolist())) == 4
     st = json.loads((out / "stats.json").read_text())
     assert st["pairs"]["booster-payload"]["safe_distance"]["n"] == 4
+
+
+def test_attitude_on_the_clock_of_each_pair_s_opening(tmp_path):
+    """times_relative_to = "open": the angle and rate are read at each pair's
+    own times (a welded pair opens at its weld's release), the same as on the
+    run's clock shifted by the opening."""
+    weld = '\n[[welds]]\nname = "w13"\nbody_a = "s1"\nbody_b = "s3"\nrelease_time_s = 0.1\n'
+    f = stack_file(tmp_path, weld)
+    sets = ["analysis.times_after_release_s=[0.05, 0.2]", "analysis.end_after_release_s=0.4"]
+    rel = VehicleEngine(scenario.load(f, [*sets, 'analysis.times_relative_to="open"']), 1)
+    run_clock = ["analysis.times_after_release_s=[0.15, 0.3]", "analysis.end_after_release_s=0.4"]
+    ref = VehicleEngine(scenario.load(f, run_clock), 1)
+    a, b = rel.run(trace=False).pair("s1-s3"), ref.run(trace=False).pair("s1-s3")
+    assert a.opened_time_s[0] == pytest.approx(0.1, abs=DT_S)
+    assert np.all(np.isfinite(a.rel_rate_deg_s)) and np.all(a.rel_rate_deg_s > 0)
+    np.testing.assert_allclose(a.rel_angle_deg, b.rel_angle_deg, rtol=1e-9)
+    np.testing.assert_allclose(a.rel_rate_deg_s, b.rel_rate_deg_s, rtol=1e-9)
