@@ -140,6 +140,10 @@ def print_stats(st: dict) -> None:
         if p.get("ci95"):
             pr += f" [{p['ci95'][0]:.3g}, {p['ci95'][1]:.3g}]"
         print(f"  {name}: min_clearance {mc} m, P(recontact) {pr}")
+        for t, q in e.get("p_unsafe", {}).items():  # against each sample's own safe distance
+            ci = f" [{q['ci95'][0]:.3g}, {q['ci95'][1]:.3g}]" if q.get("ci95") else ""
+            pu = "-" if q["p"] is None else f"{q['p']:.3g}"
+            print(f"    P({e['safe_measure']} < safe distance) at +{t} s: {pu}{ci}")
     if "p_recontact" in st:
         what = "P(recontact of any pair)" if "pairs" in st else "P(recontact)"
         p = st["p_recontact"]
