@@ -26,6 +26,30 @@ def _unknown(fname: str, key: str, what: str, name: str, known) -> ScenarioError
     )
 
 
+# A joint's keys of its torque about a hinge axis (a ball has none).
+HINGE_TORQUE_KEYS = (
+    "torque_n_m", "stiffness_n_m_rad", "free_angle_deg", "damping_n_m_s_rad",
+    "torque_angle_deg", "torque_angle_n_m",
+)  # fmt: skip
+
+
+def _check_torque_table(j, key: str, fname: str) -> None:
+    """A hinge's torque-angle table: >= 2 increasing angles within +-180 deg
+    (the hinge angle's range), one finite torque each."""
+    a, tq = j.torque_angle_deg, j.torque_angle_n_m
+    if not a and not tq:
+        return
+    if len(a) < 2 or not _increasing(a) or a[0] < -180 or a[-1] > 180:
+        raise ScenarioError(
+            fname, f"{key}.torque_angle_deg",
+            "needs >= 2 strictly increasing angles in [-180, 180] deg (the hinge angle's range)",
+        )  # fmt: skip
+    if len(tq) != len(a) or any(not math.isfinite(v) for v in tq):
+        raise ScenarioError(
+            fname, f"{key}.torque_angle_n_m", f"needs {len(a)} finite values, one per angle"
+        )
+
+
 def _validate_mechanisms(sc, names, sites, fname) -> None:
     mech: set[str] = set()
 
@@ -65,14 +89,17 @@ def _validate_mechanisms(sc, names, sites, fname) -> None:
                 raise ScenarioError(
                     fname, f"{key}.axis", "a hinge needs an axis: three numbers, not all zero"
                 )
+            _check_torque_table(j, key, fname)
         elif j.release_angle_deg:
             raise ScenarioError(
                 fname, f"{key}.release_angle_deg", "only a hinge releases at an angle"
             )
-        elif j.torque_n_m:
-            raise ScenarioError(
-                fname, f"{key}.torque_n_m", "only a hinge has a torque about its axis"
-            )
+        else:
+            for k in HINGE_TORQUE_KEYS:
+                if getattr(j, k):
+                    raise ScenarioError(
+                        fname, f"{key}.{k}", "only a hinge has a torque about its axis"
+                    )
         if j.release_time_s <= j.engage_time_s:
             raise ScenarioError(fname, f"{key}.release_time_s", "must come after engage_time_s")
     for i, s in enumerate(sc.springs):

@@ -56,9 +56,17 @@ class Joint:
     A hinge turns about `axis` (body frame, normalised); a ball turns freely.
     It releases at release_time_s, or once the hinge angle reaches
     release_angle_deg (0: no angle release), whichever comes first. While
-    engaged, torque_n_m acts about the axis on body (and its reaction on the
-    parent): a hinge spring or actuator. Engaged from t = 0 (engage_time_s: a
-    weld usually holds it closed until then, and the torque waits for it).
+    engaged, a hinge's torque about its axis acts on body (and its reaction on
+    the parent), at its angle theta (deg, the body's turn about the axis from
+    the parent since the start) and rate theta' (rad/s):
+
+        torque = torque_n_m + interp(theta, torque_angle_deg, torque_angle_n_m)
+                 - stiffness_n_m_rad (theta - free_angle_deg) - damping_n_m_s_rad theta'
+
+    (angles in the spring term in rad; the table held at its end values beyond
+    its angles): a constant actuator, a torsional spring and damper, a measured
+    torque-angle curve, or their sum. Engaged from t = 0 (engage_time_s: a weld
+    usually holds it closed until then, and the torque waits for it).
 
     Attributes:
         name: the joint's name.
@@ -71,8 +79,13 @@ class Joint:
         release_time_s: when it lets go (default: never).
         release_angle_deg: it lets go once the hinge angle reaches this (0: no angle
             release).
-        torque_n_m: torque about the axis on body while engaged (its reaction on the
-            parent).
+        torque_n_m: constant torque about the axis on body while engaged (its
+            reaction on the parent).
+        stiffness_n_m_rad: the torsional spring's rate, N m/rad (0: no spring).
+        free_angle_deg: the hinge angle at which the spring's torque is zero.
+        damping_n_m_s_rad: the torsional damper's rate, N m s/rad (0: none).
+        torque_angle_deg: a torque-angle table's angles, increasing (empty: no table).
+        torque_angle_n_m: its torque at each angle, N m.
     """
 
     name: str
@@ -85,6 +98,17 @@ class Joint:
     release_time_s: float = _nonneg(default=NEVER_S)
     release_angle_deg: float = _range(0.0, 180.0, default=0.0)
     torque_n_m: float = 0.0
+    stiffness_n_m_rad: float = _nonneg(default=0.0)
+    free_angle_deg: float = _range(-180.0, 180.0, default=0.0)
+    damping_n_m_s_rad: float = _nonneg(default=0.0)
+    torque_angle_deg: Table1 = ()
+    torque_angle_n_m: Table1 = ()
+
+    @property
+    def torque_law(self) -> bool:
+        """Whether its torque depends on the angle or the rate (a spring, a
+        damper or a table), not only the constant torque_n_m."""
+        return bool(self.stiffness_n_m_rad or self.damping_n_m_s_rad or self.torque_angle_deg)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -123,6 +147,18 @@ class Thruster:
     Retro-rockets, ullage and separation motors, and a stage's residual thrust,
     are thrusters.
 
+    A thruster may burn propellant (propellant_kg > 0, part of its body's
+    mass_kg): at a specific impulse isp_s (mass flow = thrust / (isp_s g0)),
+    or at a mass flow mass_flow_kg_s (one value: constant while the law burns,
+    from the table's first time to its last, or from tau = 0 to cutoff_time_s;
+    or one value per time_s, interpolated as the thrust is); scale multiplies
+    the mass flow as it does the thrust. The propellant sits at
+    propellant_site (a site of body on its axis), with its own inertia about
+    its CG (propellant_inertia_kg_m2, or a solid cylinder along the axis of
+    propellant_diameter_m and propellant_length_m, or a point mass), which
+    drains in proportion to its mass (a fixed shape of falling density). The
+    body's mass, CG and inertia follow the propellant left (`sepmj.core.vpropellant`).
+
     Attributes:
         name: the thruster's name.
         body: the body it pushes.
@@ -137,6 +173,18 @@ class Thruster:
         tail_off_start_s: tau at which the tail-off starts, s.
         tail_off_time_constant_s: its e-folding time, s.
         cutoff_time_s: tau from which the thrust is zero, s.
+        propellant_kg: the propellant it burns, at the start, part of the body's
+            mass_kg (0: none; the body's mass stays).
+        isp_s: the specific impulse, s: mass flow = thrust / (isp_s g0) (0: not
+            given; give it or mass_flow_kg_s).
+        mass_flow_kg_s: the mass flow, kg/s: one value (constant while it burns)
+            or one per time_s.
+        propellant_site: where the propellant's CG sits, a site of body on its
+            axis.
+        propellant_inertia_kg_m2: the propellant's (Ixx, Iyy, Izz) about its own CG
+            at full load, body axes (empty: a solid cylinder, or a point mass).
+        propellant_diameter_m, propellant_length_m: a solid cylinder of propellant
+            along the body axis, for its inertia (0: not a cylinder).
     """
 
     name: str
@@ -151,6 +199,13 @@ class Thruster:
     tail_off_start_s: float = _nonneg(default=0.0)
     tail_off_time_constant_s: float = _pos(default=NEVER_S)
     cutoff_time_s: float = _pos(default=NEVER_S)
+    propellant_kg: float = _nonneg(default=0.0)
+    isp_s: float = _nonneg(default=0.0)
+    mass_flow_kg_s: Table1 = ()
+    propellant_site: str = ""
+    propellant_inertia_kg_m2: Table1 = ()
+    propellant_diameter_m: float = _nonneg(default=0.0)
+    propellant_length_m: float = _nonneg(default=0.0)
 
     @property
     def exponential(self) -> bool:

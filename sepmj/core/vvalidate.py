@@ -29,6 +29,7 @@ from sepmj.core.vmechanisms import (
     _validate_pairs,
     _validate_parachutes,
 )
+from sepmj.core.vpropellant import validate_propellant
 from sepmj.core.vschema import NOSES, RATES_WRT, SHAPES, Body, VehicleScenario
 from sepmj.core.vsites import default_sites, site_of  # noqa: F401  (re-exported)
 
@@ -79,6 +80,7 @@ def validate_vehicle(sc: VehicleScenario, fname: str) -> None:
         _validate_body(b, f"bodies.{b.name}", fname)
     sites = _sites(sc, names, fname)
     _validate_mechanisms(sc, names, sites, fname)
+    validate_propellant(sc, fname)
     _validate_parachutes(sc, names, sites, fname)
     _validate_pairs(sc, names, fname)
     _validate_common(sc, fname)

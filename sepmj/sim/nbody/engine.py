@@ -32,7 +32,7 @@ from sepmj.core import carried, vpaths
 from sepmj.core.errors import SepmjError
 from sepmj.core.vschema import VehicleScenario
 from sepmj.sim import tablerange
-from sepmj.sim.nbody import forces, kernel
+from sepmj.sim.nbody import forces, hingetorque, kernel, propellant
 from sepmj.sim.nbody.build import Compiled, build
 from sepmj.sim.nbody.inputs import EngineInputs
 from sepmj.sim.nbody.perworld import (  # noqa: F401  (re-exported)
@@ -114,6 +114,8 @@ class VehicleEngine(EngineInputs, EngineStart):
         bodies, thrusters, hinges = self._bodies(), self._thrusters(), self._hinges()
         env = self._env()
         packed = self._pack(bodies, thrusters, hinges, env)
+        burns = propellant.Burns(self, sim, thrusters, packed["bodies"][1])
+        springs = hingetorque.HingeTorques(self)
         h_rel0, h_axis = self._hinge_refs()
         h_angle = np.zeros((n, len(hinges)))
         mach_k = np.zeros((n, len(bodies)))
@@ -179,6 +181,8 @@ class VehicleEngine(EngineInputs, EngineStart):
             # the last step left the state's position and velocity stages computed
             # (a persistent batch); worlds whose constraints changed redo them
             changed = np.any(sim.eq_active != eq_before, axis=1)
+            if burns.active:  # the mass at the step's midpoint; the stages follow it
+                changed |= burns.update(t, dt) & ~failed
             if k == 0:
                 sim.forward()
             elif changed.any():
@@ -205,6 +209,8 @@ class VehicleEngine(EngineInputs, EngineStart):
             )
             clear = sim.sensordata[:, sens_adr] if sc.pairs else np.zeros((n, 0))
             watch.update(t, d_rel, clear, live, sim.eq_active)
+            if springs.active:  # hinge springs, dampers and torque-angle tables
+                springs.update(sim, h_angle, packed["h_torque"])
             kernel.force_pass(
                 t, dt, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *packed["bodies"],
                 *packed["thrusters"], packed["h_int"], packed["h_axis"], packed["h_torque"],

@@ -21,8 +21,17 @@ _AERO_FIELDS = (
 PER_WORLD = {
     "bodies": frozenset((*_MASS_FIELDS, *(f"aero.{f}" for f in _AERO_FIELDS))),
     "springs": frozenset(("stiffness_n_m", "compression_m")),
-    "thrusters": frozenset(("start_time_s", "scale", "level_n")),
-    "joints": frozenset(("torque_n_m", "engage_time_s", "release_time_s")),
+    "thrusters": frozenset(("start_time_s", "scale", "level_n", "isp_s", "propellant_kg")),
+    "joints": frozenset(
+        (
+            "torque_n_m",
+            "engage_time_s",
+            "release_time_s",
+            "stiffness_n_m_rad",
+            "free_angle_deg",
+            "damping_n_m_s_rad",
+        )
+    ),  # fmt: skip
     "welds": frozenset(("release_time_s",)),
     "parachutes": frozenset(
         (
