@@ -182,7 +182,10 @@ def attributes(cls: type) -> dict[str, str]:
 
 # Units by a key's suffix, longest first; a few names say their unit otherwise.
 _SUFFIX_UNITS = (
+    ("_n_m_s_rad", "N·m·s/rad"),
+    ("_n_m_rad", "N·m/rad"),
     ("_kg_m2", "kg·m²"),
+    ("_kg_s", "kg/s"),
     ("_kg_m3", "kg/m³"),
     ("_deg_s", "deg/s"),
     ("_m_s", "m/s"),
@@ -196,7 +199,12 @@ _SUFFIX_UNITS = (
     ("_n", "N"),
     ("_k", "K"),
 )
-_NAME_UNITS = {"stiffness_n_m": "N/m", "torque_n_m": "N·m", "mach": "—"}
+_NAME_UNITS = {
+    "stiffness_n_m": "N/m",
+    "torque_n_m": "N·m",
+    "torque_angle_n_m": "N·m",
+    "mach": "—",
+}
 
 
 def unit(name: str) -> str:
