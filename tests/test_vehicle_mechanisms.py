@@ -401,3 +401,31 @@ def test_a_bad_hinge_torque_is_refused(tmp_path, law, key, reason):
     with pytest.raises(ScenarioError) as e:
         scenario.load(f)
     assert e.value.key == key and reason in e.value.reason
+
+
+def test_a_free_angle_without_a_spring_is_refused(tmp_path):
+    f = tmp_path / "hinge.toml"
+    f.write_text(HINGE.replace("{law}", "free_angle_deg = 10.0"))
+    with pytest.raises(ScenarioError) as e:
+        scenario.load(f)
+    assert e.value.key == "joints.hinge.free_angle_deg"
+
+
+def test_a_dispersed_value_no_burn_reads_is_refused(tmp_path):
+    law = "time_s = [0.0, 1.0]\nthrust_n = [10.0, 10.0]\nmass_flow_kg_s = [1.0]\n"
+    sc = _rocket(tmp_path, law, 0.1)
+    with pytest.raises(SepmjError, match="mass_flow_kg_s"):
+        VehicleEngine(sc, 2, {"thrusters.motor.isp_s": np.array([200.0, 210.0])}).run()
+
+
+def test_a_dispersed_stiffness_on_a_plain_hinge_acts(tmp_path):
+    """A hinge with no spring in the file, a stiffness per world: the spring acts."""
+    ov = {"joints.hinge.stiffness_n_m_rad": np.array([0.0, K_SPRING])}
+    t, _, res = _hinge(tmp_path, "torque_n_m = 10.0", 2, ov)
+    rot = [Rotation.from_quat(res.trace["quat_wxyz"][:, w, 1], scalar_first=True) for w in (0, 1)]
+    th = [np.degrees(r.as_rotvec()[:, 2]) for r in rot]
+    # world 0 turns on (10 N m, no spring); world 1 swings between 0 and 2 x 10 / k
+    # rad (measured 1.9% over: the semi-implicit Euler recurrence alone gives 2x to
+    # 1e-8, so we put it on the soft pins taking up a torque switched on at t = 0)
+    assert th[0][-1] == pytest.approx(math.degrees(0.5 * 10.0 / I_PIN * 3.0**2), rel=1e-2)
+    assert np.max(th[1]) == pytest.approx(2 * math.degrees(10.0 / K_SPRING), rel=0.05)

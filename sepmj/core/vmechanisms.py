@@ -34,8 +34,13 @@ HINGE_TORQUE_KEYS = (
 
 
 def _check_torque_table(j, key: str, fname: str) -> None:
-    """A hinge's torque-angle table: >= 2 increasing angles within +-180 deg
-    (the hinge angle's range), one finite torque each."""
+    """A hinge's free angle only with its spring; its torque-angle table: >= 2
+    increasing angles within +-180 deg (the hinge angle's range), one finite
+    torque each."""
+    if j.free_angle_deg and not j.stiffness_n_m_rad:
+        raise ScenarioError(
+            fname, f"{key}.free_angle_deg", "is the spring's: give stiffness_n_m_rad > 0"
+        )
     a, tq = j.torque_angle_deg, j.torque_angle_n_m
     if not a and not tq:
         return

@@ -75,7 +75,6 @@ class HingeTorques:
     def __init__(self, eng) -> None:
         sc, c, n = eng.sc, eng.compiled, eng.n
         joints = sc.joints
-        self.active = any(j.kind == "hinge" and j.torque_law for j in joints)
         self.h_int = np.zeros((len(joints), 5), np.int64)
         self.axis = np.zeros((len(joints), 3))
         self.prm = np.zeros((n, len(joints), len(COLUMNS)))
@@ -96,6 +95,8 @@ class HingeTorques:
             m = len(j.torque_angle_deg)
             self.ntab[k] = m
             self.tab[k, 0, :m], self.tab[k, 1, :m] = j.torque_angle_deg, j.torque_angle_n_m
+        # a spring, a damper or a table in any world (a dispersed stiffness included)
+        self.active = bool(self.prm[:, :, 1].any() or self.prm[:, :, 3].any() or self.ntab.any())
 
     def update(self, sim, angle_deg: np.ndarray, out: np.ndarray) -> None:
         """Each hinge's torque at the state of sim (N, H) into out."""

@@ -49,6 +49,7 @@ class Burns:
         sc, c = eng.sc, eng.compiled
         self.sim, self.bprm, self.groups = sim, bprm, []
         loads = {th.name: th for th in thrusters}
+        _check_overrides(sc, eng.overrides)
         for k, b in enumerate(sc.bodies):
             tanks = vpropellant.tanks_of(sc, b.name)
             if not tanks:
@@ -137,3 +138,17 @@ def _not_simple(sim, model, bids) -> None:
         run = run + 1 if simple[i] else 0
         count[i] = run
     sim.field("dof_simplenum")[:] = count
+
+
+def _check_overrides(sc, overrides) -> None:
+    """SepmjError for a per-world isp_s or propellant_kg that no burn reads: a
+    thruster without propellant, or one that burns at a mass flow."""
+    for t in sc.thrusters:
+        for field, read in (("propellant_kg", t.propellant_kg > 0), ("isp_s", t.isp_s > 0)):
+            if f"thrusters.{t.name}.{field}" in overrides and not read:
+                raise SepmjError(
+                    f"'thrusters.{t.name}.{field}' cannot vary between worlds: thruster "
+                    f"'{t.name}' "
+                    + ("burns no propellant" if not t.propellant_kg else "burns at mass_flow_kg_s")
+                    + " in the scenario, so no world would read it"
+                )
