@@ -191,7 +191,9 @@ def from_result(res, world: int = 0) -> tuple:
     tr = res.trace
     trace = {
         "t_s": tr["t_s"][:, world],
-        "pos_m": tr["pos_m"][:, world],
+        # the frame origin, where the geometry is drawn from (a burning body's CG
+        # moves off it; the run's "pos_m" is the CG)
+        "pos_m": tr["origin_m"][:, world],
         "quat_wxyz": tr["quat_wxyz"][:, world],
         "d_rel_m": tr["d_rel_m"][:, world],
         "clearance_m": tr["clearance_m"][:, world],

@@ -7,11 +7,15 @@ Each step, on `sims.BatchSim` (or the plain `sims.LoopSim`, bit for bit the same
 2. the mechanisms' events: welds off at their release times, hinges and balls
    engaged from their engage time until their release time or angle (the
    angles measured at the step's start, so a hinge is off in the step whose
-   start finds it past its angle);
+   start finds it past its angle); a burning body's mass, CG and inertia set
+   to those of the propellant left at the step's midpoint (`propellant`), and
+   the worlds whose model changed have their stages recomputed;
 3. each pair's d_rel and clearance are measured (minima, recontact, the safe
    distance, analysis times), and every trace interval the bodies' states;
-4. the force pass (`sepmj.sim.nbody.forces`) writes `xfrc_applied`; the
-   tables it queried outside their grids are counted (`tablecount`);
+4. the force pass (`sepmj.sim.nbody.forces`) writes `xfrc_applied`, with the
+   hinges' torques from their springs, dampers and tables at the step's start
+   (`hingetorque`); the tables it queried outside their grids are counted
+   (`tablecount`);
 5. `mj_step` advances every live world; a world whose state stops being finite,
    or that MuJoCo rejects, is marked failed with its time and reason.
 
