@@ -225,12 +225,23 @@ def test_burn_batch_equals_the_loop(tmp_path):
          "thrusters.motor.propellant_inertia_kg_m2", "not both"),
         ("level_n = 100.0\nmass_flow_kg_s = [1.0]\n", [], "thrusters.motor.cutoff_time_s",
          "cutoff_time_s"),
+        (ISP_LAW, ["bodies.lower.dof=3"], "thrusters.motor.propellant_kg", "6-DOF"),
     ],
 )  # fmt: skip
 def test_a_burn_that_does_not_fit_is_refused(tmp_path, law, sets, key, reason):
     with pytest.raises(ScenarioError) as e:
         _rocket(tmp_path, law, 3.2, *sets)
     assert e.value.key == key and reason in e.value.reason
+
+
+def test_views_draw_a_burning_body_from_its_frame_origin(tmp_path):
+    """The drawing places the geometry at the frame origin; the CG moves off it."""
+    from sepmj.views import vehicle
+
+    res = VehicleEngine(_rocket(tmp_path, ISP_LAW, 1.0), 1).run()
+    _, _, _, trace, _ = vehicle.from_result(res)
+    np.testing.assert_array_equal(trace["pos_m"], res.trace["origin_m"][:, 0])
+    assert np.max(np.abs(trace["pos_m"][:, 0] - res.trace["pos_m"][:, 0, 0])) > 0.05
 
 
 def test_isp_without_propellant_is_refused(tmp_path):

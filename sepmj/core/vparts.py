@@ -174,7 +174,8 @@ class Thruster:
         tail_off_time_constant_s: its e-folding time, s.
         cutoff_time_s: tau from which the thrust is zero, s.
         propellant_kg: the propellant it burns, at the start, part of the body's
-            mass_kg (0: none; the body's mass stays).
+            mass_kg (0: none; the body's mass stays); varied per world, mass_kg
+            stays and the dry mass takes the difference.
         isp_s: the specific impulse, s: mass flow = thrust / (isp_s g0) (0: not
             given; give it or mass_flow_kg_s).
         mass_flow_kg_s: the mass flow, kg/s: one value (constant while it burns)
