@@ -158,6 +158,32 @@ def test_thrust_and_mass_flow_tables_keep_the_momentum_books(tmp_path):
     assert off[-1] == pytest.approx(1.0 - cg, abs=CG_ATOL_M)
 
 
+# Venting (a mass flow, no thrust) from a pitching body: the propellant leaves
+# at the tank with the tank's velocity, so the body's momentum plus what the
+# vented mass carried is constant. Against the momentum the body's CG velocity
+# changes by (29 kg m/s here): first order, the CG being read at the step's
+# midpoint mass and the vented momentum summed from the trace (measured 1.7e-4
+# at 1 ms, 8.6e-5 at 0.5 ms): 1e-3. (A "simple" MuJoCo body, diagonal mass
+# matrix, drifted 1e-2 and did not converge: `build.GENERAL_IPOS_M`.)
+VENT_MOMENTUM_RTOL = 1e-3
+
+
+def test_venting_from_a_turning_body_keeps_the_momentum_books(tmp_path):
+    law = "time_s = [0.0, 1.0]\nthrust_n = [0.0, 0.0]\nmass_flow_kg_s = [60.0]\n"
+    sets = ["separation.pitch_rate_deg_s=30", "analysis.trace_interval_s=0.001"]
+    tr = VehicleEngine(_rocket(tmp_path, law, 1.2, *sets), 1).run().trace
+    t, v, p = tr["t_s"][:, 0], tr["vel_m_s"][:, 0, 0], tr["pos_m"][:, 0, 0]
+    rot = Rotation.from_quat(tr["quat_wxyz"][:, 0, 0], scalar_first=True)
+    tank = tr["origin_m"][:, 0, 0] + rot.apply([1.0 - 1.2, 0.0, 0.0])
+    v_tank = v + np.cross(rot.apply(tr["rates_rad_s"][:, 0, 0]), tank - p)
+    m = 100.0 - 60.0 * np.clip(t, 0.0, 1.0)
+    vented = np.cumsum(-np.diff(m)[:, None] * 0.5 * (v_tank[1:] + v_tank[:-1]), axis=0)
+    books = m[1:, None] * v[1:] + vented - m[0] * v[0]
+    change = np.linalg.norm(m[-1] * v[-1] - m[0] * v[0])
+    assert change > 20.0  # the CG's velocity does change as it moves in the turning body
+    assert np.max(np.linalg.norm(books, axis=1)) < VENT_MOMENTUM_RTOL * change
+
+
 def test_mass_properties_full_and_empty_are_the_wet_and_the_dry():
     tank = (60.0, 1.2, (0.675, 1.5875, 1.5875))
     m, x, i = vpropellant.dry(100.0, 1.0, (2.0, 30.0, 30.0), [tank])

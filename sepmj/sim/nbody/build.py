@@ -40,6 +40,11 @@ HINGE_PIN_FRACTION = 0.25
 HINGE_PIN_MIN_M = 0.02
 # Cone noses are convex meshes of this many points around the base.
 CONE_POINTS = 24
+# A burning body's inertial is compiled this far off its origin, m (MuJoCo takes
+# under ~1e-6 m as none): a general body, with the full mass-matrix pattern its
+# moving CG needs, not a "simple" one (diagonal). `build` puts the CG back at the
+# origin; the engine moves it each step (`sepmj.sim.nbody.propellant`).
+GENERAL_IPOS_M = 1e-5
 
 
 @dataclass(frozen=True)
@@ -175,7 +180,10 @@ def cg_local(b: Body) -> np.ndarray:
 
 
 def _body_xml(
-    b: Body, sites: dict[str, tuple[str, np.ndarray]], at: np.ndarray | None = None
+    b: Body,
+    sites: dict[str, tuple[str, np.ndarray]],
+    at: np.ndarray | None = None,
+    general: bool = False,
 ) -> list[str]:
     """The body, its frame origin at its CG (a free body whose origin is off its
     CG does not keep its momentum under MuJoCo's Euler step: the offset turns
@@ -194,7 +202,11 @@ def _body_xml(
         for ax, v in zip("xyz", ("1 0 0", "0 1 0", "0 0 1"), strict=True):
             lines.append(f'  <joint name="{b.name}_{ax}" type="slide" axis="{v}"/>')
         inertia = _f(*([1e-6 * b.mass_kg] * 3))
-    lines.append(f'  <inertial pos="0 0 0" mass="{b.mass_kg:.12g}" diaginertia="{inertia}"/>')
+    ipos = "0 0 0"
+    if general:  # burns propellant: see GENERAL_IPOS_M
+        lines.append("  <!-- burns propellant: its CG moves (set per step by sepmj) -->")
+        ipos = _f(GENERAL_IPOS_M, 0, 0)
+    lines.append(f'  <inertial pos="{ipos}" mass="{b.mass_kg:.12g}" diaginertia="{inertia}"/>')
     lines.append(f'  <frame pos="{_f(*(-o))}">')
     if b.geometry is not None:
         lines += ["    " + g for g in _geoms(b, b.geometry)]
@@ -246,8 +258,9 @@ def mjcf_text(sc: VehicleScenario) -> str:
         '    <light name="sun" directional="true" pos="0 0 1" dir="0.3 0.3 -1"/>',
     ]
     stowed = {p.body: stack_point(sc, p.carrier, sites[p.stowage_site][1]) for p in sc.parachutes}
+    burning = {t.body for t in sc.thrusters if t.propellant_kg > 0}
     for b in sc.bodies:
-        out += ["    " + x for x in _body_xml(b, sites, stowed.get(b.name))]
+        out += ["    " + x for x in _body_xml(b, sites, stowed.get(b.name), b.name in burning)]
     out.append("  </worldbody>")
     lengths = spring_lengths(sc)
     if sc.springs or sc.parachutes:
@@ -344,6 +357,10 @@ def build(sc: VehicleScenario) -> Compiled:
         return {x: mujoco.mj_name2id(m, kind, x) for x in names}
 
     body = ids(mujoco.mjtObj.mjOBJ_BODY, sc.body_names)
+    burning = [body[t.body] for t in sc.thrusters if t.propellant_kg > 0]
+    if burning:  # general bodies now (GENERAL_IPOS_M): their CG back at the origin
+        m.body_ipos[burning] = 0.0
+        mujoco.mj_setConst(m, mujoco.MjData(m))
     qpos_adr = {b: int(m.jnt_qposadr[m.body_jntadr[i]]) for b, i in body.items()}
     qvel_adr = {b: int(m.jnt_dofadr[m.body_jntadr[i]]) for b, i in body.items()}
     eq = {w.name: (mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, w.name),) for w in sc.welds}

@@ -11,9 +11,9 @@ world, its subtree itself), and into the force pass's mass column (gravity).
 `update` returns the worlds whose mass changed: their position and velocity
 stages are recomputed before the step (`VehicleEngine.run`), so the batch and
 the plain loop (which recomputes them in `mj_step`) step from the same ones.
-A burning body is no longer a "simple" one (`body_simple`, `dof_simplenum`:
-MuJoCo would take its mass matrix from `dof_M0`, the loaded mass at qpos0), so
-MuJoCo computes it from the fields each step. The other constants of
+A burning body is compiled as a general body (`build.GENERAL_IPOS_M`: the
+full mass-matrix pattern, translation coupled to rotation through the CG's
+offset), so MuJoCo computes its mass matrix from the fields each step. The other constants of
 `mj_setConst` (`body_invweight0`, `dof_invweight0`: the constraint solver's
 scaling) stay those of the loaded mass.
 
@@ -85,9 +85,10 @@ class Burns:
                 )
             base = [f(0.0) for f in burns]  # a law that began before t = 0 burnt nothing then
             self.groups.append((k, bid, b.x_cg_m, dry, parts, burns, base, base))
+            if m.body_simple[bid] or np.any(m.dof_simplenum[m.body_dofadr[bid] :][:6]):
+                raise SepmjError(f"'{b.name}' burns propellant: it must compile as a general body")
+            # the inertial frame's position is read (mj_setConst marks it the body's)
             sim.field("body_sameframe")[:, bid] = _BODYROT
-        if self.groups:
-            _not_simple(sim, c.model, [g[1] for g in self.groups])
         self.active = bool(self.groups)
         self._last = None
 
@@ -122,22 +123,6 @@ class Burns:
             self.groups[gi] = (k, bid, x_wet, dry, parts, burns, base, used1)
         sub[:, 0] = mass[:, 1:].sum(axis=1)
         return changed
-
-
-def _not_simple(sim, model, bids) -> None:
-    """Mark bodies bids non-simple, and their dofs: each dof's count of
-    consecutive simple dofs (`dof_simplenum`) recounted from the last."""
-    simple = model.dof_simplenum > 0
-    for bid in bids:
-        sim.field("body_simple")[:, bid] = 0
-        a, n = model.body_dofadr[bid], model.body_dofnum[bid]
-        simple[a : a + n] = False
-    count = np.zeros(len(simple), model.dof_simplenum.dtype)
-    run = 0
-    for i in range(len(simple) - 1, -1, -1):
-        run = run + 1 if simple[i] else 0
-        count[i] = run
-    sim.field("dof_simplenum")[:] = count
 
 
 def _check_overrides(sc, overrides) -> None:
