@@ -446,6 +446,7 @@ def test_a_free_angle_without_a_spring_is_refused(tmp_path):
     with pytest.raises(ScenarioError) as e:
         scenario.load(f)
     assert e.value.key == "joints.hinge.free_angle_deg"
+    assert "stiffness_n_m_rad > 0" in e.value.reason
 
 
 def test_a_dispersed_value_no_burn_reads_is_refused(tmp_path):
