@@ -90,7 +90,6 @@ class Burns:
             # the inertial frame's position is read (mj_setConst marks it the body's)
             sim.field("body_sameframe")[:, bid] = _BODYROT
         self.active = bool(self.groups)
-        self._last = None
 
     @staticmethod
     def _consumption(eng, t, th):
