@@ -7,15 +7,18 @@ Each step, on `sims.BatchSim` (or the plain `sims.LoopSim`, bit for bit the same
 2. the mechanisms' events: welds off at their release times, hinges and balls
    engaged from their engage time until their release time or angle (the
    angles measured at the step's start, so a hinge is off in the step whose
-   start finds it past its angle);
+   start finds it past its angle); a burning body's mass, CG and inertia set
+   to those of the propellant left at the step's midpoint (`propellant`), and
+   the worlds whose model changed have their stages recomputed;
 3. each pair's d_rel and clearance are measured (minima, recontact, the safe
    distance per world, reach distances, analysis times with the relative
    attitude and rate there), each spring's stroke end (`strokes`), and every
    trace interval the bodies' states;
-4. the force pass (`sepmj.sim.nbody.forces`) writes `xfrc_applied`, each
-   follower of a wake at its q_wake and each covered face at its factor while its
-   weld holds (`proximity`); the tables it queried outside their grids are
-   counted (`tablecount`);
+4. the force pass (`sepmj.sim.nbody.forces`) writes `xfrc_applied`, with the
+   hinges' torques from their springs, dampers and tables at the step's start
+   (`hingetorque`), each follower of a wake at its q_wake and each covered face
+   at its factor while its weld holds (`proximity`); the tables it queried
+   outside their grids are counted (`tablecount`);
 5. `mj_step` advances every live world; a world whose state stops being finite,
    or that MuJoCo rejects, is marked failed with its time and reason.
 
@@ -36,7 +39,7 @@ from sepmj.core import carried, vpaths
 from sepmj.core.errors import SepmjError
 from sepmj.core.vschema import VehicleScenario
 from sepmj.sim import tablerange
-from sepmj.sim.nbody import forces, kernel
+from sepmj.sim.nbody import forces, hingetorque, kernel, propellant
 from sepmj.sim.nbody.build import Compiled, build
 from sepmj.sim.nbody.inputs import EngineInputs
 from sepmj.sim.nbody.perworld import (  # noqa: F401  (re-exported)
@@ -120,6 +123,8 @@ class VehicleEngine(EngineInputs, EngineStart):
         bodies, thrusters, hinges = self._bodies(), self._thrusters(), self._hinges()
         env = self._env()
         packed = self._pack(bodies, thrusters, hinges, env)
+        burns = propellant.Burns(self, sim, thrusters, packed["bodies"][1])
+        springs = hingetorque.HingeTorques(self)
         h_rel0, h_axis = self._hinge_refs()
         h_angle = np.zeros((n, len(hinges)))
         mach_k = np.zeros((n, len(bodies)))
@@ -196,6 +201,8 @@ class VehicleEngine(EngineInputs, EngineStart):
             # the last step left the state's position and velocity stages computed
             # (a persistent batch); worlds whose constraints changed redo them
             changed = np.any(sim.eq_active != eq_before, axis=1)
+            if burns.active:  # the mass at the step's midpoint; the stages follow it
+                changed |= burns.update(t, dt) & ~failed
             if k == 0:
                 sim.forward()
             elif changed.any():
@@ -223,6 +230,8 @@ class VehicleEngine(EngineInputs, EngineStart):
             clear = sim.sensordata[:, sens_adr] if sc.pairs else np.zeros((n, 0))
             watch.update(t, d_rel, clear, live, sim.eq_active, lambda: attitude(sim.xmat, sim.qvel))
             strokes.update(t, sim.ten_length)
+            if springs.active:  # hinge springs, dampers and torque-angle tables
+                springs.update(sim, h_angle, packed["h_torque"])
             kernel.force_pass(
                 t, dt, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *packed["bodies"],
                 *packed["thrusters"], packed["h_int"], packed["h_axis"], packed["h_torque"],
