@@ -2,13 +2,12 @@
 vehicle engine beside the paper engine: the same physics, so the same answer as
 the step goes to zero.
 
-The two engines integrate differently: the paper engine evaluates the
-velocity-dependent loads at the mid-step (leapfrog) velocities, second order;
-the vehicle engine at the step's start, MuJoCo's semi-implicit Euler, first
-order. At the packaged 4 ms step that is 0.2% of the booster's drag (a dt / 2 of
-velocity at 260 m/s^2 deceleration), 0.24 m of d_rel at +0.6 s. Halving the step
-halves the vehicle engine's difference, and its Richardson extrapolation lands
-on the paper engine's answer.
+Both engines evaluate the velocity-dependent loads at the mid-step (leapfrog)
+velocities, second order (the vehicle engine's `sepmj.sim.nbody.midstep`), and
+both measure d_rel from the payload's CG with its parachute stowed
+(`d_rel_reference = "with_stowed"`): at the packaged 4 ms step the vehicle
+engine's d_rel is within 1 cm of the paper engine's 0.5 ms answers
+(tests/test_vehicle_midstep.py).
 """
 
 from __future__ import annotations
@@ -54,27 +53,21 @@ def test_the_packaged_file_is_the_tools_output():
     assert tool.main(["--check"]) == 0
 
 
-# Richardson's extrapolation of a first-order method from h and h/2 removes the
-# O(h) term; what is left is O(h^2), and the paper engine's own step error at
-# 0.5 ms (its answers at 1 and 0.5 ms differ by 0.3 mm): 1 cm, against d_rel of
-# 33 and 64 m and a 4 ms difference of 0.24 m.
-EXTRAPOLATED_ABS_M = 0.01
+# Both second order: at 1 and 0.5 ms the two engines agree to 1 cm (what is
+# left, 4 mm at +0.6 s, does not move with the step: not the step's error),
+# against d_rel of 33 and 64 m; both the pair's d_rel and the stage-CG
+# distance computed from the trace.
+SAME_STEP_ABS_M = 0.01
 
 
 @pytest.mark.slow
 def test_vehicle_engine_converges_to_the_paper_engine():
-    diffs, vals = [], {}
     for dt in (0.001, 0.0005):
         sets = [f"integration.timestep_s={dt}"]
         paper = engine.Engine(scenario.load("paper", sets), 1).run(trace=False).d_rel_m[0]
         res = VehicleEngine(general(sets), 1).run(trace=True)
-        vals[dt] = _d_rel_stage(res)
-        diffs.append(vals[dt] - paper)
-    # first order: halving the step halves the difference
-    ratio = diffs[0] / diffs[1]
-    assert np.all((ratio > 1.6) & (ratio < 2.4)), ratio
-    richardson = 2 * vals[0.0005] - vals[0.001]
-    np.testing.assert_allclose(richardson, paper, atol=EXTRAPOLATED_ABS_M)
+        np.testing.assert_allclose(res.pairs[0].d_rel_m[0], paper, atol=SAME_STEP_ABS_M)
+        np.testing.assert_allclose(_d_rel_stage(res), paper, atol=SAME_STEP_ABS_M)
 
 
 def test_the_parachute_ejects_and_stretches_its_lines():

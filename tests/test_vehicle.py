@@ -292,8 +292,9 @@ end_after_release_s = 0.5
 trace_interval_s = 0.0005
 """
 
-# Against the step's own closed form: semi-implicit Euler under a constant
-# angular acceleration a gives theta_k = a t_k (t_k + dt) / 2 exactly. What is
+# Against the closed form theta = a t^2 / 2: with the half kick at the start
+# (`sepmj.sim.nbody.midstep`) semi-implicit Euler under a constant angular
+# acceleration a lands on it exactly at every step. What is
 # left is the hinge pins' compliance (soft constraints, time constant 2 ms:
 # they stretch by ~ a_c tc^2 ~ 1e-6 m under the panel's centripetal load) and
 # the base's recoil (1e6 kg, 1e8 kg m^2: ~1e-7 relative): 1e-4 relative.
@@ -314,8 +315,7 @@ def test_hinge_under_constant_torque_is_rotation_about_a_fixed_axis(tmp_path):
     rot = Rotation.from_quat(tr["quat_wxyz"][:, 0, 1], scalar_first=True)
     theta = rot.as_rotvec()[:, 2]
     engaged = (t > 0.05) & (t <= 0.4)
-    dt = sc.integration.timestep_s
-    expect = 0.5 * 10.0 / i_axis * t[engaged] * (t[engaged] + dt)
+    expect = 0.5 * 10.0 / i_axis * t[engaged] ** 2
     np.testing.assert_allclose(theta[engaged], expect, rtol=HINGE_ANGLE_RTOL, atol=HINGE_ANGLE_ATOL)
     # released at 0.4 s: no torque after it, it turns on at its rate
     assert res.release_time_s["hinge"][0] == pytest.approx(0.4, abs=1e-9)
@@ -401,8 +401,9 @@ def test_a_thruster_has_one_law(tmp_path):
 # Mirror symmetry: the four strap-ons and their mechanisms are each other's
 # images under quarter turns about the core's axis; pointed straight up with
 # the Earth's rotation and wind off, so is their environment. What breaks it
-# is round-off in MuJoCo's coupled constraint solve: 1e-9 m.
-MIRROR_ABS_M = 1e-9
+# is round-off in MuJoCo's coupled constraint solve, and in the half kicks'
+# mj_forward at each release (measured 1.8e-9 m at 1.5 s, of 10-20 m): 5e-9 m.
+MIRROR_ABS_M = 5e-9
 
 
 @pytest.mark.slow

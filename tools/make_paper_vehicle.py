@@ -199,6 +199,8 @@ def text() -> str:
         f"riser_damping_ratio = {_n(pc.riser_damping_ratio)}",
         "",
         '[[pairs]]\na = "booster"\nb = "payload"',
+        "# the paper's d_rel: from the stage's CG with its parachute stowed (its Table 2)",
+        'd_rel_reference = "with_stowed"',
         "",
         "[separation]",
         *[

@@ -144,6 +144,11 @@ def lower(sc: VehicleScenario) -> Scenario | str:
         return f"parachute '{para.name}''s mortar does not fire aft along the axis"
     if pair.safe_measure != "d_rel" or {pair.a, pair.b} != {BOOSTER, PAYLOAD}:
         return "the pair is not booster-payload with its safe distance on d_rel"
+    if pair.d_rel_reference != "with_stowed":
+        return (
+            "the pair's d_rel is not measured from the payload's CG with its parachute "
+            'stowed (d_rel_reference = "with_stowed"), the two-stage engine\'s'
+        )
     aero_b, aero_p = _aero(booster), _aero(payload)
     for a in (aero_b, aero_p):
         if isinstance(a, str):

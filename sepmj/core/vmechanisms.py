@@ -204,6 +204,10 @@ def _check_in_carrier_mass(sc, p, names, fname) -> None:
         )  # fmt: skip
 
 
+# A pair's d_rel reference points (`vschema.Pair.d_rel_reference`).
+D_REL_REFERENCES = ("structure", "with_stowed")
+
+
 def _validate_pairs(sc, names, fname) -> None:
     seen: set[frozenset] = set()
     for p in sc.pairs:
@@ -217,6 +221,18 @@ def _validate_pairs(sc, names, fname) -> None:
             )
         if p.safe_measure not in ("d_rel", "clearance"):
             raise ScenarioError(fname, f"{key}.safe_measure", 'must be "d_rel" or "clearance"')
+        if p.d_rel_reference not in D_REL_REFERENCES:
+            raise ScenarioError(
+                fname, f"{key}.d_rel_reference", 'must be "structure" or "with_stowed"'
+            )
+        carriers = {c.carrier for c in sc.parachutes}
+        if p.d_rel_reference == "with_stowed" and not carriers & {p.a, p.b}:
+            raise ScenarioError(
+                fname,
+                f"{key}.d_rel_reference",
+                f'"with_stowed" measures a carrier from its CG with its stowed parachutes, '
+                f"and neither '{p.a}' nor '{p.b}' carries a parachute",
+            )
         ident = frozenset((p.a, p.b))
         if ident in seen:
             raise ScenarioError(fname, key, f"the pair {p.a}, {p.b} is listed twice")

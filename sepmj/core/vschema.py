@@ -205,6 +205,11 @@ class Pair:
         safe_distance_m: the distance to reach (0: the analysis' safe_distance_m).
         safe_measure: what the safe distance applies to: "d_rel" (CG to CG) or
             "clearance" (surface to surface).
+        d_rel_reference: the point of each body d_rel is measured from:
+            "structure" (its CG as flown: a carrier's without its stowed
+            parachutes) or "with_stowed" (a carrier's CG with its stowed
+            parachutes in, as its mass properties are often given: the point
+            fixed in the carrier where that CG is until ejection).
     """
 
     a: str
@@ -213,6 +218,9 @@ class Pair:
     # What the safe distance applies to: "d_rel" (CG to CG, the paper's) or
     # "clearance" (surface to surface: large bodies whose CGs start metres apart).
     safe_measure: str = "d_rel"
+    # Where on each body d_rel is measured: "structure" (its CG as flown) or
+    # "with_stowed" (a carrier's CG with its stowed parachutes in: the paper's).
+    d_rel_reference: str = "structure"
 
     @property
     def name(self) -> str:

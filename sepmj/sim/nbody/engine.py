@@ -8,10 +8,15 @@ Each step, on `sims.BatchSim` (or the plain `sims.LoopSim`, bit for bit the same
    engaged from their engage time until their release time or angle (the
    angles measured at the step's start, so a hinge is off in the step whose
    start finds it past its angle);
-3. each pair's d_rel and clearance are measured (minima, recontact, the safe
-   distance, analysis times), and every trace interval the bodies' states;
-4. the force pass (`sepmj.sim.nbody.forces`) writes `xfrc_applied`; the
-   tables it queried outside their grids are counted (`tablecount`);
+3. each pair's d_rel (between its reference points, `dref`) and clearance are
+   measured (minima, recontact, the safe distance, analysis times), and every
+   trace interval the bodies' states;
+4. the force pass (`sepmj.sim.nbody.forces`) writes `xfrc_applied`, at the
+   velocities at the step's time (`sepmj.sim.nbody.midstep`: the leapfrog
+   reading of the Euler integrators' qvel, second order); the tables it queried
+   outside their grids are counted (`tablecount`); the worlds where the
+   acceleration jumps at this time (t = 0, a weld or joint changed, a mortar)
+   get the half kick (`midstep.Kicks.restart`);
 5. `mj_step` advances every live world; a world whose state stops being finite,
    or that MuJoCo rejects, is marked failed with its time and reason.
 
@@ -23,6 +28,7 @@ aerodynamic scales, the separation state) into the engine's arrays.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Mapping
 
 import mujoco
@@ -32,7 +38,7 @@ from sepmj.core import carried, vpaths
 from sepmj.core.errors import SepmjError
 from sepmj.core.vschema import VehicleScenario
 from sepmj.sim import tablerange
-from sepmj.sim.nbody import forces, kernel
+from sepmj.sim.nbody import dref, forces, kernel, midstep
 from sepmj.sim.nbody.build import Compiled, build
 from sepmj.sim.nbody.inputs import EngineInputs
 from sepmj.sim.nbody.perworld import (  # noqa: F401  (re-exported)
@@ -111,6 +117,7 @@ class VehicleEngine(EngineInputs, EngineStart):
         dt = m.opt.timestep
         sim = self._sim()
         self.initial_state(sim.qpos, sim.qvel, m)
+        kicks = midstep.Kicks(sc.integration.integrator, sim.qvel, dt)
         bodies, thrusters, hinges = self._bodies(), self._thrusters(), self._hinges()
         env = self._env()
         packed = self._pack(bodies, thrusters, hinges, env)
@@ -136,6 +143,7 @@ class VehicleEngine(EngineInputs, EngineStart):
         angle_released = {j.name: np.zeros(n, bool) for j in sc.joints}
         a_cfg = sc.analysis
         watch = PairWatch(sc, n, a_cfg, mechanism_links(sc, c))
+        d_offs = dref.offsets(sc, c, self.value, n)  # each pair's d_rel reference points
         steps = int(round(a_cfg.end_after_release_s / dt))
         every = max(1, int(round(a_cfg.trace_interval_s / dt)))
         failed = np.zeros(n, bool)
@@ -145,6 +153,10 @@ class VehicleEngine(EngineInputs, EngineStart):
         sens_adr = [int(m.sensor_adr[c.sensor[p.name]]) for p in sc.pairs]
         bid = np.array([c.body[b] for b in sc.body_names])
         events: list[tuple[float, str]] = []
+        # what the force passes write besides xfrc_applied, and their fixed inputs
+        work = {"packed": packed, "chutes": chutes, "mach": mach_k, "q": q_k, "tab": tab_k}
+        work["cds"] = cds
+        engaged_before = np.zeros((n, len(sc.joints)), bool)  # the last step's joints
         for k in range(steps + 1):
             t = k * dt
             # hinge angles at the step's start (the last step left the position stage
@@ -171,10 +183,14 @@ class VehicleEngine(EngineInputs, EngineStart):
                 for e in c.eq[j.name]:
                     sim.eq_active[:, e] = on
                 engaged[:, jk] = on
+            qv = kicks.velocities(sim.qvel)  # the velocities at t, the loads read them
+            qv_before, ejected_before = qv, ejected.copy()  # before the mortars' kicks
             for pk, p in enumerate(sc.parachutes):  # the mortar
                 newly = released_at[p.name] == t
                 if newly.any():
-                    self._mortar(sim, p, np.nonzero(newly)[0])
+                    if qv_before is qv:
+                        qv_before = qv.copy()
+                    self._mortar(sim, qv, p, np.nonzero(newly)[0])
                 ejected[:, pk] = np.isfinite(released_at[p.name])
             # the last step left the state's position and velocity stages computed
             # (a persistent batch); worlds whose constraints changed redo them
@@ -193,33 +209,29 @@ class VehicleEngine(EngineInputs, EngineStart):
                     f = np.clip((riser - riser_prev[:, pk]) / np.where(grow > 0, grow, 1.0), 0, 1)
                     t_ls[taut, pk] = (t - dt + f * dt)[taut]
                 riser_prev[:, pk] = length
-            d_rel = (
-                np.linalg.norm(
-                    np.stack(
-                        [sim.xipos[:, c.body[p.a]] - sim.xipos[:, c.body[p.b]] for p in sc.pairs], 1
-                    ),
-                    axis=2,
-                )
-                if sc.pairs
-                else np.zeros((n, 0))
-            )
+            d_rel = dref.d_rel(sc, c, sim.xipos, sim.xmat, d_offs)  # (N, P)
             clear = sim.sensordata[:, sens_adr] if sc.pairs else np.zeros((n, 0))
             watch.update(t, d_rel, clear, live, sim.eq_active)
-            kernel.force_pass(
-                t, dt, sim.qvel, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *packed["bodies"],
-                *packed["thrusters"], packed["h_int"], packed["h_axis"], packed["h_torque"],
-                engaged, *packed["env"], sim.xfrc_applied, mach_k, q_k, tab_k,
-            )  # fmt: skip
-            tables.update(tab_k, sim.xipos, failed)
-            if sc.parachutes:
-                kernel.parachute_pass(
-                    t, sim.qvel, sim.xipos, sim.site_xpos, sim.ten_length, sim.ten_velocity,
-                    chutes["c_int"], chutes["c_prm"], ejected, t_ls, *packed["env"][:3],
-                    packed["env"][4], sim.xfrc_applied, cds,
+            loads = functools.partial(self._loads, sim, t, qv, engaged, ejected, t_ls, work)
+            jumped = changed & ~failed
+            if k < steps and (k == 0 or jumped.any()):  # the half kick where a jumps
+                # the loads a half step each side of t (a thruster's over [t - dt/2, t])
+                half = (t - 0.5 * dt, 0.5 * dt)
+                before = None
+                if k > 0:
+                    before = (eq_before, qv_before, functools.partial(
+                        self._loads, sim, t, qv_before, engaged_before, ejected_before, t_ls,
+                        work, *half,
+                    ))  # fmt: skip
+                kicks.restart(
+                    sim, None if k == 0 else np.nonzero(jumped)[0],
+                    functools.partial(loads, *half), before,
                 )  # fmt: skip
+            loads(*kicks.thrust_window(t))
+            tables.update(tab_k, sim.xipos, failed)
             out = {"mach": mach_k, "q_pa": q_k}
             if trace and k % every == 0:
-                self._record(tr, t, sim, bid, bodies, out, d_rel, clear)
+                self._record(tr, t, sim, qv, bid, bodies, out, d_rel, clear)
             if k == steps:
                 break
             if inputs is not None:
@@ -234,6 +246,8 @@ class VehicleEngine(EngineInputs, EngineStart):
                 failed[w] = True
                 fail_t[w] = t + dt
                 fail_reason[w] = errors.get(int(w), "state not finite (diverged)")
+            kicks.after_step(sim.qvel)
+            engaged_before = engaged
             if step_callback is not None:
                 step_callback(k + 1, steps)
         chute_names = {p.name for p in sc.parachutes}
@@ -266,15 +280,31 @@ class VehicleEngine(EngineInputs, EngineStart):
             table_queried_range=queried,
         )
 
-    def _record(self, tr, t, sim, bid, bodies, out, d_rel, clear) -> None:
+    def _loads(self, sim, t, qv, engaged, ejected, t_ls, work, t0, span) -> None:
+        """Every load at the state and the velocities qv (N, nv) into xfrc_applied
+        (`kernel.force_pass`, `kernel.parachute_pass`); a thruster's is its mean
+        over [t0, t0 + span], s."""
+        packed, chutes = work["packed"], work["chutes"]
+        kernel.force_pass(
+            t0, span, qv, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, *packed["bodies"],
+            *packed["thrusters"], packed["h_int"], packed["h_axis"], packed["h_torque"], engaged,
+            *packed["env"], sim.xfrc_applied, work["mach"], work["q"], work["tab"],
+        )  # fmt: skip
+        if self.sc.parachutes:
+            kernel.parachute_pass(
+                t, qv, sim.xpos, sim.xipos, sim.xmat, sim.site_xpos, sim.ten_length,
+                chutes["c_int"], chutes["c_prm"], ejected, t_ls, *packed["env"][:3],
+                packed["env"][4], sim.xfrc_applied, work["cds"],
+            )  # fmt: skip
+
+    def _record(self, tr, t, sim, qv, bid, bodies, out, d_rel, clear) -> None:
+        """Append the trace's rows at t (qv: the velocities at t, (N, nv))."""
         n = self.n
         rots = sim.xmat.reshape(n, -1, 3, 3)
         vel = np.empty((n, len(bodies), 3))
         rates = np.zeros((n, len(bodies), 3))
         for k, b in enumerate(bodies):
-            vel[:, k], rates[:, k] = forces.com_velocity(
-                b, sim.qvel, sim.xpos, sim.xipos, rots[:, b.id]
-            )
+            vel[:, k], rates[:, k] = forces.com_velocity(b, qv, sim.xpos, sim.xipos, rots[:, b.id])
         for key, v in (
             ("t_s", np.full(n, t)),
             ("pos_m", sim.xipos[:, bid]),

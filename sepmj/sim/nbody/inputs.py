@@ -167,7 +167,7 @@ class EngineInputs:
         for k, p in enumerate(sc.parachutes):
             c_int[k] = (
                 c.body[p.body], c.qvel_adr[p.body], c.body[p.carrier], c.site[p.attach_site],
-                c.tendon[f"{p.name}_riser"],
+                c.tendon[f"{p.name}_riser"], c.qvel_adr[p.carrier], sc.body(p.carrier).dof,
             )  # fmt: skip
             v = {col: self.value(f"parachutes.{p.name}.{col}") for col in kernel.CHUTE_COLUMNS[:-1]}
             k_r = self.value(f"parachutes.{p.name}.riser_stiffness_n_m")
@@ -181,11 +181,13 @@ class EngineInputs:
         ) if sc.parachutes else np.zeros((n, 0))  # fmt: skip
         return {"c_int": c_int, "c_prm": c_prm, "riser_m": riser}
 
-    def _mortar(self, sim, p, ids: np.ndarray) -> None:
+    def _mortar(self, sim, qv: np.ndarray, p, ids: np.ndarray) -> None:
         """Parachute p's mortar in worlds ids, as the paper case's (`sim.events`):
         the canopy leaves its stowage point at the mortar speed along the mortar
         direction, relative to the carrier as it was; the carrier recoils by
-        m_canopy / m_carrier of it (momentum kept; about the carrier's CG too)."""
+        m_canopy / m_carrier of it (momentum kept; about the carrier's CG too).
+        qv (N, nv): the velocities at the step's time, kicked in place
+        (`sepmj.sim.nbody.midstep`)."""
         c = self.compiled
         ic, ib = c.body[p.body], c.body[p.carrier]
         rot = sim.xmat[ids, ib].reshape(-1, 3, 3)
@@ -197,18 +199,18 @@ class EngineInputs:
         a, b = c.qvel_adr[p.body], c.qvel_adr[p.carrier]
         r = sim.xipos[ids, ic] - sim.xipos[ids, ib]  # the stowage point from the carrier's CG
         body = self.sc.body(p.carrier)
-        v_stow = sim.qvel[ids, b : b + 3].copy()
+        v_stow = qv[ids, b : b + 3].copy()
         if body.dof == 6:
-            v_stow += forces.cross(np.einsum("nij,nj->ni", rot, sim.qvel[ids, b + 3 : b + 6]), r)
-        sim.qvel[ids, a : a + 3] = v_stow + dv
+            v_stow += forces.cross(np.einsum("nij,nj->ni", rot, qv[ids, b + 3 : b + 6]), r)
+        qv[ids, a : a + 3] = v_stow + dv
         j = m_c[:, None] * dv  # the mortar's impulse on the canopy, N s
-        sim.qvel[ids, b : b + 3] -= j / m_b[:, None]
+        qv[ids, b : b + 3] -= j / m_b[:, None]
         if body.dof == 6:
             inertia = np.stack(
                 [self.value(f"bodies.{p.carrier}.{x}_kg_m2")[ids] for x in ("ixx", "iyy", "izz")], 1
             )
             torque_w = forces.cross(r, -j)
-            sim.qvel[ids, b + 3 : b + 6] += np.einsum("nji,nj->ni", rot, torque_w) / inertia
+            qv[ids, b + 3 : b + 6] += np.einsum("nji,nj->ni", rot, torque_w) / inertia
 
     def _pack(self, bodies, thrusters, hinges, env) -> dict:
         """The force pass's arrays (`sepmj.sim.nbody.kernel.force_pass`)."""

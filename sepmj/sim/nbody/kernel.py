@@ -49,8 +49,10 @@ def force_pass(
     """Every load of every body of every world into xfrc (N, nbody, 6), zeroed first.
 
     Args:
-        t_s: run time, s; dt_s: the step, s. qvel (N, nv); xpos, xipos (N, nbody, 3);
-            xmat (N, nbody, 9); site_xpos (N, nsite, 3): the state at the step's start.
+        t_s, dt_s: the window [t_s, t_s + dt_s] a thruster's force is the mean over, s
+            (the step, or the kick's [t - dt/2, t + dt/2]: `sepmj.sim.nbody.midstep`).
+            qvel (N, nv): the velocities the loads are read at; xpos, xipos
+            (N, nbody, 3); xmat (N, nbody, 9); site_xpos (N, nsite, 3): the state.
         bint (B, 7), bprm (N, B, 14): the bodies (BODY_INTS, BODY_COLUMNS).
         t_mach (NT, M), t_alpha (NT, A) rad, t_planes (NT, 3, M, A), t_damp (NT, 3, M):
             the padded aerodynamic tables.
@@ -59,8 +61,8 @@ def force_pass(
             law thr_tab[k, 0, :3] its tail-off start, time constant and cutoff, s after
             start; thr_start, thr_scale (N, K); thr_level (N, K) the exponential
             law's level, N (`sepmj.physics.thrust.thrust_at`). A thruster's force is its
-            law's mean over the step [t_s, t_s + dt_s] (the exact impulse over dt_s), so
-            a burn's impulse does not depend on where its start or end falls in a step.
+            law's mean over the window [t_s, t_s + dt_s] (its exact impulse), so a
+            burn's impulse does not depend on where its start or end falls in a step.
         h_int (H, 2) body and parent ids; h_axis (H, 3) body frame; h_torque (N, H) N m;
             h_on (N, H) engaged.
         env (6,): atmosphere, us76, wind, gravity, earth rotation, WGS-84 switches;
@@ -269,12 +271,15 @@ CHUTE_COLUMNS = (
     "fill_exponent", "cd_s_scale", "disreef_time_s", "riser_length_m", "riser_damping_n_s_m",
 )  # fmt: skip
 # Per-parachute integers, columns of c_int (C, len(CHUTE_INTS)).
-CHUTE_INTS = ("body", "qvel_adr", "carrier", "attach_site", "riser_tendon")
+CHUTE_INTS = (
+    "body", "qvel_adr", "carrier", "attach_site", "riser_tendon", "carrier_qvel_adr",
+    "carrier_dof",
+)  # fmt: skip
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def parachute_pass(
-    t_s, qvel, xipos, site_xpos, ten_length, ten_velocity, c_int, c_prm, ejected, t_ls,
+    t_s, qvel, xpos, xipos, xmat, site_xpos, ten_length, c_int, c_prm, ejected, t_ls,
     env, const_t, const_rho, wind_tab, xfrc, cds_out,
 ):  # fmt: skip
     """Each ejected parachute's drag and its riser's damping, added to xfrc.
@@ -283,9 +288,12 @@ def parachute_pass(
     `parachute.drag_area_at` (bag before line stretch, reefed, then full from
     disreef); the riser's damping c dL/dt along the riser while it is taut
     (dead-banded like the riser spring), on the canopy and, at the attachment,
-    on the carrier. Args as `force_pass`, plus c_int (C, 5) and c_prm (N, C, 10)
-    (CHUTE_INTS, CHUTE_COLUMNS), ejected (N, C) bool, t_ls (N, C) line-stretch
-    times (inf before), and cds_out (N, C) m^2, written.
+    on the carrier. dL/dt is the riser's stretch rate at qvel, (site - canopy)
+    . (v_site - v_canopy) / L, so that it is read at the same velocities as the
+    drag (`sepmj.sim.nbody.midstep`). Args as `force_pass` (qvel: the velocities
+    the loads are read at), plus ten_length (N, ntendon) m, c_int (C, 7) and
+    c_prm (N, C, 10) (CHUTE_INTS, CHUTE_COLUMNS), ejected (N, C) bool, t_ls (N, C)
+    line-stretch times (inf before), and cds_out (N, C) m^2, written.
     """
     for w in range(qvel.shape[0]):
         for k in range(c_int.shape[0]):
@@ -321,7 +329,27 @@ def parachute_pass(
                 ez = site_xpos[w, site, 2] - cz
                 n = np.sqrt(ex * ex + ey * ey + ez * ez)
                 if n > 0:
-                    g = p[9] * ten_velocity[w, ten] / n  # pulls the ends together as it stretches
+                    # the attachment site's velocity on the carrier
+                    ca, cdof = c_int[k, 5], c_int[k, 6]
+                    sx, sy, sz = qvel[w, ca], qvel[w, ca + 1], qvel[w, ca + 2]
+                    if cdof == 6:
+                        p0, p1, p2 = qvel[w, ca + 3], qvel[w, ca + 4], qvel[w, ca + 5]
+                        m9 = xmat[w, car]
+                        o0 = m9[0] * p0 + m9[1] * p1 + m9[2] * p2
+                        o1 = m9[3] * p0 + m9[4] * p1 + m9[5] * p2
+                        o2 = m9[6] * p0 + m9[7] * p1 + m9[8] * p2
+                        rx = site_xpos[w, site, 0] - xpos[w, car, 0]
+                        ry = site_xpos[w, site, 1] - xpos[w, car, 1]
+                        rz = site_xpos[w, site, 2] - xpos[w, car, 2]
+                        sx += o1 * rz - o2 * ry
+                        sy += o2 * rx - o0 * rz
+                        sz += o0 * ry - o1 * rx
+                    rate = (  # dL/dt, m/s
+                        ex * (sx - qvel[w, d])
+                        + ey * (sy - qvel[w, d + 1])
+                        + ez * (sz - qvel[w, d + 2])
+                    ) / n
+                    g = p[9] * rate / n  # pulls the ends together as it stretches
                     _add(
                         xfrc, w, bid, g * ex, g * ey, g * ez, cx, cy, cz, cx, cy, cz, 0.0, 0.0, 0.0
                     )
