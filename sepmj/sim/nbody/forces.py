@@ -1,6 +1,7 @@
 """The vehicle engine's force pass: every load on every body of N worlds.
 
-Per body, from MuJoCo's state at the start of the step, into (N, nbody, 6)
+Per body, from MuJoCo's state and the velocities the engine reads the loads at
+(the step's time: `sepmj.sim.nbody.midstep`), into (N, nbody, 6)
 `xfrc_applied` at the body's CoM (moments moved as `mj_applyFT` does):
 
 * gravity of the spherical Earth (`gravity.gravity_accel`) and the Earth-rotation
@@ -12,9 +13,9 @@ Per body, from MuJoCo's state at the start of the step, into (N, nbody, 6)
   reference station), a constant drag coefficient along the air-relative
   velocity, constant damping derivatives;
 * thrusters at their sites, along their body axes, from thrust-time tables or
-  the exponential law: each step gets the law's mean over the step (its exact
-  impulse), so a burn's impulse does not depend on where it starts or ends in
-  a step;
+  the exponential law: each step gets the law's mean over its window (its
+  exact impulse; the engine's kick window, `midstep.Kicks.thrust_window`), so
+  a burn's impulse does not depend on where it starts or ends in a step;
 * hinge torques about the hinge axis while the hinge is engaged, with their
   reaction on the parent.
 
