@@ -13,6 +13,7 @@ from sepmj.core.errors import ScenarioError
 from sepmj.core.vschema import VehicleScenario
 from sepmj.sim import engine
 from sepmj.sim.nbody.engine import VehicleEngine
+from sepmj.views import vsummary
 from tests.test_paper_vehicle import _d_rel_stage, general
 
 # A free sphere in still air of constant density, no gravity: drag alone,
@@ -183,6 +184,7 @@ def test_with_stowed_measures_from_the_stages_cg_with_its_parachute():
     assert res.scenario.pairs[0].d_rel_reference == "with_stowed"  # paper-vehicle's
     # the stage CG station, fixed in the payload body (the paper engine's frame)
     np.testing.assert_allclose(res.pairs[0].d_rel_m[0], _d_rel_stage(res), atol=1e-9)
+    assert vsummary.summarize(res)["pairs"][0]["d_rel_reference"] == "with_stowed"
     ref = ['pairs.booster-payload.d_rel_reference="structure"']
     res_s = VehicleEngine(general(sets + ref), 1).run(trace=True)
     tr = res_s.trace

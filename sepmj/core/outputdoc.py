@@ -98,6 +98,7 @@ OUTPUTS: tuple[OutputFile, ...] = (
             "pairs[].recontact_threshold_m": "the threshold",
             "pairs[].safe_distance_m": "the pair's safe distance",
             "pairs[].safe_measure": "d_rel or clearance",
+            "pairs[].d_rel_reference": "where d_rel is measured on each body: structure (its CG as flown) or with_stowed (a carrier's CG with its stowed parachutes)",
             "pairs[].t_reach_safe_s": "when safe_measure reached the safe distance (null: never)",
             "releases_s.<mechanism>": "each weld's, joint's and parachute's release (or ejection) time",
             "tables_outside_grid": "per table axis (below); empty when no body has tables or the atmosphere is off",

@@ -57,6 +57,7 @@ def summarize(res, world: int = 0) -> dict:
                 }  # fmt: skip
         bodies.append(e)
     pairs = []
+    refs = {q.name: q.d_rel_reference for q in sc.pairs}
     for p in res.pairs:
         pairs.append(
             {
@@ -73,6 +74,7 @@ def summarize(res, world: int = 0) -> dict:
                 "recontact_threshold_m": p.threshold_m,
                 "safe_distance_m": p.safe_distance_m,
                 "safe_measure": p.safe_measure,
+                "d_rel_reference": refs[p.name],
                 "t_reach_safe_s": _f(p.t_reach_safe_s[w]),
                 "d_rel_end_m": _f(p.d_rel_end_m[w]),
                 "clearance_end_m": _f(p.clearance_end_m[w]),
