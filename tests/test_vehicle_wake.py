@@ -230,13 +230,14 @@ def test_a_wake_the_two_stage_engine_lacks_is_the_general_engine_s():
 # together, and d_rel between the same points (the stage CG) is the contact's,
 # the same to micrometres at the packaged step.
 CLOSED_UP_ABS_M = 1e-4
-# wake-spring separates: the general engine is first order, its difference at
-# +0.6 s halves with the step (0.140, 0.070, 0.034, 0.019 m at 4, 2, 1, 0.5 ms) and
-# Richardson's extrapolation from 1 and 0.5 ms lands within 3 mm at +0.6 s and
-# 12 mm at +3 s (after the booster's second pass through the canopy's and the
-# payload's wakes) of the two-stage engine's 0.5 ms answer, 18.4 and 47.4 m.
-# Without the wake the same case is 36 and 72 m apart: a wrong wake is metres off.
-EXTRAPOLATED_ABS_M = (0.01, 0.02)
+# wake-spring separates. The general engine reads its loads at mid-step velocities
+# (second order, `sepmj.sim.nbody.midstep`), and the pair's d_rel is the paper's,
+# from the stage's CG with its parachute stowed: at 4 ms and 2 ms its d_rel(+0.6 s)
+# and d_rel(+3 s) are within 1 cm of the two-stage engine's 0.5 ms answers, 18.446
+# and 47.388 m (measured 2.7/2.2 mm and 2.2/-3.3 mm, 2026-12-25), as #31 asks of
+# the paper case. Without the wake the same case is 36 and 72 m apart: a wrong
+# wake is metres off.
+AGREE_ABS_M = 0.01
 
 
 def test_the_general_engine_flies_wake_as_the_two_stage_engine():
@@ -247,22 +248,20 @@ def test_the_general_engine_flies_wake_as_the_two_stage_engine():
 
 
 def test_the_general_engine_flies_wake_spring_as_the_two_stage_engine():
+    fine = ["integration.timestep_s=0.0005"]
+    two = engine.Engine(scenario.load("wake-spring", fine), 1, nthread=1).run(trace=False)
     vals = {}
-    for dt in (0.001, 0.0005):
+    for dt in (0.004, 0.002):
         sets = [f"integration.timestep_s={dt}"]
-        two = engine.Engine(scenario.load("wake-spring", sets), 1, nthread=1).run(trace=False)
-        res = VehicleEngine(scenario.load("wake-spring-vehicle", sets), 1).run(trace=True)
-        vals[dt] = _d_rel_stage(res)
-        p = res.pairs[0]
+        p = VehicleEngine(scenario.load("wake-spring-vehicle", sets), 1).run(trace=False).pairs[0]
+        vals[dt] = p.d_rel_m[0]
         assert not p.recontact[0] and not two.recontact[0]
         # the clearance window's minimum (after the stroke): the same pass
         assert p.min_clearance_window_m[0, 0] == pytest.approx(
-            two.min_clearance_window_m[0, 0], abs=0.01
+            two.min_clearance_window_m[0, 0], abs=AGREE_ABS_M
         )
-    diff = vals[0.001][0] - two.d_rel_m[0, 0], vals[0.0005][0] - two.d_rel_m[0, 0]
-    assert 1.6 < diff[0] / diff[1] < 2.4  # first order at +0.6 s
-    richardson = 2 * vals[0.0005] - vals[0.001]
-    assert np.all(np.abs(richardson - two.d_rel_m[0]) <= EXTRAPOLATED_ABS_M)
+        np.testing.assert_allclose(vals[dt], two.d_rel_m[0], atol=AGREE_ABS_M)
+    np.testing.assert_allclose(vals[0.004], vals[0.002], atol=AGREE_ABS_M)  # halving the step
 
 
 def test_batch_equals_loop_with_wakes_varied_per_world():

@@ -106,6 +106,7 @@ OUTPUTS: tuple[OutputFile, ...] = (
             "pairs[].recontact_threshold_m": "the threshold",
             "pairs[].safe_distance_m": "the pair's safe distance in this run (a dispersed one: the sample's)",
             "pairs[].safe_measure": "d_rel or clearance",
+            "pairs[].d_rel_reference": "where d_rel is measured on each body: structure (its CG as flown) or with_stowed (a carrier's CG with its stowed parachutes)",
             "pairs[].t_reach_safe_s": "when safe_measure reached the safe distance (null: never)",
             "releases_s.<mechanism>": "each weld's, joint's and parachute's release (or ejection) time",
             "events_s.stroke_end.<spring>": "when each spring reached its free length (its push ends), s (null: never)",

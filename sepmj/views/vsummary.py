@@ -60,6 +60,7 @@ def summarize(res, world: int = 0) -> dict:
                 }  # fmt: skip
         bodies.append(e)
     pairs = []
+    refs = {q.name: q.d_rel_reference for q in sc.pairs}
     for p in res.pairs:
         pairs.append(
             {
@@ -78,6 +79,7 @@ def summarize(res, world: int = 0) -> dict:
                 "recontact_threshold_m": p.threshold_m,
                 "safe_distance_m": float(p.safe_distance_m[w]),
                 "safe_measure": p.safe_measure,
+                "d_rel_reference": refs[p.name],
                 "t_reach_safe_s": _f(p.t_reach_safe_s[w]),
                 "t_reach": [
                     {"distance_m": float(dist), "t_s": _f(p.t_reach_s[w, j])}

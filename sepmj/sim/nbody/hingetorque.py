@@ -98,9 +98,11 @@ class HingeTorques:
         # a spring, a damper or a table in any world (a dispersed stiffness included)
         self.active = bool(self.prm[:, :, 1].any() or self.prm[:, :, 3].any() or self.ntab.any())
 
-    def update(self, sim, angle_deg: np.ndarray, out: np.ndarray) -> None:
-        """Each hinge's torque at the state of sim (N, H) into out."""
+    def update(self, sim, qvel: np.ndarray, angle_deg: np.ndarray, out: np.ndarray) -> None:
+        """Each hinge's torque (N, H) into out, at the attitudes of sim and the
+        velocities qvel (N, nv): the velocities the loads are read at
+        (`sepmj.sim.nbody.midstep`)."""
         hinge_torques(
-            sim.qvel, sim.xmat, self.h_int, self.axis, self.prm, self.tab, self.ntab,
+            qvel, sim.xmat, self.h_int, self.axis, self.prm, self.tab, self.ntab,
             angle_deg, out,
         )  # fmt: skip
