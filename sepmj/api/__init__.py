@@ -20,10 +20,35 @@ runs these same functions and writes their results to files.
 
 from __future__ import annotations
 
-from sepmj.api.risk import ReliabilityResult, SensitivityResult, reliability, sensitivity
-from sepmj.api.scenarios import AnyScenario, check, load, override_strings, to_raw
-from sepmj.api.simulation import BodyTrajectory, SimulationResult, simulate
-from sepmj.api.studies import FosmResult, MonteCarloResult, fosm, monte_carlo
+import importlib
+from typing import TYPE_CHECKING
+
+# Each name's module, imported on first use: `sepmj COMMAND --help` reads
+# `sepmj.api.defaults` without loading the studies (numpy, scipy, the engine).
+_NAMES = {
+    "ReliabilityResult": "sepmj.api.risk",
+    "SensitivityResult": "sepmj.api.risk",
+    "reliability": "sepmj.api.risk",
+    "sensitivity": "sepmj.api.risk",
+    "AnyScenario": "sepmj.api.scenarios",
+    "check": "sepmj.api.scenarios",
+    "load": "sepmj.api.scenarios",
+    "override_strings": "sepmj.api.scenarios",
+    "to_raw": "sepmj.api.scenarios",
+    "BodyTrajectory": "sepmj.api.simulation",
+    "SimulationResult": "sepmj.api.simulation",
+    "simulate": "sepmj.api.simulation",
+    "FosmResult": "sepmj.api.studies",
+    "MonteCarloResult": "sepmj.api.studies",
+    "fosm": "sepmj.api.studies",
+    "monte_carlo": "sepmj.api.studies",
+}
+
+if TYPE_CHECKING:
+    from sepmj.api.risk import ReliabilityResult, SensitivityResult, reliability, sensitivity
+    from sepmj.api.scenarios import AnyScenario, check, load, override_strings, to_raw
+    from sepmj.api.simulation import BodyTrajectory, SimulationResult, simulate
+    from sepmj.api.studies import FosmResult, MonteCarloResult, fosm, monte_carlo
 
 __all__ = [
     "AnyScenario",
@@ -43,3 +68,15 @@ __all__ = [
     "simulate",
     "to_raw",
 ]
+
+
+def __getattr__(name: str):
+    if name in _NAMES:
+        value = getattr(importlib.import_module(_NAMES[name]), name)
+        globals()[name] = value  # once: later look-ups skip this hook
+        return value
+    raise AttributeError(f"module 'sepmj.api' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_NAMES])

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from sepmj.api.defaults import DEFAULT_IS_RUNS, RARE
 from sepmj.api.scenarios import resolve_scenario
 from sepmj.api.studies import ScenarioArg, quiet_mujoco
 from sepmj.core.errors import SepmjError
@@ -23,10 +24,6 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from sepmj.uq.reliability.rare import RareOptions
-
-# Importance-sampling worlds of reliability's "is" method when none is given.
-DEFAULT_IS_RUNS = 2000
-RARE = ("subset", "nais")
 
 
 @dataclass(frozen=True)

@@ -20,16 +20,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sepmj.api.defaults import DEFAULT_REPLICATES
 from sepmj.api.scenarios import AnyScenario, resolve_scenario, source
 from sepmj.core.errors import SepmjError
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-
-# Replicates of a randomized-QMC design when none is given: enough degrees of
-# freedom (15) for a Student t interval within 6% of the normal one.
-DEFAULT_REPLICATES = 16
 
 ScenarioArg = AnyScenario | str | Path | None
 

@@ -8,7 +8,7 @@ import json
 import sys
 from pathlib import Path
 
-from sepmj.api.studies import DEFAULT_REPLICATES
+from sepmj.api.defaults import DEFAULT_REPLICATES
 from sepmj.cli.common import (
     DEFAULT_MC_OUT,
     check_live,
@@ -97,9 +97,9 @@ def add_parser(sub) -> None:
         help="also write DIR/campaign.rrd, the campaign's Rerun recording (implied by the "
         "live viewer options below)",
     )
-    from sepmj.views import live
+    from sepmj.views.liveargs import add_live_args  # rerun itself loads when run
 
-    live.add_live_args(p)
+    add_live_args(p)
     p.set_defaults(func=run)
 
 

@@ -8,7 +8,7 @@ import json
 import shutil
 from pathlib import Path
 
-from sepmj.api.risk import DEFAULT_IS_RUNS, RARE
+from sepmj.api.defaults import DEFAULT_IS_RUNS, RARE
 from sepmj.cli.common import (
     Staging,
     check_writable,

@@ -46,9 +46,9 @@ def add_parser(sub) -> None:
         help="also render one key frame per event (headless GL, as `sepmj render`) into the "
         "recording, so one file shows both",
     )
-    from sepmj.views import live
+    from sepmj.views.liveargs import add_live_args  # rerun itself loads when run
 
-    live.add_live_args(p)
+    add_live_args(p)
     p.set_defaults(func=run)
 
 

@@ -15,7 +15,7 @@ from sepmj.cli.common import (
     open_cluster,
 )
 from sepmj.core.errors import SepmjError
-from sepmj.uq.sweep import METHODS
+from sepmj.uq.sweepmethods import METHODS
 
 
 def add_parser(sub) -> None:

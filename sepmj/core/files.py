@@ -9,10 +9,12 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from sepmj.core.errors import SepmjError
+
+if TYPE_CHECKING:  # numpy loads when an array is saved, not when the CLI parses
+    import numpy as np
 
 # The scenario copy a campaign or sweep directory keeps.
 SCENARIO_COPY = "scenario.toml"
@@ -36,6 +38,8 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 def atomic_savez(path: Path, **arrays: np.ndarray) -> None:
     """np.savez to path through a temporary file and a rename: all or nothing."""
+    import numpy as np
+
     _replace_from(path.with_name(f".{path.stem}.tmp.npz"), path, lambda t: np.savez(t, **arrays))
 
 

@@ -48,6 +48,7 @@ from sepmj.core.files import (
 from sepmj.exec.base import make_executor
 from sepmj.exec.progress import Progress
 from sepmj.uq import store
+from sepmj.uq.sweepmethods import METHODS
 
 if TYPE_CHECKING:  # the engine, and so MuJoCo, loads only when a sweep runs
     from sepmj.uq.runner import OnComplete
@@ -57,7 +58,6 @@ POINTS = "points"
 RESULT_JSON = "sweep.json"
 RESULT_CSV = "sweep.csv"
 FIGURE = "p_unsafe.png"
-METHODS = ("fosm", "mc")
 FORMAT_VERSION = 1
 
 

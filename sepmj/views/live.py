@@ -37,30 +37,11 @@ from pathlib import Path
 import rerun as rr
 
 from sepmj.core.errors import SepmjError
+from sepmj.views.liveargs import LOOPBACK
+from sepmj.views.liveargs import add_live_args as add_live_args  # parsers: no rerun
 
 SPAWN_PORT = 9876  # Rerun's default viewer port
 SERVE_PORT = 9090  # Rerun's default web viewer port (--serve)
-LOOPBACK = "127.0.0.1"  # where the servers listen unless --serve-bind says otherwise
-
-
-def add_live_args(parser: argparse.ArgumentParser) -> None:
-    """Add Rerun's live-viewer options to parser, in a group of their own."""
-    g = parser.add_argument_group(
-        "live Rerun viewer",
-        "Rerun's usual script options. The .rrd file is written in any case (the "
-        "default, for headless machines); these also send the recording elsewhere.",
-    )
-    rr.script_add_args(g)
-    g.add_argument(
-        "--spawn", action="store_true", help="start a Rerun Viewer and stream the recording to it"
-    )
-    g.add_argument(
-        "--serve-bind",
-        metavar="ADDR",
-        help=f"the IP address the servers of --serve and --spawn listen on (default {LOOPBACK}: "
-        "this machine only). Another address shares the recording with anyone who can reach "
-        "it (0.0.0.0: every interface), and a warning says so",
-    )
 
 
 def wanted(args: argparse.Namespace) -> bool:
