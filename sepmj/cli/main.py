@@ -70,6 +70,8 @@ def main(argv: list[str] | None = None) -> int:
         elif "mujoco" not in sys.modules:
             # physics needs no OpenGL; a broken MUJOCO_GL must not stop it
             os.environ["MUJOCO_GL"] = "disable"
+        if getattr(args, "quiet", False):
+            os.environ["SEPMJ_COMPILE_NOTICE"] = "0"  # sim.jitnotice: --quiet prints nothing
         quiet_mujoco()
         return args.func(args)
     except SepmjError as e:

@@ -32,7 +32,7 @@ import numpy as np
 from sepmj.core.errors import SepmjError
 from sepmj.core.schema import Scenario, replace_path
 from sepmj.physics.aero import AeroTable
-from sepmj.sim import gates, kinematics, measures, setup, stepforces, tablerange
+from sepmj.sim import gates, jitnotice, kinematics, measures, setup, stepforces, tablerange
 from sepmj.sim.events import Events
 from sepmj.sim.model import Vehicle, build
 from sepmj.sim.outputs import Outputs
@@ -40,6 +40,8 @@ from sepmj.sim.results import RunResult, Trace
 from sepmj.sim.screen import after_step, mark_failures
 from sepmj.sim.setup import MODEL_PATHS, STRUCTURAL_PATHS
 from sepmj.sim.sims import BatchSim, LoopSim
+
+jitnotice.install()  # a cold numba cache says that it compiles
 
 __all__ = ["CLEARANCE_CUTOFF_M", "Engine", "RunResult", "Trace", "simulate"]
 

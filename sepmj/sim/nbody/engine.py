@@ -38,7 +38,7 @@ import numpy as np
 from sepmj.core import carried, vpaths
 from sepmj.core.errors import SepmjError
 from sepmj.core.vschema import VehicleScenario
-from sepmj.sim import tablerange
+from sepmj.sim import jitnotice, tablerange
 from sepmj.sim.nbody import forces, hingetorque, kernel, propellant
 from sepmj.sim.nbody.build import Compiled, build
 from sepmj.sim.nbody.inputs import EngineInputs
@@ -53,6 +53,8 @@ from sepmj.sim.nbody.start import EngineStart
 from sepmj.sim.nbody.strokes import StrokeEnds
 from sepmj.sim.nbody.tablecount import VehicleCounter
 from sepmj.sim.nbody.watch import PairAttitude, PairWatch, mechanism_links, safe_distances
+
+jitnotice.install()  # a cold numba cache says that it compiles
 
 
 class VehicleEngine(EngineInputs, EngineStart):
