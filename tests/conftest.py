@@ -3,12 +3,18 @@
 from __future__ import annotations
 
 import importlib.util
+import os
 import sys
 from pathlib import Path
 
 import pytest
 
 from sepmj.core import scenario
+
+# No compile notice (sim/jitnotice.py) in the tests' stderr, in process or in the
+# commands they start: on a cold numba cache the first test to compile would
+# see it where it checks stderr. tests/test_jitnotice.py turns it back on.
+os.environ["SEPMJ_COMPILE_NOTICE"] = "0"
 
 VACUUM = [
     "environment.atmosphere=false",
