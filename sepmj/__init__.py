@@ -46,7 +46,7 @@ def _numba_cache_dir() -> None:
 
 _numba_cache_dir()
 
-__version__ = "0.1.0"
+__version__ = "0.4.0"
 
 _API = {
     # the facade (sepmj.api)

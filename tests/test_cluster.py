@@ -154,11 +154,12 @@ def test_scheduler_without_workers_or_with_another_sepmj_is_refused(
     assert rc == 2 and "has no workers" in capsys.readouterr().err
     import sepmj
 
+    mine = sepmj.__version__  # what the workers run (this package)
     monkeypatch.setattr(sepmj, "__version__", "0.0.0-other")
     address = local_cluster.scheduler.address
     assert main(["mc", "--scheduler", address, "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "runs sepmj 0.1.0" in err and "needs sepmj 0.0.0-other" in err
+    assert f"runs sepmj {mine}" in err and "needs sepmj 0.0.0-other" in err
     assert not out.exists()
 
 
