@@ -289,6 +289,15 @@ def test_figures_name_every_pair_and_body(case, tmp_path):
         assert {p[0] for p in pairs} <= set(_legend(ax))
     assert f"safe {SAFE_M:g} m" in _legend(fig.axes[0])
     plt.close(fig)
+    # each pair's own safe distance goes on the axis of what it measures
+    lines = [("clearance", 4.5)] + [("d_rel", 7.5)] * (len(pairs) - 1)
+    fig = vehicle_plots.pair_distances_figure(
+        bodies, pairs, trace, safe_distance_m=SAFE_M, safe_lines=lines
+    )
+    assert "safe 4.5 m" in _legend(fig.axes[1]) and "safe 4.5 m" not in _legend(fig.axes[0])
+    assert ("safe 7.5 m" in _legend(fig.axes[0])) == (len(pairs) > 1)
+    assert f"safe {SAFE_M:g} m" not in _legend(fig.axes[0]) + _legend(fig.axes[1])
+    plt.close(fig)
     fig = vehicle_plots.trajectories_figure(bodies, trace)
     for ax in fig.axes:
         assert _legend(ax) == list(bodies)

@@ -198,7 +198,11 @@ def _vehicle_views(res, tmp: Path, *, frames: bool = False, sinks=()) -> list[st
         tmp / "separation.rrd", model, bodies, pairs, trace, events,
         title=res.scenario.name, safe_distance_m=safe, frames=stills, sinks=sinks,
     )  # fmt: skip
+    # each pair's own safe distance (per world), on the axis of what it measures
+    lines = [(p.safe_measure, float(r.safe_distance_m[0]))
+             for p, r in zip(res.scenario.pairs, res.pairs, strict=True)]  # fmt: skip
     figs = vehicle_plots.write_vehicle_plots(
-        tmp, bodies, pairs, trace, safe_distance_m=safe, title=res.scenario.name
-    )
+        tmp, bodies, pairs, trace, safe_distance_m=safe, title=res.scenario.name,
+        safe_lines=lines,
+    )  # fmt: skip
     return ["separation.rrd"] + [f.name for f in figs]

@@ -38,16 +38,27 @@ def pair_distances_figure(
     *,
     safe_distance_m: float,
     title: str = "",
+    safe_lines: Sequence[tuple[str, float]] = (),
 ) -> Figure:
-    """d_rel (top) and surface clearance (bottom) of each pair against time, the
-    safe distance on d_rel; a legend entry per pair on each axis."""
+    """d_rel (top) and surface clearance (bottom) of each pair against time, with
+    the safe distances; a legend entry per pair on each axis.
+
+    Args:
+        safe_distance_m: the safe distance drawn on d_rel, m, when safe_lines is
+            empty.
+        safe_lines: (measure, distance m) of each pair's safe distance, measure
+            "d_rel" or "clearance" (`sepmj.core.vschema.Pair.safe_measure`): each
+            distinct one is drawn on its measure's axis.
+    """
     tr = check_trace(bodies, pairs, trace)
     t = tr["t_s"]
     fig, (ax_d, ax_c) = plt.subplots(2, 1, figsize=(7, 6.4), dpi=120, sharex=True)
     for j, (name, _, _) in enumerate(pairs):
         ax_d.plot(t, finite(tr["d_rel_m"][:, j]), lw=2, color=_colour(j), label=name)
         ax_c.plot(t, finite(tr["clearance_m"][:, j]), lw=1.5, color=_colour(j), label=name)
-    ax_d.axhline(safe_distance_m, color="r", lw=1, ls="--", label=f"safe {safe_distance_m:g} m")
+    for measure, dist in dict.fromkeys(safe_lines or (("d_rel", safe_distance_m),)):
+        ax = ax_c if measure == "clearance" else ax_d
+        ax.axhline(dist, color="r", lw=1, ls="--", label=f"safe {dist:g} m")
     ax_d.set_ylabel("d_rel, CG to CG [m]")
     ax_c.set_ylabel("clearance, surface to surface [m]")
     ax_c.set_xlabel("time from the run's start [s]")
@@ -103,8 +114,10 @@ def write_vehicle_plots(
     *,
     safe_distance_m: float,
     title: str = "",
+    safe_lines: Sequence[tuple[str, float]] = (),
 ) -> list[Path]:
-    """Write `pair_distances.png` and `trajectories.png` into folder (created).
+    """Write `pair_distances.png` and `trajectories.png` into folder (created);
+    safe_distance_m and safe_lines as `pair_distances_figure` takes them.
 
     Returns:
         The paths written, in that order.
@@ -120,8 +133,13 @@ def write_vehicle_plots(
         FILES,
         (
             pair_distances_figure(
-                bodies, pairs, trace, safe_distance_m=safe_distance_m, title=title
-            ),
+                bodies,
+                pairs,
+                trace,
+                safe_distance_m=safe_distance_m,
+                title=title,
+                safe_lines=safe_lines,
+            ),  # fmt: skip
             trajectories_figure(bodies, trace, title=title),
         ),
         strict=True,
