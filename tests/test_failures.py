@@ -47,7 +47,7 @@ def test_interrupted_atomic_write_leaves_no_file(tmp_path, monkeypatch) -> None:
         Path(path).write_bytes(b"PK\x03\x04 half a zip")
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(files.np, "savez", interrupted)
+    monkeypatch.setattr(np, "savez", interrupted)  # files imports numpy when it writes
     target = tmp_path / "00000000-00000004.npz"
     with pytest.raises(KeyboardInterrupt):
         files.atomic_savez(target, index=np.arange(4))
