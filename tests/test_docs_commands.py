@@ -581,8 +581,11 @@ def reached_first_flight():
 
 
 def _positionals(argv: list[str]) -> list[str]:
-    """The positional arguments of a command's argv (an option's value is not one)."""
-    sub = _subparsers()[argv[0]]
+    """The positional arguments of a command's argv (an option's value is not one;
+    `sepmj --help`, no command, has none)."""
+    sub = _subparsers().get(argv[0])
+    if sub is None:
+        return []
     takes_value = {o for a in sub._actions if a.nargs != 0 for o in a.option_strings}
     out, skip = [], False
     for w in argv[1:]:
