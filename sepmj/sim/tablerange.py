@@ -176,6 +176,12 @@ class Counter:
         self._cols = np.full((na, width), -1, dtype=np.int64)
         for i, a in enumerate(self.axes):
             self._cols[i, : len(a.columns)] = [OUT[c] for c in a.columns]
+        self._start_counts(n)
+
+    def _start_counts(self, n: int) -> None:
+        """Each axis's grid ends and the zeroed counts of n worlds: outside and
+        queried minimum and maximum (N, len(axes)), steps (N,)."""
+        na = len(self.axes)
         self._lo = np.array([a.lo for a in self.axes], dtype=float)
         self._hi = np.array([a.hi for a in self.axes], dtype=float)
         self.outside = np.zeros((n, na), dtype=np.int64)

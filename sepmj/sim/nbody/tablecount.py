@@ -83,12 +83,7 @@ class VehicleCounter:
             else:
                 self._kind[i] = ALTITUDE
                 self._ids[i, : len(a.columns)] = [body_id[b] for b in a.columns]
-        self._lo = np.array([a.lo for a in self.axes], dtype=float)
-        self._hi = np.array([a.hi for a in self.axes], dtype=float)
-        self.outside = np.zeros((n, na), dtype=np.int64)
-        self.qmin = np.full((n, na), np.inf)
-        self.qmax = np.full((n, na), -np.inf)
-        self.steps = np.zeros(n, dtype=np.int64)
+        self._start_counts(n)
 
     def update(self, tab: np.ndarray, xipos: np.ndarray, failed: np.ndarray) -> None:
         """Count one step's force pass (tab (N, B, 2), xipos (N, nbody, 3)) of
@@ -101,4 +96,5 @@ class VehicleCounter:
         )  # fmt: skip
 
     # the fractions and queried ranges, as the two-stage engine's counter gives them
+    _start_counts = tablerange.Counter._start_counts
     result = tablerange.Counter.result
